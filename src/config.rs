@@ -1,0 +1,423 @@
+//! The TOML configuration: one struct per section, defaults equal to the published study
+//! (MODEL.md), unknown keys rejected, and every field validated with its name, value and the
+//! allowed range. Stages depend on sections, not on the whole file: [`Config::section_toml`]
+//! gives the canonical text of a section, which provenance hashes.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A configuration error: the field, what was wrong, and what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("config {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("config {path}: field `{field}` = {value}: {allowed}")]
+    Invalid {
+        path: String,
+        field: String,
+        value: String,
+        allowed: String,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Grain density rho_p (kg/m^3).
+    pub density: f64,
+    /// Gravitational acceleration g (m/s^2), along -z.
+    pub gravity: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            density: 2500.0,
+            gravity: 9.81,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactSection {
+    /// Normal stiffness k_n (N/m).
+    pub kn: f64,
+    /// Tangential stiffness k_t (N/m).
+    pub kt: f64,
+    /// Normal damping eta_n (kg/s).
+    pub eta_n: f64,
+    /// Tangential damping eta_t (kg/s).
+    pub eta_t: f64,
+    /// Coulomb friction coefficient.
+    pub mu: f64,
+    /// Normal damping of floor contacts eta_f (kg/s).
+    pub eta_floor: f64,
+    /// Clamp the normal force so that the dashpot never pulls (the paper does not).
+    pub clamp_normal: bool,
+}
+
+impl Default for ContactSection {
+    fn default() -> Self {
+        let l = crate::dem::ContactLaw::default();
+        ContactSection {
+            kn: l.kn,
+            kt: l.kt,
+            eta_n: l.eta_n,
+            eta_t: l.eta_t,
+            mu: l.mu,
+            eta_floor: l.eta_floor,
+            clamp_normal: l.clamp_normal,
+        }
+    }
+}
+
+impl ContactSection {
+    pub fn law(&self) -> crate::dem::ContactLaw {
+        crate::dem::ContactLaw {
+            kn: self.kn,
+            kt: self.kt,
+            eta_n: self.eta_n,
+            eta_t: self.eta_t,
+            mu: self.mu,
+            eta_floor: self.eta_floor,
+            clamp_normal: self.clamp_normal,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoxSection {
+    /// Horizontal period L (m).
+    pub length: f64,
+    /// Diameter of the fixed floor grains d_f (m); L / d_f of them touch along z = 0.
+    pub floor_diameter: f64,
+}
+
+impl Default for BoxSection {
+    fn default() -> Self {
+        BoxSection {
+            length: 0.025,
+            floor_diameter: 1.0e-4,
+        }
+    }
+}
+
+impl BoxSection {
+    pub fn floor_count(&self) -> usize {
+        (self.length / self.floor_diameter).round() as usize
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BedSection {
+    /// Grain diameters of the size classes (m).
+    pub diameters: Vec<f64>,
+    /// Number of grains of each class.
+    pub counts: Vec<usize>,
+    /// Area fraction of the loose column the grains are placed in before they fall.
+    pub area_fraction: f64,
+    /// Seed of the random placement and size order.
+    pub seed: u64,
+}
+
+impl Default for BedSection {
+    fn default() -> Self {
+        BedSection {
+            diameters: vec![160e-6, 200e-6, 240e-6, 280e-6, 320e-6],
+            counts: vec![204, 409, 822, 409, 204],
+            area_fraction: 0.35,
+            seed: 1,
+        }
+    }
+}
+
+impl BedSection {
+    pub fn total(&self) -> usize {
+        self.counts.iter().sum()
+    }
+
+    /// Number-weighted mean diameter (m).
+    pub fn mean_diameter(&self) -> f64 {
+        let n = self.total() as f64;
+        self.diameters
+            .iter()
+            .zip(&self.counts)
+            .map(|(d, &c)| d * c as f64)
+            .sum::<f64>()
+            / n
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Integration {
+    /// The time step is t_c / steps_per_contact, t_c the contact time of two grains of the
+    /// smallest size (1.771 us for the paper's 160 um grains).
+    pub steps_per_contact: f64,
+    /// Verlet skin as a fraction of the smallest diameter.
+    pub skin_fraction: f64,
+}
+
+impl Default for Integration {
+    fn default() -> Self {
+        Integration {
+            steps_per_contact: 20.0,
+            skin_fraction: 0.25,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Relax {
+    /// The bed is at rest when every grain is slower than this (m/s) ...
+    pub max_speed: f64,
+    /// ... and every grain touches another grain or the floor.
+    pub require_contact: bool,
+    /// The criterion is checked every this many steps.
+    pub check_every: u64,
+    /// Give up after this much physical time (s).
+    pub max_time: f64,
+}
+
+impl Default for Relax {
+    fn default() -> Self {
+        Relax {
+            max_speed: 1e-5,
+            require_contact: true,
+            check_every: 1000,
+            max_time: 1.0,
+        }
+    }
+}
+
+/// The whole configuration.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub material: Material,
+    pub contact: ContactSection,
+    #[serde(rename = "box")]
+    pub box_: BoxSection,
+    pub bed: BedSection,
+    pub integration: Integration,
+    pub relax: Relax,
+}
+
+fn check(path: &str, field: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            path: path.to_string(),
+            field: field.to_string(),
+            value: format!("{value}"),
+            allowed: allowed.to_string(),
+        })
+    }
+}
+
+impl Config {
+    /// Parse and validate TOML text; `origin` names it in messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.message().to_string()
+                + &e.span()
+                    .map(|s| {
+                        let line = text[..s.start].matches('\n').count() + 1;
+                        format!(" (line {line})")
+                    })
+                    .unwrap_or_default(),
+        })?;
+        cfg.validate(origin)?;
+        Ok(cfg)
+    }
+
+    /// Read, parse and validate a config file.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+            path: path.display().to_string(),
+            source: e,
+        })?;
+        Config::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The canonical TOML text of the whole config (defaults filled in).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serialises")
+    }
+
+    /// Check every field; the first offence is reported with its name and allowed range.
+    pub fn validate(&self, p: &str) -> Result<(), ConfigError> {
+        let pos = "must be a finite number > 0";
+        let nonneg = "must be a finite number >= 0";
+        let m = &self.material;
+        check(p, "material.density", m.density, m.density > 0.0, pos)?;
+        check(p, "material.gravity", m.gravity, m.gravity >= 0.0, nonneg)?;
+        let c = &self.contact;
+        check(p, "contact.kn", c.kn, c.kn > 0.0, pos)?;
+        check(p, "contact.kt", c.kt, c.kt > 0.0, pos)?;
+        check(p, "contact.eta_n", c.eta_n, c.eta_n >= 0.0, nonneg)?;
+        check(p, "contact.eta_t", c.eta_t, c.eta_t >= 0.0, nonneg)?;
+        check(p, "contact.mu", c.mu, c.mu >= 0.0, nonneg)?;
+        check(
+            p,
+            "contact.eta_floor",
+            c.eta_floor,
+            c.eta_floor >= 0.0,
+            nonneg,
+        )?;
+        let b = &self.box_;
+        check(p, "box.length", b.length, b.length > 0.0, pos)?;
+        check(
+            p,
+            "box.floor_diameter",
+            b.floor_diameter,
+            b.floor_diameter > 0.0 && b.floor_diameter <= b.length / 3.0,
+            "must be > 0 and at most box.length / 3",
+        )?;
+        let bed = &self.bed;
+        if bed.diameters.is_empty() || bed.diameters.len() != bed.counts.len() {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "bed.counts".into(),
+                value: format!("{:?}", bed.counts),
+                allowed: format!(
+                    "needs one count per entry of bed.diameters ({} entries), at least one",
+                    bed.diameters.len()
+                ),
+            });
+        }
+        for (k, &d) in bed.diameters.iter().enumerate() {
+            check(
+                p,
+                &format!("bed.diameters[{k}]"),
+                d,
+                d > 0.0 && d < b.length / 3.0,
+                "must be > 0 and below box.length / 3",
+            )?;
+        }
+        if bed.total() == 0 {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "bed.counts".into(),
+                value: format!("{:?}", bed.counts),
+                allowed: "must add up to at least one grain".into(),
+            });
+        }
+        check(
+            p,
+            "bed.area_fraction",
+            bed.area_fraction,
+            bed.area_fraction > 0.0 && bed.area_fraction <= 0.5,
+            "must be in (0, 0.5]: the column must be loose enough to place grains at random",
+        )?;
+        let it = &self.integration;
+        check(
+            p,
+            "integration.steps_per_contact",
+            it.steps_per_contact,
+            it.steps_per_contact >= 5.0,
+            "must be >= 5 (the contact must be resolved by several steps)",
+        )?;
+        check(
+            p,
+            "integration.skin_fraction",
+            it.skin_fraction,
+            it.skin_fraction > 0.0 && it.skin_fraction <= 2.0,
+            "must be in (0, 2]",
+        )?;
+        let r = &self.relax;
+        check(p, "relax.max_speed", r.max_speed, r.max_speed > 0.0, pos)?;
+        check(p, "relax.max_time", r.max_time, r.max_time > 0.0, pos)?;
+        if r.check_every == 0 {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "relax.check_every".into(),
+                value: "0".into(),
+                allowed: "must be >= 1 (steps)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Mass of a grain of diameter `d` (kg).
+    pub fn mass(&self, d: f64) -> f64 {
+        self.material.density * std::f64::consts::PI * d * d * d / 6.0
+    }
+
+    /// The shortest grain–grain contact time of the recipe (s): two grains of the smallest size.
+    pub fn shortest_contact_time(&self) -> f64 {
+        let dmin = self
+            .bed
+            .diameters
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let m = self.mass(dmin);
+        let c = &self.contact;
+        crate::dem::contact_time(0.5 * m, c.kn, c.eta_n)
+            .map(|(tc, _)| tc)
+            .unwrap_or(std::f64::consts::PI * (0.5 * m / c.kn).sqrt())
+    }
+
+    /// The engine parameters: time step t_c,min / steps_per_contact, skin from the smallest grain.
+    pub fn sim_params(&self) -> crate::dem::SimParams {
+        let dmin = self
+            .bed
+            .diameters
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        crate::dem::SimParams {
+            law: self.contact.law(),
+            gravity: self.material.gravity,
+            box_l: self.box_.length,
+            dt: self.shortest_contact_time() / self.integration.steps_per_contact,
+            skin: self.integration.skin_fraction * dmin,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_paper_and_validate() {
+        let c = Config::default();
+        c.validate("default").unwrap();
+        assert_eq!(c.bed.total(), 2048);
+        assert!((c.bed.mean_diameter() - 240e-6).abs() < 1e-9);
+        assert_eq!(c.box_.floor_count(), 250);
+        let tc = c.shortest_contact_time();
+        assert!((tc - 1.771e-6).abs() < 0.002e-6, "t_c = {tc}");
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let e = Config::from_toml("[contact]\nkn = -1.0\n", "t.toml").unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("contact.kn") && s.contains("-1"), "{s}");
+        let e = Config::from_toml("[contact]\nkx = 1.0\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("unknown field `kx`"), "{e}");
+        let e = Config::from_toml("[bed]\ncounts = [1, 2]\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("bed.counts"), "{e}");
+    }
+
+    #[test]
+    fn round_trip() {
+        let c = Config::default();
+        let back = Config::from_toml(&c.to_toml(), "rt").unwrap();
+        assert_eq!(c, back);
+    }
+}

@@ -1,0 +1,179 @@
+//! The force law of MODEL.md §2, in one place: a linear Kelvin–Voigt normal spring–dashpot, a
+//! tangential spring–dashpot with a Coulomb slider that truncates the spring, and the floor
+//! contact (normal force only, its own damping). Swapping the law (a Hertz law, say) means
+//! replacing this file; nothing else computes a contact force.
+//!
+//! Sign conventions: n points from grain i to grain j, t = (-n_z, n_x); overlap
+//! delta_n = (d_i + d_j)/2 - |r_j - r_i| > 0; rates delta_n' = (v_i - v_j).n and
+//! delta_t' = (v_i - v_j).t. The returned forces act on i along n and t; j receives the opposite.
+
+/// Parameters of the contact law (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaw {
+    /// Normal stiffness k_n (kg/s^2 = N/m).
+    pub kn: f64,
+    /// Tangential stiffness k_t (N/m).
+    pub kt: f64,
+    /// Normal damping eta_n (kg/s).
+    pub eta_n: f64,
+    /// Tangential damping eta_t (kg/s).
+    pub eta_t: f64,
+    /// Coulomb friction coefficient mu.
+    pub mu: f64,
+    /// Normal damping of contacts with floor grains eta_f (kg/s).
+    pub eta_floor: f64,
+    /// If true, the normal force is clamped so that it never pulls (F_n <= 0 on i along n).
+    /// The published law, and the default, does not clamp.
+    pub clamp_normal: bool,
+}
+
+impl Default for ContactLaw {
+    /// The paper's values.
+    fn default() -> Self {
+        ContactLaw {
+            kn: 1.0e4,
+            kt: 3.0e2,
+            eta_n: 4.1e-3,
+            eta_t: 2.0e-3,
+            mu: 0.3,
+            eta_floor: 1.0e-2,
+            clamp_normal: false,
+        }
+    }
+}
+
+/// The result of one grain–grain contact evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairForce {
+    /// Normal force on i along n (N); negative pushes i away from j.
+    pub f_n: f64,
+    /// Tangential force on i along t (N).
+    pub f_t: f64,
+    /// The tangential spring elongation after this step (m), to store as the contact's history.
+    pub delta_t: f64,
+    /// True when the Coulomb slider is active (|F_t*| > mu |F_n|).
+    pub sliding: bool,
+}
+
+impl ContactLaw {
+    /// Normal force along n on i for overlap `delta_n` (m) and its rate `rate_n` (m/s).
+    #[inline(always)]
+    fn normal(&self, delta_n: f64, rate_n: f64, eta: f64) -> f64 {
+        let f = -self.kn * delta_n - eta * rate_n;
+        if self.clamp_normal {
+            f.min(0.0)
+        } else {
+            f
+        }
+    }
+
+    /// A grain–grain contact: overlap `delta_n` (> 0) and rate `rate_n`, the stored tangential
+    /// elongation `delta_t_old`, the tangential relative velocity `rate_t`, and the step `dt`.
+    /// The elongation is integrated over this step (delta_t = delta_t_old + rate_t dt), then the
+    /// trial force is checked against the Coulomb limit; a sliding contact has its spring
+    /// truncated to carry exactly the limiting force, delta_t = -F_t / k_t.
+    #[inline(always)]
+    pub fn pair(
+        &self,
+        delta_n: f64,
+        rate_n: f64,
+        delta_t_old: f64,
+        rate_t: f64,
+        dt: f64,
+    ) -> PairForce {
+        let f_n = self.normal(delta_n, rate_n, self.eta_n);
+        let delta_t = delta_t_old + rate_t * dt;
+        let f_trial = -self.kt * delta_t - self.eta_t * rate_t;
+        let limit = self.mu * f_n.abs();
+        if f_trial.abs() > limit {
+            let f_t = limit.copysign(f_trial);
+            PairForce {
+                f_n,
+                f_t,
+                delta_t: -f_t / self.kt,
+                sliding: true,
+            }
+        } else {
+            PairForce {
+                f_n,
+                f_t: f_trial,
+                delta_t,
+                sliding: false,
+            }
+        }
+    }
+
+    /// A contact with a fixed floor grain: normal force on the moving grain along n (from the
+    /// moving grain to the floor grain), with the floor damping eta_f and no tangential force.
+    #[inline(always)]
+    pub fn floor(&self, delta_n: f64, rate_n: f64) -> f64 {
+        self.normal(delta_n, rate_n, self.eta_floor)
+    }
+
+    /// Elastic energy of a normal overlap (J).
+    #[inline]
+    pub fn normal_energy(&self, delta_n: f64) -> f64 {
+        0.5 * self.kn * delta_n * delta_n
+    }
+
+    /// Elastic energy of a tangential elongation (J).
+    #[inline]
+    pub fn tangential_energy(&self, delta_t: f64) -> f64 {
+        0.5 * self.kt * delta_t * delta_t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slider_starts_at_coulomb_limit_and_truncates_spring() {
+        let law = ContactLaw {
+            eta_t: 0.0,
+            ..ContactLaw::default()
+        };
+        let delta_n = 1e-6; // |F_n| = 1e-2 N, limit 3e-3 N, spring slips at delta_t = 1e-5 m
+        let rate_n = 0.0;
+        let f_n = -law.kn * delta_n;
+        let limit = law.mu * f_n.abs();
+        let dt = 1e-8;
+        let rate_t = 1.0; // 1e-8 m per step
+        let mut dtan = 0.0;
+        let mut first_slide = None;
+        for step in 0..2000 {
+            let p = law.pair(delta_n, rate_n, dtan, rate_t, dt);
+            if p.sliding {
+                first_slide.get_or_insert(step);
+                assert!((p.f_t.abs() - limit).abs() <= 1e-15);
+                assert!((law.kt * p.delta_t.abs() - limit).abs() <= 1e-15);
+                assert_eq!(p.f_t.signum(), -1.0);
+            } else {
+                assert!(p.f_t.abs() <= limit);
+                assert!(first_slide.is_none(), "stuck again while still pushed");
+            }
+            dtan = p.delta_t;
+        }
+        // Sticking lasts until k_t delta_t exceeds mu |F_n|: delta_t = 1e-5 m = 1000 steps.
+        let s = first_slide.expect("never slid");
+        assert!((999..=1001).contains(&s), "slid at step {s}");
+        // Reversing the motion: the truncated spring unloads elastically at once.
+        let p = law.pair(delta_n, rate_n, dtan, -rate_t, dt);
+        assert!(!p.sliding);
+        assert!(p.f_t.abs() < limit);
+    }
+
+    #[test]
+    fn normal_force_is_unclamped_by_default_and_clamped_on_request() {
+        let law = ContactLaw::default();
+        // Separating fast at a small overlap: the dashpot pulls.
+        let f = law.pair(1e-9, -1.0, 0.0, 0.0, 1e-8).f_n;
+        assert!(f > 0.0);
+        let clamped = ContactLaw {
+            clamp_normal: true,
+            ..law
+        };
+        assert_eq!(clamped.pair(1e-9, -1.0, 0.0, 0.0, 1e-8).f_n, 0.0);
+        assert_eq!(law.floor(1e-6, 0.0), -law.kn * 1e-6);
+    }
+}
