@@ -51,24 +51,64 @@ pub struct PairForce {
     pub f_t: f64,
     /// The tangential spring elongation after this step (m), to store as the contact's history.
     pub delta_t: f64,
+    /// Full-window normal dashpot force (N), the history the closing edge needs.
+    pub f_damp: f64,
     /// True when the Coulomb slider is active (|F_t*| > mu |F_n|).
     pub sliding: bool,
 }
 
+/// The weight of the dashpot in the step that first sees a contact. The spring force rises from
+/// zero and needs no such care, but the dashpot force jumps to eta |delta_n'| as the contact
+/// closes and drops back as it opens; applied over whole steps this is an O(dt) error in the
+/// impulse (about 2 % in the restitution of two 240 um grains at dt = t_c,min / 20, over 10 % for
+/// a grain on the floor). In velocity Verlet a force evaluated at t acts over the window
+/// [t - dt/2, t + dt/2]. A contact that began a fraction a = delta_n / (delta_n' dt) of a step
+/// before t existed for a + 1/2 of the window plus the part of the previous window it was missed
+/// in, so the dashpot is weighted by a + 1/2 in the first contact step and by 1 afterwards. The
+/// closing edge is the mirror image, handled by [`end_correction`] in the step that first sees
+/// the pair apart. Both depend on the current state and the stored history only, so a resumed
+/// run reproduces them exactly.
+#[inline(always)]
+pub fn onset_weight(delta_n: f64, rate_n: f64, dt: f64) -> f64 {
+    let span = rate_n.abs() * dt;
+    if delta_n < span {
+        delta_n / span + 0.5
+    } else {
+        1.5
+    }
+}
+
+/// The dashpot impulse correction, as a force to apply for one step, for a contact that was
+/// open at this evaluation but closed at the previous one (overlap `overlap_prev` > 0, dashpot
+/// force `fd_prev`): the contact ended a fraction s of the step after the previous evaluation,
+/// whose window covered only the first half step, so (s - 1/2) of a step of dashpot force is
+/// added (negative when the contact ended inside that window).
+#[inline(always)]
+pub fn end_correction(overlap_prev: f64, overlap_now: f64, fd_prev: f64) -> f64 {
+    let s = overlap_prev / (overlap_prev - overlap_now);
+    fd_prev * (s - 0.5)
+}
+
 impl ContactLaw {
-    /// Normal force along n on i for overlap `delta_n` (m) and its rate `rate_n` (m/s).
+    /// Normal force along n on i for overlap `delta_n` (m), its rate `rate_n` (m/s), damping
+    /// `eta` and dashpot weight `w`; also the full-window dashpot part (force minus spring).
     #[inline(always)]
-    fn normal(&self, delta_n: f64, rate_n: f64, eta: f64) -> f64 {
-        let f = -self.kn * delta_n - eta * rate_n;
+    fn normal(&self, delta_n: f64, rate_n: f64, eta: f64, w: f64) -> (f64, f64) {
+        let spring = -self.kn * delta_n;
+        let damp = -eta * rate_n;
         if self.clamp_normal {
-            f.min(0.0)
+            (
+                (spring + w * damp).min(0.0),
+                (spring + damp).min(0.0) - spring,
+            )
         } else {
-            f
+            (spring + w * damp, damp)
         }
     }
 
     /// A grain–grain contact: overlap `delta_n` (> 0) and rate `rate_n`, the stored tangential
-    /// elongation `delta_t_old`, the tangential relative velocity `rate_t`, and the step `dt`.
+    /// elongation `delta_t_old`, the tangential relative velocity `rate_t`, the step `dt` and the
+    /// dashpot weight `w` (1 except in the step a contact closes, see [`onset_weight`]).
     /// The elongation is integrated over this step (delta_t = delta_t_old + rate_t dt), then the
     /// trial force is checked against the Coulomb limit; a sliding contact has its spring
     /// truncated to carry exactly the limiting force, delta_t = -F_t / k_t.
@@ -80,16 +120,18 @@ impl ContactLaw {
         delta_t_old: f64,
         rate_t: f64,
         dt: f64,
+        w: f64,
     ) -> PairForce {
-        let f_n = self.normal(delta_n, rate_n, self.eta_n);
+        let (f_n, f_damp) = self.normal(delta_n, rate_n, self.eta_n, w);
         let delta_t = delta_t_old + rate_t * dt;
-        let f_trial = -self.kt * delta_t - self.eta_t * rate_t;
+        let f_trial = -self.kt * delta_t - w * self.eta_t * rate_t;
         let limit = self.mu * f_n.abs();
         if f_trial.abs() > limit {
             let f_t = limit.copysign(f_trial);
             PairForce {
                 f_n,
                 f_t,
+                f_damp,
                 delta_t: -f_t / self.kt,
                 sliding: true,
             }
@@ -97,6 +139,7 @@ impl ContactLaw {
             PairForce {
                 f_n,
                 f_t: f_trial,
+                f_damp,
                 delta_t,
                 sliding: false,
             }
@@ -104,10 +147,11 @@ impl ContactLaw {
     }
 
     /// A contact with a fixed floor grain: normal force on the moving grain along n (from the
-    /// moving grain to the floor grain), with the floor damping eta_f and no tangential force.
+    /// moving grain to the floor grain) with the floor damping eta_f and no tangential force;
+    /// returns (force, full-window dashpot part).
     #[inline(always)]
-    pub fn floor(&self, delta_n: f64, rate_n: f64) -> f64 {
-        self.normal(delta_n, rate_n, self.eta_floor)
+    pub fn floor(&self, delta_n: f64, rate_n: f64, w: f64) -> (f64, f64) {
+        self.normal(delta_n, rate_n, self.eta_floor, w)
     }
 
     /// Elastic energy of a normal overlap (J).
@@ -142,7 +186,7 @@ mod tests {
         let mut dtan = 0.0;
         let mut first_slide = None;
         for step in 0..2000 {
-            let p = law.pair(delta_n, rate_n, dtan, rate_t, dt);
+            let p = law.pair(delta_n, rate_n, dtan, rate_t, dt, 1.0);
             if p.sliding {
                 first_slide.get_or_insert(step);
                 assert!((p.f_t.abs() - limit).abs() <= 1e-15);
@@ -158,7 +202,7 @@ mod tests {
         let s = first_slide.expect("never slid");
         assert!((999..=1001).contains(&s), "slid at step {s}");
         // Reversing the motion: the truncated spring unloads elastically at once.
-        let p = law.pair(delta_n, rate_n, dtan, -rate_t, dt);
+        let p = law.pair(delta_n, rate_n, dtan, -rate_t, dt, 1.0);
         assert!(!p.sliding);
         assert!(p.f_t.abs() < limit);
     }
@@ -167,13 +211,13 @@ mod tests {
     fn normal_force_is_unclamped_by_default_and_clamped_on_request() {
         let law = ContactLaw::default();
         // Separating fast at a small overlap: the dashpot pulls.
-        let f = law.pair(1e-9, -1.0, 0.0, 0.0, 1e-8).f_n;
+        let f = law.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, 1.0).f_n;
         assert!(f > 0.0);
         let clamped = ContactLaw {
             clamp_normal: true,
             ..law
         };
-        assert_eq!(clamped.pair(1e-9, -1.0, 0.0, 0.0, 1e-8).f_n, 0.0);
-        assert_eq!(law.floor(1e-6, 0.0), -law.kn * 1e-6);
+        assert_eq!(clamped.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, 1.0).f_n, 0.0);
+        assert_eq!(law.floor(1e-6, 0.0, 1.0).0, -law.kn * 1e-6);
     }
 }

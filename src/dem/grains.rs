@@ -16,6 +16,9 @@ pub struct Grains {
     /// the next step's position update and dashpot velocity estimate use it.
     pub ax: Vec<f64>,
     pub az: Vec<f64>,
+    /// Acceleration one step earlier (m/s^2), for the dashpots' velocity predictor.
+    pub ax_prev: Vec<f64>,
+    pub az_prev: Vec<f64>,
     /// Diameter (m).
     pub d: Vec<f64>,
     /// Mass (kg).
@@ -31,15 +34,16 @@ impl Grains {
         self.x.is_empty()
     }
 
-    /// Append one grain with the given mass.
-    #[allow(clippy::too_many_arguments)]
-    pub fn push(&mut self, x: f64, z: f64, vx: f64, vz: f64, ax: f64, az: f64, d: f64, m: f64) {
+    /// Append one grain of diameter `d` and mass `m` with acceleration (0, -g) now and before.
+    pub fn push(&mut self, x: f64, z: f64, vx: f64, vz: f64, g: f64, d: f64, m: f64) {
         self.x.push(x);
         self.z.push(z);
         self.vx.push(vx);
         self.vz.push(vz);
-        self.ax.push(ax);
-        self.az.push(az);
+        self.ax.push(0.0);
+        self.az.push(-g);
+        self.ax_prev.push(0.0);
+        self.az_prev.push(-g);
         self.d.push(d);
         self.m.push(m);
     }
@@ -66,12 +70,22 @@ impl Floor {
 }
 
 /// One grain–grain contact's history: the tangential spring elongation delta_t (m) of the
-/// pair (i, j), i < j, measured along t = (-n_z, n_x) with n from i to j.
+/// pair (i, j), i < j, measured along t = (-n_z, n_x) with n from i to j, and the normal
+/// dashpot force of the last evaluation (N), which the step that sees the contact open needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     pub i: u32,
     pub j: u32,
     pub delta_t: f64,
+    pub f_damp: f64,
+}
+
+/// One contact of grain i with floor grain k: the normal dashpot force of the last evaluation (N).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloorContact {
+    pub i: u32,
+    pub k: u32,
+    pub f_damp: f64,
 }
 
 /// Everything a run needs to continue exactly where it stopped.
@@ -82,6 +96,8 @@ pub struct BedState {
     /// Grain–grain contacts with their tangential history, sorted by (i, j). Floor contacts have
     /// no tangential force and so no history.
     pub contacts: Vec<Contact>,
+    /// Grain–floor contacts, sorted by (i, k).
+    pub floor_contacts: Vec<FloorContact>,
     /// Physical time since the start of the generation (s).
     pub t: f64,
     /// Steps taken since the start of the generation.

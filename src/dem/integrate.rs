@@ -5,14 +5,16 @@
 //!
 //! One step from t to t + dt:
 //! 1. r(t+dt) = r + v dt + a dt^2 / 2;
-//! 2. the dashpots see the predicted velocity v* = v + a dt (a first-order estimate of v(t+dt);
-//!    the half-step velocity v + a dt/2 lags by half a step and needs a step several times
-//!    smaller for the same restitution accuracy);
+//! 2. the dashpots see the predicted velocity v* = v + (3 a - a_prev) dt / 2, a second-order
+//!    (Adams–Bashforth) estimate of v(t+dt). The half-step velocity v + a dt/2 lags by half a
+//!    step, and even the first-order v + a dt leaves a 2 % error in the restitution of the
+//!    strongly damped 160 um contacts at dt = t_c,min / 20; this one keeps every case of the
+//!    collision tests within 0.7 %;
 //! 3. a(t+dt) from the contact forces at r(t+dt), v*;
 //! 4. v(t+dt) = v + (a + a(t+dt)) dt / 2.
 
-use super::contact::ContactLaw;
-use super::grains::{BedState, Contact, Floor, Grains};
+use super::contact::{end_correction, onset_weight, ContactLaw};
+use super::grains::{BedState, Contact, Floor, FloorContact, Grains};
 use super::neighbors::{min_image, NeighborList};
 
 /// Parameters of a run (SI units).
@@ -99,8 +101,9 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Start from a bed state. Its contact history is loaded into the neighbour list; contacts
-    /// that are not within reach are an error (the state is inconsistent).
+    /// Start from a bed state. Its contact history is loaded into the neighbour lists; a
+    /// contact of the history between grains that do not touch is an error (the state is
+    /// inconsistent).
     pub fn new(p: SimParams, state: BedState) -> Result<Simulation, String> {
         let n = state.grains.len();
         let mut sim = Simulation {
@@ -120,46 +123,118 @@ impl Simulation {
             dropped_tangential: 0.0,
             counts: StepCounts::default(),
         };
-        sim.nl
-            .build(&sim.g.x, &sim.g.z, &sim.g.d, &sim.removed, p.box_l);
-        let missing = sim.nl.load_history(&state.contacts);
-        if let Some(c) = missing.first() {
-            return Err(format!(
-                "{} contacts of the history are not between neighbouring grains (first: grains {} and {})",
-                missing.len(),
-                c.i,
-                c.j
-            ));
+        sim.rebuild();
+        // The overlaps of the last evaluation are those at the current positions.
+        for k in 0..sim.nl.pairs.len() {
+            let (i, j) = (sim.nl.pairs.a[k] as usize, sim.nl.pairs.b[k] as usize);
+            sim.nl.pairs.ov[k] = sim.pair_overlap(i, j, sim.nl.pairs.rsum[k]);
+        }
+        for k in 0..sim.nl.floor.len() {
+            let (i, f) = (sim.nl.floor.a[k] as usize, sim.nl.floor.b[k] as usize);
+            sim.nl.floor.ov[k] = sim.floor_overlap(i, f, sim.nl.floor.rsum[k]);
+        }
+        for c in &state.contacts {
+            match sim.nl.pairs.find(c.i, c.j) {
+                Some(k) if sim.nl.pairs.ov[k] >= 0.0 => {
+                    sim.nl.pairs.hist[k] = c.delta_t;
+                    sim.nl.pairs.fd[k] = c.f_damp;
+                }
+                _ => {
+                    return Err(format!(
+                        "the contact history lists grains {} and {}, which do not touch",
+                        c.i, c.j
+                    ))
+                }
+            }
+        }
+        for c in &state.floor_contacts {
+            match sim.nl.floor.find(c.i, c.k) {
+                Some(k) if sim.nl.floor.ov[k] >= 0.0 => sim.nl.floor.fd[k] = c.f_damp,
+                _ => {
+                    return Err(format!(
+                        "the floor contact history lists grain {} on floor grain {}, which do not touch",
+                        c.i, c.k
+                    ))
+                }
+            }
         }
         Ok(sim)
     }
 
-    /// The current state, with the history of every pair in contact, sorted by (i, j).
+    fn rebuild(&mut self) {
+        self.nl.build(
+            &self.g.x,
+            &self.g.z,
+            &self.g.d,
+            &self.removed,
+            &self.floor.x,
+            self.floor.d,
+            self.p.box_l,
+        );
+    }
+
+    /// Overlap (d_i + d_j)/2 - |r_j - r_i| of two grains (m), or -1 if they do not touch,
+    /// computed exactly as the force loop computes it.
+    fn pair_overlap(&self, i: usize, j: usize, s: f64) -> f64 {
+        let l = self.p.box_l;
+        let dx = min_image(self.g.x[j] - self.g.x[i], l, 0.5 * l);
+        let dz = self.g.z[j] - self.g.z[i];
+        let r2 = dx * dx + dz * dz;
+        if r2 >= s * s {
+            -1.0
+        } else {
+            s - r2.sqrt()
+        }
+    }
+
+    /// Overlap of grain i with floor grain f (m), or -1 if they do not touch.
+    fn floor_overlap(&self, i: usize, f: usize, s: f64) -> f64 {
+        let l = self.p.box_l;
+        let dx = min_image(self.floor.x[f] - self.g.x[i], l, 0.5 * l);
+        let dz = -self.g.z[i];
+        let r2 = dx * dx + dz * dz;
+        if r2 >= s * s {
+            -1.0
+        } else {
+            s - r2.sqrt()
+        }
+    }
+
+    /// The current state, with the history of every contact, sorted.
     pub fn state(&self) -> BedState {
         BedState {
             grains: self.g.clone(),
             floor: self.floor.clone(),
             contacts: self.contacts(),
+            floor_contacts: self.floor_contacts(),
             t: self.t,
             steps: self.steps,
         }
     }
 
-    /// Grain–grain pairs in contact now, with their tangential history.
+    /// Grain–grain pairs in contact (at the last evaluation), with their history.
     pub fn contacts(&self) -> Vec<Contact> {
-        let hl = 0.5 * self.p.box_l;
-        let nl = &self.nl;
-        (0..nl.len())
-            .filter_map(|k| {
-                let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
-                let dx = min_image(self.g.x[j] - self.g.x[i], self.p.box_l, hl);
-                let dz = self.g.z[j] - self.g.z[i];
-                let s = nl.rsum[k];
-                (dx * dx + dz * dz < s * s).then_some(Contact {
-                    i: i as u32,
-                    j: j as u32,
-                    delta_t: nl.hist[k],
-                })
+        let pl = &self.nl.pairs;
+        (0..pl.len())
+            .filter(|&k| pl.ov[k] >= 0.0)
+            .map(|k| Contact {
+                i: pl.a[k],
+                j: pl.b[k],
+                delta_t: pl.hist[k],
+                f_damp: pl.fd[k],
+            })
+            .collect()
+    }
+
+    /// Grain–floor contacts (at the last evaluation), with their history.
+    pub fn floor_contacts(&self) -> Vec<FloorContact> {
+        let fl = &self.nl.floor;
+        (0..fl.len())
+            .filter(|&k| fl.ov[k] >= 0.0)
+            .map(|k| FloorContact {
+                i: fl.a[k],
+                k: fl.b[k],
+                f_damp: fl.fd[k],
             })
             .collect()
     }
@@ -172,9 +247,12 @@ impl Simulation {
     /// Take grain `i` out of the simulation: it stops moving and touches nothing from now on.
     pub fn remove(&mut self, i: usize) {
         self.removed[i] = true;
+        self.g.vx[i] = 0.0;
+        self.g.vz[i] = 0.0;
+        self.g.ax[i] = 0.0;
+        self.g.az[i] = 0.0;
         // Rebuild at once so that no pair slot refers to it.
-        self.nl
-            .build(&self.g.x, &self.g.z, &self.g.d, &self.removed, self.p.box_l);
+        self.rebuild();
     }
 
     /// Advance `n` steps.
@@ -205,13 +283,12 @@ impl Simulation {
                 }
                 g.x[i] = x;
                 g.z[i] += g.vz[i] * dt + g.az[i] * half_dt2;
-                self.vxe[i] = g.vx[i] + g.ax[i] * dt;
-                self.vze[i] = g.vz[i] + g.az[i] * dt;
+                self.vxe[i] = g.vx[i] + (1.5 * g.ax[i] - 0.5 * g.ax_prev[i]) * dt;
+                self.vze[i] = g.vz[i] + (1.5 * g.az[i] - 0.5 * g.az_prev[i]) * dt;
             }
         }
         if self.nl.needs_rebuild(&self.g.x, &self.g.z, l) {
-            self.nl
-                .build(&self.g.x, &self.g.z, &self.g.d, &self.removed, l);
+            self.rebuild();
         }
         // 3: forces.
         self.fx.iter_mut().for_each(|f| *f = 0.0);
@@ -230,6 +307,8 @@ impl Simulation {
             let az = self.fz[i] * self.inv_m[i] - gz;
             g.vx[i] += (g.ax[i] + ax) * half_dt;
             g.vz[i] += (g.az[i] + az) * half_dt;
+            g.ax_prev[i] = g.ax[i];
+            g.az_prev[i] = g.az[i];
             g.ax[i] = ax;
             g.az[i] = az;
         }
@@ -245,22 +324,33 @@ impl Simulation {
         let (x, z) = (&self.g.x, &self.g.z);
         let (vxe, vze) = (&self.vxe, &self.vze);
         let (fx, fz) = (&mut self.fx, &mut self.fz);
-        let nl = &mut self.nl;
+        let pl = &mut self.nl.pairs;
         let mut contacts = 0;
         let mut sliding = 0;
         let mut dropped = 0.0;
-        for k in 0..nl.pi.len() {
-            let i = nl.pi[k] as usize;
-            let j = nl.pj[k] as usize;
+        for k in 0..pl.a.len() {
+            let i = pl.a[k] as usize;
+            let j = pl.b[k] as usize;
             let dx = min_image(x[j] - x[i], l, hl);
             let dz = z[j] - z[i];
             let r2 = dx * dx + dz * dz;
-            let s = nl.rsum[k];
-            if r2 >= s * s {
-                let h = nl.hist[k];
-                if h != 0.0 {
-                    dropped += law.tangential_energy(h);
-                    nl.hist[k] = 0.0;
+            let s = pl.rsum[k];
+            let s2 = s * s;
+            let ov_prev = pl.ov[k];
+            if r2 >= s2 {
+                if ov_prev >= 0.0 {
+                    // The contact opened during this step.
+                    let r = r2.sqrt();
+                    let f = end_correction(ov_prev, s - r, pl.fd[k]);
+                    let (nx, nz) = (dx / r, dz / r);
+                    fx[i] += f * nx;
+                    fz[i] += f * nz;
+                    fx[j] -= f * nx;
+                    fz[j] -= f * nz;
+                    dropped += law.tangential_energy(pl.hist[k]);
+                    pl.hist[k] = 0.0;
+                    pl.fd[k] = 0.0;
+                    pl.ov[k] = -1.0;
                 }
                 continue;
             }
@@ -271,8 +361,16 @@ impl Simulation {
             let dvz = vze[i] - vze[j];
             let rate_n = dvx * nx + dvz * nz;
             let rate_t = dvz * nx - dvx * nz;
-            let pf = law.pair(s - r, rate_n, nl.hist[k], rate_t, dt);
-            nl.hist[k] = pf.delta_t;
+            let delta = s - r;
+            let w = if ov_prev >= 0.0 {
+                1.0
+            } else {
+                onset_weight(delta, rate_n, dt)
+            };
+            let pf = law.pair(delta, rate_n, pl.hist[k], rate_t, dt, w);
+            pl.hist[k] = pf.delta_t;
+            pl.fd[k] = pf.f_damp;
+            pl.ov[k] = delta;
             let fxk = pf.f_n * nx - pf.f_t * nz;
             let fzk = pf.f_n * nz + pf.f_t * nx;
             fx[i] += fxk;
@@ -289,45 +387,53 @@ impl Simulation {
 
     fn floor_forces(&mut self) {
         let law = self.p.law;
+        let dt = self.p.dt;
         let l = self.p.box_l;
         let hl = 0.5 * l;
-        let nf = self.floor.x.len();
-        if nf == 0 {
-            self.floor_force = 0.0;
-            self.counts.floor_contacts = 0;
-            return;
-        }
-        let spacing = l / nf as f64;
-        let df = self.floor.d;
+        let (x, z) = (&self.g.x, &self.g.z);
+        let (vxe, vze) = (&self.vxe, &self.vze);
+        let (fx, fz) = (&mut self.fx, &mut self.fz);
+        let fl = &mut self.nl.floor;
+        let floor_x = &self.floor.x;
         let mut support = 0.0;
         let mut count = 0;
-        for i in 0..self.g.len() {
-            let reach = 0.5 * (self.g.d[i] + df);
-            let zi = self.g.z[i];
-            if zi >= reach || self.removed[i] {
+        for k in 0..fl.a.len() {
+            let i = fl.a[k] as usize;
+            let dx = min_image(floor_x[fl.b[k] as usize] - x[i], l, hl);
+            let dz = -z[i];
+            let r2 = dx * dx + dz * dz;
+            let s = fl.rsum[k];
+            let s2 = s * s;
+            let ov_prev = fl.ov[k];
+            if r2 >= s2 {
+                if ov_prev >= 0.0 {
+                    let r = r2.sqrt();
+                    let f = end_correction(ov_prev, s - r, fl.fd[k]);
+                    fx[i] += f * dx / r;
+                    fz[i] += f * dz / r;
+                    support += f * dz / r;
+                    fl.fd[k] = 0.0;
+                    fl.ov[k] = -1.0;
+                }
                 continue;
             }
-            let xi = self.g.x[i];
-            let k_lo = ((xi - reach) / spacing - 0.5).floor() as isize;
-            let k_hi = (((xi + reach) / spacing - 0.5).ceil() as isize).min(k_lo + nf as isize - 1);
-            for k in k_lo..=k_hi {
-                let kk = k.rem_euclid(nf as isize) as usize;
-                let dx = min_image(self.floor.x[kk] - xi, l, hl);
-                let dz = -zi;
-                let r2 = dx * dx + dz * dz;
-                if r2 >= reach * reach {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let nx = dx / r;
-                let nz = dz / r;
-                let rate_n = self.vxe[i] * nx + self.vze[i] * nz;
-                let f = law.floor(reach - r, rate_n);
-                self.fx[i] += f * nx;
-                self.fz[i] += f * nz;
-                support += f * nz;
-                count += 1;
-            }
+            let r = r2.sqrt();
+            let nx = dx / r;
+            let nz = dz / r;
+            let rate_n = vxe[i] * nx + vze[i] * nz;
+            let delta = s - r;
+            let w = if ov_prev >= 0.0 {
+                1.0
+            } else {
+                onset_weight(delta, rate_n, dt)
+            };
+            let (f, f_damp) = law.floor(delta, rate_n, w);
+            fl.fd[k] = f_damp;
+            fl.ov[k] = delta;
+            fx[i] += f * nx;
+            fz[i] += f * nz;
+            support += f * nz;
+            count += 1;
         }
         self.floor_force = support;
         self.counts.floor_contacts = count;
@@ -348,30 +454,19 @@ impl Simulation {
             e.kinetic += 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]);
             e.potential += g.m[i] * self.p.gravity * g.z[i];
         }
-        let hl = 0.5 * self.p.box_l;
-        let nl = &self.nl;
-        for k in 0..nl.len() {
-            let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
-            let dx = min_image(g.x[j] - g.x[i], self.p.box_l, hl);
-            let dz = g.z[j] - g.z[i];
-            let r = (dx * dx + dz * dz).sqrt();
-            if r < nl.rsum[k] {
-                e.normal_spring += law.normal_energy(nl.rsum[k] - r);
-                e.tangential_spring += law.tangential_energy(nl.hist[k]);
+        let pl = &self.nl.pairs;
+        for k in 0..pl.len() {
+            let ov = self.pair_overlap(pl.a[k] as usize, pl.b[k] as usize, pl.rsum[k]);
+            if ov >= 0.0 {
+                e.normal_spring += law.normal_energy(ov);
+                e.tangential_spring += law.tangential_energy(pl.hist[k]);
             }
         }
-        let nf = self.floor.x.len();
-        for i in 0..g.len() {
-            let reach = 0.5 * (g.d[i] + self.floor.d);
-            if self.removed[i] || g.z[i] >= reach {
-                continue;
-            }
-            for k in 0..nf {
-                let dx = min_image(self.floor.x[k] - g.x[i], self.p.box_l, hl);
-                let r = (dx * dx + g.z[i] * g.z[i]).sqrt();
-                if r < reach {
-                    e.normal_spring += law.normal_energy(reach - r);
-                }
+        let fl = &self.nl.floor;
+        for k in 0..fl.len() {
+            let ov = self.floor_overlap(fl.a[k] as usize, fl.b[k] as usize, fl.rsum[k]);
+            if ov >= 0.0 {
+                e.normal_spring += law.normal_energy(ov);
             }
         }
         e
@@ -393,26 +488,15 @@ impl Simulation {
         (ke, v2max.sqrt())
     }
 
-    /// Number of contacts (grain–grain and floor) of every grain at the current positions.
+    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation.
     pub fn coordination(&self) -> Vec<u32> {
-        let g = &self.g;
-        let mut c = vec![0u32; g.len()];
+        let mut c = vec![0u32; self.g.len()];
         for ct in self.contacts() {
             c[ct.i as usize] += 1;
             c[ct.j as usize] += 1;
         }
-        let hl = 0.5 * self.p.box_l;
-        for i in 0..g.len() {
-            let reach = 0.5 * (g.d[i] + self.floor.d);
-            if g.z[i] >= reach {
-                continue;
-            }
-            for &xf in &self.floor.x {
-                let dx = min_image(xf - g.x[i], self.p.box_l, hl);
-                if dx * dx + g.z[i] * g.z[i] < reach * reach {
-                    c[i] += 1;
-                }
-            }
+        for ct in self.floor_contacts() {
+            c[ct.i as usize] += 1;
         }
         c
     }

@@ -10,5 +10,5 @@ pub mod integrate;
 pub mod neighbors;
 
 pub use contact::ContactLaw;
-pub use grains::{BedState, Contact, Floor, Grains};
+pub use grains::{BedState, Contact, Floor, FloorContact, Grains};
 pub use integrate::{contact_time, SimParams, Simulation};

@@ -1,11 +1,10 @@
 //! Neighbour search: a cell grid builds a Verlet half list of grain pairs (i < j) within their
-//! contact distance plus a skin; the list is rebuilt only when some grain has moved more than
-//! half the skin since the last build. Each pair slot carries that contact's tangential history,
-//! so the hot loop touches no map. Pairs are kept sorted by (i, j): the order in which forces are
-//! summed is then a function of the state alone, never of when the list was last rebuilt, which
-//! is what makes a run resumed from a saved bed bit-identical to an uninterrupted one.
-
-use super::grains::Contact;
+//! contact distance plus a skin, and a list of (grain, floor grain) pairs; both are rebuilt only
+//! when some grain has moved more than half the skin since the last build. Each pair slot carries
+//! that contact's history (tangential elongation, last overlap, last dashpot force), so
+//! the hot loop touches no map. Pairs are kept sorted: the order in which forces are summed is
+//! then a function of the state alone, never of when the list was last rebuilt, which is what
+//! makes a run resumed from a saved bed bit-identical to an uninterrupted one.
 
 /// Minimum-image horizontal separation in a periodic box of period `l` (half period `hl`).
 #[inline(always)]
@@ -19,25 +18,102 @@ pub fn min_image(dx: f64, l: f64, hl: f64) -> f64 {
     }
 }
 
-/// The Verlet half list with per-pair tangential history.
+/// Pairs (a, b) sorted by (a, b) with their per-contact history.
+#[derive(Clone, Debug, Default)]
+pub struct PairList {
+    pub a: Vec<u32>,
+    pub b: Vec<u32>,
+    /// Contact distance (d_a + d_b) / 2 (m).
+    pub rsum: Vec<f64>,
+    /// Tangential spring elongation delta_t (m); zero when not in contact.
+    pub hist: Vec<f64>,
+    /// Overlap at the last force evaluation (m) if the pair was in contact then, else -1.
+    pub ov: Vec<f64>,
+    /// Normal dashpot force at the last evaluation, unweighted (N); zero when not in contact.
+    pub fd: Vec<f64>,
+}
+
+#[inline]
+fn key(a: u32, b: u32) -> u64 {
+    ((a as u64) << 32) | b as u64
+}
+
+impl PairList {
+    pub fn len(&self) -> usize {
+        self.a.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.a.is_empty()
+    }
+
+    fn clear(&mut self) {
+        self.a.clear();
+        self.b.clear();
+        self.rsum.clear();
+        self.hist.clear();
+        self.ov.clear();
+        self.fd.clear();
+    }
+
+    fn push(&mut self, a: u32, b: u32, rsum: f64) {
+        self.a.push(a);
+        self.b.push(b);
+        self.rsum.push(rsum);
+        self.hist.push(0.0);
+        self.ov.push(-1.0);
+        self.fd.push(0.0);
+    }
+
+    /// Copy the history of the pairs that `old` also lists.
+    fn carry_from(&mut self, old: &PairList) {
+        let mut k_old = 0;
+        for k in 0..self.len() {
+            let kk = key(self.a[k], self.b[k]);
+            while k_old < old.len() && key(old.a[k_old], old.b[k_old]) < kk {
+                k_old += 1;
+            }
+            if k_old < old.len() && key(old.a[k_old], old.b[k_old]) == kk {
+                self.hist[k] = old.hist[k_old];
+                self.ov[k] = old.ov[k_old];
+                self.fd[k] = old.fd[k_old];
+            }
+        }
+    }
+
+    /// Index of pair (a, b), if listed.
+    pub fn find(&self, a: u32, b: u32) -> Option<usize> {
+        let kk = key(a, b);
+        let mut lo = 0;
+        let mut hi = self.len();
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            match key(self.a[mid], self.b[mid]).cmp(&kk) {
+                std::cmp::Ordering::Less => lo = mid + 1,
+                std::cmp::Ordering::Greater => hi = mid,
+                std::cmp::Ordering::Equal => return Some(mid),
+            }
+        }
+        None
+    }
+}
+
+/// The Verlet lists: grain pairs and floor pairs.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     /// Extra distance beyond contact (m) within which a pair is listed.
     pub skin: f64,
-    /// First grain of each pair.
-    pub pi: Vec<u32>,
-    /// Second grain of each pair (pi < pj).
-    pub pj: Vec<u32>,
-    /// Contact distance (d_i + d_j) / 2 of each pair (m).
-    pub rsum: Vec<f64>,
-    /// Tangential spring elongation delta_t of each pair (m); zero for pairs not in contact.
-    pub hist: Vec<f64>,
+    /// Grain–grain pairs (i < j).
+    pub pairs: PairList,
+    /// Grain–floor pairs (grain i, floor grain k).
+    pub floor: PairList,
     /// Positions at the last build.
     x_ref: Vec<f64>,
     z_ref: Vec<f64>,
     /// Number of builds so far.
     pub builds: u64,
-    // Scratch for the cell sort.
+    // Scratch.
+    spare: PairList,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     grain_cell: Vec<u32>,
@@ -52,8 +128,8 @@ impl NeighborList {
         }
     }
 
-    /// True when some listed grain has moved more than half the skin since the last build (or
-    /// the list was never built).
+    /// True when some grain has moved more than half the skin since the last build (or the
+    /// list was never built).
     pub fn needs_rebuild(&self, x: &[f64], z: &[f64], box_l: f64) -> bool {
         if self.x_ref.len() != x.len() {
             return true;
@@ -70,9 +146,19 @@ impl NeighborList {
             })
     }
 
-    /// Rebuild the list from the positions; grains with `removed[i]` are left out. The history
-    /// of pairs present before and after is carried over.
-    pub fn build(&mut self, x: &[f64], z: &[f64], d: &[f64], removed: &[bool], box_l: f64) {
+    /// Rebuild both lists from the positions; grains with `removed[i]` are left out. The
+    /// history of pairs present before and after is carried over.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        d: &[f64],
+        removed: &[bool],
+        floor_x: &[f64],
+        floor_d: f64,
+        box_l: f64,
+    ) {
         let n = x.len();
         let hl = 0.5 * box_l;
         let d_max = d.iter().cloned().fold(0.0, f64::max);
@@ -121,10 +207,9 @@ impl NeighborList {
                 fill[cell as usize] += 1;
             }
         }
-        // Pairs, in (i, j) order.
-        let mut pi = Vec::with_capacity(self.pi.len() + 64);
-        let mut pj = Vec::with_capacity(self.pj.len() + 64);
-        let mut rsum = Vec::with_capacity(self.rsum.len() + 64);
+        // Grain pairs, in (i, j) order.
+        let mut new = std::mem::take(&mut self.spare);
+        new.clear();
         for i in 0..n {
             let cell = self.grain_cell[i];
             if cell == u32::MAX {
@@ -161,61 +246,46 @@ impl NeighborList {
             self.row_buf.sort_unstable();
             self.row_buf.dedup();
             for &j in &self.row_buf {
-                pi.push(i as u32);
-                pj.push(j);
-                rsum.push(0.5 * (d[i] + d[j as usize]));
+                new.push(i as u32, j, 0.5 * (d[i] + d[j as usize]));
             }
         }
-        // Carry the history over by a merge of the two sorted lists.
-        let mut hist = vec![0.0; pi.len()];
-        let mut k_old = 0;
-        for k in 0..pi.len() {
-            let key = ((pi[k] as u64) << 32) | pj[k] as u64;
-            while k_old < self.pi.len()
-                && (((self.pi[k_old] as u64) << 32) | self.pj[k_old] as u64) < key
-            {
-                k_old += 1;
-            }
-            if k_old < self.pi.len() && self.pi[k_old] == pi[k] && self.pj[k_old] == pj[k] {
-                hist[k] = self.hist[k_old];
+        new.carry_from(&self.pairs);
+        self.spare = std::mem::replace(&mut self.pairs, new);
+        // Floor pairs, in (i, k) order.
+        let mut new = std::mem::take(&mut self.spare);
+        new.clear();
+        let nf = floor_x.len();
+        if nf > 0 {
+            let spacing = box_l / nf as f64;
+            for i in 0..n {
+                let cut = 0.5 * (d[i] + floor_d) + self.skin;
+                if removed[i] || z[i] >= cut {
+                    continue;
+                }
+                let k_lo = ((x[i] - cut) / spacing - 0.5).floor() as isize;
+                let k_hi =
+                    (((x[i] + cut) / spacing - 0.5).ceil() as isize).min(k_lo + nf as isize - 1);
+                self.row_buf.clear();
+                for k in k_lo..=k_hi {
+                    let kk = k.rem_euclid(nf as isize) as usize;
+                    let dx = min_image(floor_x[kk] - x[i], box_l, hl);
+                    if dx * dx + z[i] * z[i] < cut * cut {
+                        self.row_buf.push(kk as u32);
+                    }
+                }
+                self.row_buf.sort_unstable();
+                self.row_buf.dedup();
+                for &k in &self.row_buf {
+                    new.push(i as u32, k, 0.5 * (d[i] + floor_d));
+                }
             }
         }
-        self.pi = pi;
-        self.pj = pj;
-        self.rsum = rsum;
-        self.hist = hist;
+        new.carry_from(&self.floor);
+        self.spare = std::mem::replace(&mut self.floor, new);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(x);
         self.z_ref.clear();
         self.z_ref.extend_from_slice(z);
         self.builds += 1;
-    }
-
-    /// Load a contact history (sorted by (i, j)) into the listed pairs. Returns the contacts
-    /// that are not in the list (an inconsistent history).
-    pub fn load_history(&mut self, contacts: &[Contact]) -> Vec<Contact> {
-        let mut missing = Vec::new();
-        let mut k = 0;
-        for c in contacts {
-            let key = ((c.i as u64) << 32) | c.j as u64;
-            while k < self.pi.len() && (((self.pi[k] as u64) << 32) | self.pj[k] as u64) < key {
-                k += 1;
-            }
-            if k < self.pi.len() && self.pi[k] == c.i && self.pj[k] == c.j {
-                self.hist[k] = c.delta_t;
-            } else {
-                missing.push(*c);
-            }
-        }
-        missing
-    }
-
-    /// Number of listed pairs.
-    pub fn len(&self) -> usize {
-        self.pi.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.pi.is_empty()
     }
 }
