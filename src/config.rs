@@ -180,8 +180,10 @@ impl Default for Integration {
 pub struct Relax {
     /// The bed is at rest when every grain is slower than this (m/s) ...
     pub max_speed: f64,
-    /// ... and every grain touches another grain or the floor.
+    /// ... and every grain touches another grain or the floor ...
     pub require_contact: bool,
+    /// ... and the floor carries the bed's weight: |sum of floor forces / weight - 1| below this.
+    pub max_force_imbalance: f64,
     /// The criterion is checked every this many steps.
     pub check_every: u64,
     /// Give up after this much physical time (s).
@@ -193,6 +195,7 @@ impl Default for Relax {
         Relax {
             max_speed: 1e-5,
             require_contact: true,
+            max_force_imbalance: 1e-4,
             check_every: 1000,
             max_time: 1.0,
         }
@@ -339,6 +342,13 @@ impl Config {
         let r = &self.relax;
         check(p, "relax.max_speed", r.max_speed, r.max_speed > 0.0, pos)?;
         check(p, "relax.max_time", r.max_time, r.max_time > 0.0, pos)?;
+        check(
+            p,
+            "relax.max_force_imbalance",
+            r.max_force_imbalance,
+            r.max_force_imbalance > 0.0,
+            pos,
+        )?;
         if r.check_every == 0 {
             return Err(ConfigError::Invalid {
                 path: p.into(),
