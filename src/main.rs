@@ -1,1 +1,128 @@
-fn main() {}
+//! The `splash` command line: parse the arguments, run one stage, and map errors to a one-line
+//! message and a non-zero exit code. No physics and no file formats here.
+
+use clap::{Parser, Subcommand};
+use splash::stages;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Grain–bed collision ("splash") statistics from a 2-D discrete-element model.
+///
+/// The study runs as stages that exchange HDF5 files:
+/// generate -> relax -> inject -> weight -> fit -> plot.
+/// All quantities are SI unless a name says otherwise (angles in degrees).
+#[derive(Parser)]
+#[command(name = "splash", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Place the bed's grains at random, at rest, in a loose column above the floor.
+    Generate {
+        /// Config file (TOML); defaults to the published study's values.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output bed file (HDF5), e.g. bed_raw.h5.
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the random placement (overrides bed.seed of the config).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Let a generated bed fall and settle until it is at rest (config section [relax]).
+    ///
+    /// The input may also be a checkpoint or any bed in mid-fall: relaxation continues exactly
+    /// where it stopped, bit for bit.
+    Relax {
+        /// Input bed file (from `generate`, or a checkpoint).
+        #[arg(long)]
+        bed: PathBuf,
+        /// Output bed file, e.g. bed.h5.
+        #[arg(long)]
+        out: PathBuf,
+        /// Use this config instead of the one stored in the input bed.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the current state to this bed file every --checkpoint-every steps.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
+        /// Steps between checkpoints.
+        #[arg(long, default_value_t = 100_000)]
+        checkpoint_every: u64,
+        /// Stop after this many steps even if the bed is not at rest (output marked not at rest).
+        #[arg(long)]
+        max_steps: Option<u64>,
+    },
+    /// Summarise any splash file: kind, provenance, and its key figures.
+    Inspect {
+        /// The file to summarise.
+        file: PathBuf,
+    },
+    /// Recompute a file's content checksum and compare it with the stored one.
+    Verify {
+        /// The file to check.
+        file: PathBuf,
+    },
+    /// Measure the engine's speed on a bed: one thread, every grain integrated every step.
+    Bench {
+        /// The bed to run (a relaxed bed, e.g. the shipped one in data/beds/).
+        #[arg(long)]
+        bed: PathBuf,
+        /// Steps per run.
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+        /// Number of runs (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: u32,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.cmd {
+        Cmd::Generate { config, out, seed } => stages::load_config(config.as_deref())
+            .and_then(|cfg| stages::generate::run(&cfg, seed, &out)),
+        Cmd::Relax {
+            bed,
+            out,
+            config,
+            checkpoint,
+            checkpoint_every,
+            max_steps,
+        } => stages::relax::run(
+            &bed,
+            &out,
+            &stages::relax::RelaxOptions {
+                config: config.as_deref(),
+                checkpoint: checkpoint.as_deref(),
+                checkpoint_every,
+                max_steps,
+            },
+        ),
+        Cmd::Inspect { file } => stages::inspect::run(&file),
+        Cmd::Verify { file } => stages::verify(&file),
+        Cmd::Bench {
+            bed,
+            steps,
+            repeats,
+        } => stages::bench::run(&bed, steps, repeats),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg.push_str(": ");
+                    msg.push_str(&c);
+                }
+            }
+            eprintln!("splash: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,34 @@
+//! `splash generate`: a loose random column of the config's bed recipe, at rest above the floor,
+//! written as an unrelaxed bed file.
+
+use crate::config::Config;
+use crate::io::bed_file::{write_bed, BedFile, BedInfo};
+use crate::prep;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+pub fn run(cfg: &Config, seed: Option<u64>, out: &Path) -> Result<()> {
+    let mut cfg = cfg.clone();
+    if let Some(s) = seed {
+        cfg.bed.seed = s;
+    }
+    let state = prep::generate(&cfg, cfg.bed.seed).map_err(anyhow::Error::msg)?;
+    let dt = cfg.sim_params().dt;
+    let bed = BedFile {
+        info: BedInfo::from_state(&state, dt, false),
+        state,
+        config_toml: cfg.to_toml(),
+        inputs: vec![],
+    };
+    let hash = write_bed(out, &bed).with_context(|| format!("writing {}", out.display()))?;
+    eprintln!(
+        "generate: {} grains in a {:.2} mm wide column up to z = {:.2} mm (seed {}) -> {} (content {})",
+        bed.state.grains.len(),
+        cfg.box_.length * 1e3,
+        bed.info.z_b * 1e3,
+        cfg.bed.seed,
+        out.display(),
+        &hash[..12.min(hash.len())]
+    );
+    Ok(())
+}

@@ -1,0 +1,86 @@
+//! `splash inspect FILE`: a human summary of any stage file: its kind and provenance, then the
+//! figures of that kind (for a bed: grains, z_b, energy, contacts, floor force over weight).
+
+use crate::io::bed_file::read_bed;
+use crate::io::h5::H5File;
+use anyhow::Result;
+use std::path::Path;
+
+pub fn run(path: &Path) -> Result<()> {
+    let f = H5File::open(path)?;
+    let prov = f.provenance()?;
+    let stored = f.attr_str("/", "content_sha256").unwrap_or_default();
+    println!("{}: splash {} file", path.display(), prov.kind);
+    println!("  format version  {}", prov.format_version);
+    println!("  written by      splash {}", prov.splash_version);
+    println!("  created         {}", prov.created);
+    println!("  content sha256  {stored}");
+    if prov.inputs.is_empty() {
+        println!("  inputs          none");
+    }
+    for (name, hash) in &prov.inputs {
+        println!("  input           {name} (content {hash})");
+    }
+    match prov.kind.as_str() {
+        "bed" => inspect_bed(path)?,
+        _ => {
+            for g in f.group_names("/")? {
+                let names = f.dataset_names(&format!("/{g}"))?;
+                println!("  /{g}: {}", names.join(", "));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn inspect_bed(path: &Path) -> Result<()> {
+    let bed = read_bed(path)?;
+    let s = &bed.state;
+    let i = &bed.info;
+    let n = s.grains.len();
+    let mut sizes: Vec<(u64, usize)> = Vec::new();
+    for &d in &s.grains.d {
+        let um = (d * 1e6).round() as u64;
+        match sizes.iter_mut().find(|(k, _)| *k == um) {
+            Some(e) => e.1 += 1,
+            None => sizes.push((um, 1)),
+        }
+    }
+    sizes.sort();
+    let sizes: Vec<String> = sizes.iter().map(|(d, c)| format!("{c} x {d} um")).collect();
+    println!("  grains          {n} ({})", sizes.join(", "));
+    println!(
+        "  floor           {} fixed grains of {:.0} um",
+        s.floor.x.len(),
+        s.floor.d * 1e6
+    );
+    println!(
+        "  time            t = {:.3} ms after {} steps of dt = {:.4e} s",
+        i.t * 1e3,
+        i.steps,
+        i.dt
+    );
+    println!(
+        "  at rest         {}",
+        if i.at_rest { "yes" } else { "no" }
+    );
+    println!("  z_b             {:.4} mm (highest grain top)", i.z_b * 1e3);
+    println!("  kinetic energy  {:.3e} J", i.kinetic_energy);
+    println!("  max speed       {:.3e} m/s", i.max_speed);
+    println!(
+        "  contacts        {} grain-grain ({} with tangential history), {} floor",
+        s.contacts.len(),
+        s.contacts.iter().filter(|c| c.delta_t != 0.0).count(),
+        s.floor_contacts.len()
+    );
+    if let Some(c) = i.coordination_number {
+        println!("  coordination    {c:.3} contacts per grain");
+    }
+    if let Some(p) = i.packing_fraction {
+        println!("  packing         area fraction {p:.4} between the floor and z_b");
+    }
+    if let Some(f) = i.floor_force_over_weight {
+        println!("  floor / weight  {f:.6}");
+    }
+    Ok(())
+}
