@@ -2,6 +2,8 @@
 //!
 //! - [`dem`]: the engine (grains, contact law, neighbour list, time step); no files, no CLI.
 //! - [`config`]: the TOML configuration, its defaults (the published study) and validation.
+//! - [`io`]: result files (HDF5): atomic writing, checked reading, content hashes, the bed file.
 
 pub mod config;
 pub mod dem;
+pub mod io;

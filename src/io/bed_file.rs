@@ -1,0 +1,287 @@
+//! The bed file (`kind = "bed"`): a relaxed bed's full [`BedState`], enough to continue or
+//! inject into it bit for bit, plus the summary attributes of `/state`.
+//!
+//! Layout:
+//! - `/grains/{x,z,vx,vz,ax,az,d,m}` (f64; m, m, m/s, m/s, m/s^2, m/s^2, m, kg)
+//! - `/floor/{x,z,d}` (f64, m; z is 0 and d the same for every floor grain)
+//! - `/contacts/{i,j}` (u32, grain indices, i < j < n, sorted) and `/contacts/delta_t` (f64, m)
+//! - `/state` attributes: `t` (s), `steps`, `dt` (s), `z_b` (m), `kinetic_energy` (J),
+//!   `max_speed` (m/s), `at_rest`, `n_grains`, `n_floor`, `n_contacts`, and when known
+//!   `packing_fraction`, `coordination_number`, `floor_force_over_weight`.
+
+use super::h5::{Attr, FileKind, H5File, H5Writer};
+use super::IoError;
+use crate::dem::{BedState, Contact, Floor, Grains};
+use std::path::Path;
+
+/// Version of the bed layout; bump when it changes incompatibly.
+pub const BED_FORMAT_VERSION: u64 = 1;
+
+/// What to do with a bed file that cannot be used.
+const BED_HINT: &str = "regenerate it with `splash relax`";
+
+/// The `/state` attributes: how the bed got here and what it looks like.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BedInfo {
+    /// Physical time since the start of the generation (s); equals `BedState::t`.
+    pub t: f64,
+    /// Steps taken; equals `BedState::steps`.
+    pub steps: u64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Bed surface height max(z + d/2) (m).
+    pub z_b: f64,
+    /// Total kinetic energy of the moving grains (J).
+    pub kinetic_energy: f64,
+    /// Largest grain speed (m/s).
+    pub max_speed: f64,
+    /// Whether relaxation met its at-rest criterion.
+    pub at_rest: bool,
+    /// Area fraction of the packed bed.
+    pub packing_fraction: Option<f64>,
+    /// Mean number of contacts per moving grain.
+    pub coordination_number: Option<f64>,
+    /// Total floor force over the grains' total weight (1 for a bed at rest).
+    pub floor_force_over_weight: Option<f64>,
+}
+
+impl BedInfo {
+    /// The summary of `state` computed from it (optional fields `None`).
+    pub fn from_state(state: &BedState, dt: f64, at_rest: bool) -> BedInfo {
+        BedInfo {
+            t: state.t,
+            steps: state.steps,
+            dt,
+            z_b: state.z_top(),
+            kinetic_energy: state.kinetic_energy(),
+            max_speed: state.max_speed(),
+            at_rest,
+            packing_fraction: None,
+            coordination_number: None,
+            floor_force_over_weight: None,
+        }
+    }
+}
+
+/// Everything a bed file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BedFile {
+    pub state: BedState,
+    /// The full TOML configuration the bed was made with.
+    pub config_toml: String,
+    /// (name, content hash) of each input.
+    pub inputs: Vec<(String, String)>,
+    pub info: BedInfo,
+}
+
+/// The rules a bed obeys, checked on write and on read; the message names what is wrong.
+fn check_state(s: &BedState) -> Result<(), String> {
+    let g = &s.grains;
+    let n = g.len();
+    for (name, len) in [
+        ("z", g.z.len()),
+        ("vx", g.vx.len()),
+        ("vz", g.vz.len()),
+        ("ax", g.ax.len()),
+        ("az", g.az.len()),
+        ("d", g.d.len()),
+        ("m", g.m.len()),
+    ] {
+        if len != n {
+            return Err(format!(
+                "/grains/{name} has {len} entries but /grains/x has {n}"
+            ));
+        }
+    }
+    if s.floor.x.is_empty() {
+        return Err("the floor (/floor/x) is empty".into());
+    }
+    for (k, c) in s.contacts.iter().enumerate() {
+        if !(c.i < c.j && (c.j as usize) < n) {
+            return Err(format!(
+                "contact {k} joins grains ({}, {}); need i < j < {n}",
+                c.i, c.j
+            ));
+        }
+        if k > 0 {
+            let p = &s.contacts[k - 1];
+            if (p.i, p.j) >= (c.i, c.j) {
+                return Err(format!(
+                    "contacts not sorted by (i, j): ({}, {}) before ({}, {})",
+                    p.i, p.j, c.i, c.j
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Write `bed` to `path` atomically; returns its content hash.
+pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
+    let s = &bed.state;
+    let info = &bed.info;
+    let mut w = H5Writer::new(
+        FileKind::Bed,
+        BED_FORMAT_VERSION,
+        &bed.config_toml,
+        &bed.inputs,
+    );
+    if let Err(e) = check_state(s) {
+        w.refuse(e);
+    }
+    if info.t.to_bits() != s.t.to_bits() || info.steps != s.steps {
+        w.refuse(format!(
+            "BedInfo (t = {}, steps = {}) disagrees with the state (t = {}, steps = {})",
+            info.t, info.steps, s.t, s.steps
+        ));
+    }
+    let g = &s.grains;
+    w.dataset("/grains/x", "m", g.x.clone())
+        .dataset("/grains/z", "m", g.z.clone())
+        .dataset("/grains/vx", "m/s", g.vx.clone())
+        .dataset("/grains/vz", "m/s", g.vz.clone())
+        .dataset("/grains/ax", "m/s^2", g.ax.clone())
+        .dataset("/grains/az", "m/s^2", g.az.clone())
+        .dataset("/grains/d", "m", g.d.clone())
+        .dataset("/grains/m", "kg", g.m.clone());
+    let nf = s.floor.x.len();
+    w.dataset("/floor/x", "m", s.floor.x.clone())
+        .dataset("/floor/z", "m", vec![0.0; nf])
+        .dataset("/floor/d", "m", vec![s.floor.d; nf]);
+    w.dataset(
+        "/contacts/i",
+        "1",
+        s.contacts.iter().map(|c| c.i).collect::<Vec<u32>>(),
+    )
+    .dataset(
+        "/contacts/j",
+        "1",
+        s.contacts.iter().map(|c| c.j).collect::<Vec<u32>>(),
+    )
+    .dataset(
+        "/contacts/delta_t",
+        "m",
+        s.contacts.iter().map(|c| c.delta_t).collect::<Vec<f64>>(),
+    );
+    w.group_attr("/state", "t", info.t)
+        .group_attr("/state", "steps", info.steps)
+        .group_attr("/state", "dt", info.dt)
+        .group_attr("/state", "z_b", info.z_b)
+        .group_attr("/state", "kinetic_energy", info.kinetic_energy)
+        .group_attr("/state", "max_speed", info.max_speed)
+        .group_attr("/state", "at_rest", info.at_rest)
+        .group_attr("/state", "n_grains", g.len())
+        .group_attr("/state", "n_floor", nf)
+        .group_attr("/state", "n_contacts", s.contacts.len());
+    for (name, v) in [
+        ("packing_fraction", info.packing_fraction),
+        ("coordination_number", info.coordination_number),
+        ("floor_force_over_weight", info.floor_force_over_weight),
+    ] {
+        if let Some(v) = v {
+            w.group_attr("/state", name, v);
+        }
+    }
+    w.write(path)
+}
+
+/// Read and check the bed file at `path`: kind, format version, content hash, array lengths,
+/// contact indices, non-empty floor. Any problem is one message naming the file.
+pub fn read_bed(path: &Path) -> Result<BedFile, IoError> {
+    read_bed_inner(path).map_err(|e| e.with_hint(BED_HINT))
+}
+
+fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
+    let f = H5File::open(path)?;
+    f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
+    f.check_content_hash()?;
+    let prov = f.provenance()?;
+
+    let grains = Grains {
+        x: f.read_f64("/grains/x")?,
+        z: f.read_f64("/grains/z")?,
+        vx: f.read_f64("/grains/vx")?,
+        vz: f.read_f64("/grains/vz")?,
+        ax: f.read_f64("/grains/ax")?,
+        az: f.read_f64("/grains/az")?,
+        d: f.read_f64("/grains/d")?,
+        m: f.read_f64("/grains/m")?,
+    };
+    let fx = f.read_f64("/floor/x")?;
+    let fz = f.read_f64("/floor/z")?;
+    let fd = f.read_f64("/floor/d")?;
+    if fz.len() != fx.len() || fd.len() != fx.len() {
+        return Err(f.invalid(format!(
+            "/floor/x, /floor/z, /floor/d have {}, {}, {} entries",
+            fx.len(),
+            fz.len(),
+            fd.len()
+        )));
+    }
+    if let Some(k) = fz.iter().position(|&z| z != 0.0) {
+        return Err(f.invalid(format!(
+            "/floor/z[{k}] = {} but floor centres are at 0",
+            fz[k]
+        )));
+    }
+    let floor_d = fd.first().copied().unwrap_or(0.0);
+    if let Some(k) = fd.iter().position(|d| d.to_bits() != floor_d.to_bits()) {
+        return Err(f.invalid(format!(
+            "/floor/d[{k}] = {} differs from /floor/d[0] = {floor_d}; floor grains share one \
+             diameter",
+            fd[k]
+        )));
+    }
+    let ci = f.read_u32("/contacts/i")?;
+    let cj = f.read_u32("/contacts/j")?;
+    let cd = f.read_f64("/contacts/delta_t")?;
+    if cj.len() != ci.len() || cd.len() != ci.len() {
+        return Err(f.invalid(format!(
+            "/contacts/i, /contacts/j, /contacts/delta_t have {}, {}, {} entries",
+            ci.len(),
+            cj.len(),
+            cd.len()
+        )));
+    }
+    let contacts = ci
+        .iter()
+        .zip(&cj)
+        .zip(&cd)
+        .map(|((&i, &j), &delta_t)| Contact { i, j, delta_t })
+        .collect();
+
+    let info = BedInfo {
+        t: f.attr_f64("/state", "t")?,
+        steps: f.attr_u64("/state", "steps")?,
+        dt: f.attr_f64("/state", "dt")?,
+        z_b: f.attr_f64("/state", "z_b")?,
+        kinetic_energy: f.attr_f64("/state", "kinetic_energy")?,
+        max_speed: f.attr_f64("/state", "max_speed")?,
+        at_rest: f.attr_bool("/state", "at_rest")?,
+        packing_fraction: opt_f64(&f, "packing_fraction")?,
+        coordination_number: opt_f64(&f, "coordination_number")?,
+        floor_force_over_weight: opt_f64(&f, "floor_force_over_weight")?,
+    };
+    let state = BedState {
+        grains,
+        floor: Floor { x: fx, d: floor_d },
+        contacts,
+        t: info.t,
+        steps: info.steps,
+    };
+    check_state(&state).map_err(|e| f.invalid(e))?;
+    Ok(BedFile {
+        state,
+        config_toml: prov.config,
+        inputs: prov.inputs,
+        info,
+    })
+}
+
+fn opt_f64(f: &H5File, name: &str) -> Result<Option<f64>, IoError> {
+    match f.attr_opt("/state", name)? {
+        None => Ok(None),
+        Some(Attr::F64(v)) => Ok(Some(v)),
+        Some(_) => f.attr_f64("/state", name).map(Some),
+    }
+}
