@@ -1,0 +1,87 @@
+//! Interoperability: a bed file written here must open in h5py with the expected datasets,
+//! shapes, dtypes and `units` attributes (checked by `tests/py/check_bed.py`).
+//!
+//! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the test is skipped with a
+//! message, except when `CI=true`, where it fails.
+
+use splash::dem::{BedState, Contact, Floor, Grains};
+use splash::io::{write_bed, BedFile, BedInfo};
+use std::path::Path;
+use std::process::Command;
+
+fn skip_or_fail(why: &str) {
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("interop_h5py: {why} (CI=true, so this is a failure)");
+    }
+    eprintln!("interop_h5py: SKIPPED: {why}");
+}
+
+#[test]
+fn h5py_reads_bed_file() {
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    match Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+    {
+        Err(e) => return skip_or_fail(&format!("cannot run `{python}`: {e}")),
+        Ok(o) if !o.status.success() => {
+            return skip_or_fail(&format!(
+                "`{python}` has no h5py/numpy: {}",
+                String::from_utf8_lossy(&o.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
+                    .trim()
+            ))
+        }
+        Ok(_) => {}
+    }
+
+    let mut g = Grains::default();
+    let xs = [1e-4, 0.1 + 0.2, -0.0, 5e-324, 2.5e-3];
+    for (k, &x) in xs.iter().enumerate() {
+        g.push(x, 1e-4 * k as f64, 0.0, -0.1, 0.0, -9.81, 2e-4, 1e-8);
+    }
+    let state = BedState {
+        grains: g,
+        floor: Floor::uniform(8, 1e-4, 8e-4),
+        contacts: vec![
+            Contact {
+                i: 0,
+                j: 1,
+                delta_t: 1e-9,
+            },
+            Contact {
+                i: 1,
+                j: 4,
+                delta_t: -0.0,
+            },
+        ],
+        t: 0.1 + 0.2,
+        steps: 300,
+    };
+    let info = BedInfo::from_state(&state, 1e-6, false);
+    let bed = BedFile {
+        state,
+        config_toml: "[bed]\nseed = 1\n".into(),
+        inputs: vec![("config".into(), "0".repeat(64))],
+        info,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bed.h5");
+    write_bed(&p, &bed).unwrap();
+
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_bed.py");
+    let out = Command::new(&python)
+        .arg(&script)
+        .arg(&p)
+        .args(["5", "8", "2"])
+        .output()
+        .expect("run the check script");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && stdout.trim_end().ends_with("OK"),
+        "check_bed.py failed:\n{stdout}\n{stderr}"
+    );
+}
