@@ -85,3 +85,55 @@ fn h5py_reads_bed_file() {
         "check_bed.py failed:\n{stdout}\n{stderr}"
     );
 }
+
+/// A table longer than 65535 rows (h5py's chunk-dimension limit) written with the generic table
+/// helper reads back in h5py with its units.
+#[test]
+fn h5py_reads_long_table() {
+    use splash::io::{FileKind, H5Writer, Table};
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    if !Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        return skip_or_fail(&format!("`{python}` cannot import h5py and numpy"));
+    }
+    let n = 70_000usize;
+    let mut t = Table::new();
+    t.push(
+        "speed",
+        "m/s",
+        (0..n).map(|k| k as f64 * 0.5).collect::<Vec<_>>(),
+    )
+    .push("seed", "1", (0..n as u64).collect::<Vec<_>>())
+    .push("rebound", "1", vec![true; n].as_slice());
+    let mut w = H5Writer::new(FileKind::Ejecta, 1, "", &[]);
+    w.table("/ejecta", &t);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("ejecta.h5");
+    w.write(&p).unwrap();
+    let code = "import sys, h5py\n\
+        f = h5py.File(sys.argv[1], 'r')\n\
+        g = f['ejecta']\n\
+        assert g.attrs['rows'] == 70000\n\
+        for k in ('speed', 'seed', 'rebound'):\n\
+        \x20   d = g[k]\n\
+        \x20   assert d.shape == (70000,), d.shape\n\
+        \x20   assert d.chunks is None or max(d.chunks) <= 65535\n\
+        \x20   assert d.attrs['units'] in ('m/s', '1')\n\
+        assert g['speed'][69999] == 69999 * 0.5\n\
+        assert g['seed'].dtype == 'uint64'\n\
+        print('OK')\n";
+    let out = Command::new(&python)
+        .args(["-c", code])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -1,7 +1,7 @@
 //! Files on disk: the HDF5 layer and the stage files built on it.
 //!
 //! This module owns everything that touches a result file:
-//! - [`h5`]: the only code that names the `hdf5-pure` crate — an atomic writer ([`H5Writer`]),
+//! - [`h5`]: the only code that names the HDF5 crate — an atomic writer ([`H5Writer`]),
 //!   a reader that never panics on damaged input ([`H5File`]), the standard root attributes
 //!   every file carries, and the content hash `splash verify` checks ([`verify`]).
 //! - [`table`]: groups of equal-length 1-D columns with units, for per-row stage outputs.
