@@ -161,8 +161,9 @@ pub fn invert(m: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
             if r != c {
                 let f = a[r][c];
                 if f != 0.0 {
-                    for k in 0..2 * n {
-                        a[r][k] -= f * a[c][k];
+                    let pivot_row = a[c].clone();
+                    for (v, pv) in a[r].iter_mut().zip(&pivot_row) {
+                        *v -= f * pv;
                     }
                 }
             }
@@ -418,9 +419,9 @@ mod tests {
             vec![0.5, 0.2, 2.0],
         ];
         let inv = invert(&m).unwrap();
-        for i in 0..3 {
+        for (i, row) in m.iter().enumerate() {
             for j in 0..3 {
-                let v: f64 = (0..3).map(|k| m[i][k] * inv[k][j]).sum();
+                let v: f64 = row.iter().zip(&inv).map(|(a, r)| a * r[j]).sum();
                 assert!((v - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
             }
         }

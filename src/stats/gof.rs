@@ -71,7 +71,7 @@ pub fn chi2_binned(
     let (mut s, mut s2) = (0.0, 0.0);
     for (i, &x) in values.iter().enumerate() {
         let w = weights.map_or(1.0, |w| w[i]);
-        if !(x >= lo && x <= hi) || !(w > 0.0) {
+        if !(x >= lo && x <= hi && w > 0.0) {
             continue;
         }
         let b = edges

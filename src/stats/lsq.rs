@@ -268,8 +268,11 @@ where
     Ok(Fitted { dist, result })
 }
 
+/// Bin centres, bin areas (value × width), total area, first and last edge in range.
+type Pseudo = (Vec<f64>, Vec<f64>, f64, f64, f64);
+
 /// Bin centres and bin areas (value × width) in range, as a weighted pseudo-sample for starts.
-fn pseudo_sample(h: &Histogram, opts: &LsOptions) -> Result<(Vec<f64>, Vec<f64>, f64, f64, f64)> {
+fn pseudo_sample(h: &Histogram, opts: &LsOptions) -> Result<Pseudo> {
     let bins = select_bins(h, opts)?;
     if bins.y.is_empty() {
         return Err(StatsError::NotEnoughData("no bins in range".into()));

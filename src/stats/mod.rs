@@ -11,6 +11,9 @@
 //! - [`gof`]: Kolmogorov–Smirnov distance, AIC, binned χ², and ranking of speed families.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
 
+// `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod bootstrap;
 pub mod distributions;
 pub mod fit;
