@@ -241,3 +241,28 @@ fn coverage_ls_exponential_b_and_lognormal_sigma() {
     });
     assert_coverage("LS sigma", c);
 }
+
+#[test]
+fn ls_levy_and_weighted_pooled_histogram() {
+    let v = Levy::new(0.0, 0.5).unwrap();
+    let h = hist_of(&v.sample_n(&mut rng(50), 20000), 0.0, 10.0, 100);
+    let r = splash::stats::lsq::fit_ls_levy(&h, &LsOptions::default(), 0.0)
+        .unwrap()
+        .result;
+    within(&r, "c", 0.5, 3.0);
+
+    // Pool angle histograms of several cells with weights (as in MODEL.md §7): each cell has the
+    // same underlying B, so the pooled, weighted histogram has that B too.
+    let d = Exponential::density(40.0).unwrap();
+    let cells: Vec<Histogram> = (0..6)
+        .map(|c| hist_of(&d.sample_n(&mut rng(60 + c), 4000), 0.0, 180.0, 36))
+        .collect();
+    let weights = [0.3, 0.25, 0.2, 0.12, 0.08, 0.05];
+    let pooled = Histogram::pool(cells.iter().zip(weights)).unwrap();
+    let r = fit_ls_exponential(&pooled, &LsOptions::with_range(35.0, 180.0))
+        .unwrap()
+        .result;
+    within(&r, "B", 40.0, 3.0);
+    assert!(r.n_effective < 24000.0);
+    assert_eq!(r.n_used, 29);
+}
