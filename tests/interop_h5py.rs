@@ -40,7 +40,7 @@ fn h5py_reads_bed_file() {
     let mut g = Grains::default();
     let xs = [1e-4, 0.1 + 0.2, -0.0, 5e-324, 2.5e-3];
     for (k, &x) in xs.iter().enumerate() {
-        g.push(x, 1e-4 * k as f64, 0.0, -0.1, 0.0, -9.81, 2e-4, 1e-8);
+        g.push(x, 1e-4 * k as f64, 0.0, -0.1, 9.81, 2e-4, 1e-8);
     }
     let state = BedState {
         grains: g,
@@ -50,13 +50,16 @@ fn h5py_reads_bed_file() {
                 i: 0,
                 j: 1,
                 delta_t: 1e-9,
+                f_damp: 1.0e-7,
             },
             Contact {
                 i: 1,
                 j: 4,
                 delta_t: -0.0,
+                f_damp: 1.0e-7,
             },
         ],
+        floor_contacts: vec![],
         t: 0.1 + 0.2,
         steps: 300,
     };

@@ -2,7 +2,7 @@
 //! errors (never a panic) for damaged, foreign or inconsistent files.
 
 use rand::{RngCore, SeedableRng};
-use splash::dem::{BedState, Contact, Floor, Grains};
+use splash::dem::{BedState, Contact, Floor, FloorContact, Grains};
 use splash::io::{read_bed, verify, write_bed, BedFile, BedInfo, FileKind, H5Writer, IoError};
 use std::path::Path;
 
@@ -26,11 +26,12 @@ fn sample_state() -> BedState {
             2e-4 + b,
             a,
             -b,
-            -9.81 + a,
-            b * 0.5,
+            9.81 + a,
             2e-4 + 1e-6 * k as f64,
             1e-8 * (1.0 + a.abs().min(1.0)),
         );
+        g.ax[k] = b * 0.5;
+        g.ax_prev[k] = -b;
     }
     BedState {
         grains: g,
@@ -40,18 +41,26 @@ fn sample_state() -> BedState {
                 i: 0,
                 j: 1,
                 delta_t: 0.1 + 0.2,
+                f_damp: 1.0e-7,
             },
             Contact {
                 i: 0,
                 j: 6,
                 delta_t: -0.0,
+                f_damp: 1.0e-7,
             },
             Contact {
                 i: 2,
                 j: 3,
                 delta_t: f64::MIN_POSITIVE / 7.0,
+                f_damp: 1.0e-7,
             },
         ],
+        floor_contacts: vec![FloorContact {
+            i: 4,
+            k: 9,
+            f_damp: -3.0e-6,
+        }],
         t: 0.1 + 0.7,
         steps: 123_456_789_012,
     }
@@ -317,11 +326,17 @@ fn write_raw_bed(p: &Path, tweak: impl FnOnce(&mut H5Writer, &BedState)) {
         ("vz", &g.vz, "m/s"),
         ("ax", &g.ax, "m/s^2"),
         ("az", &g.az, "m/s^2"),
+        ("ax_prev", &g.ax_prev, "m/s^2"),
+        ("az_prev", &g.az_prev, "m/s^2"),
         ("d", &g.d, "m"),
         ("m", &g.m, "kg"),
     ] {
         w.dataset(&format!("/grains/{name}"), u, v.clone());
     }
+    w.dataset("/contacts/f_damp", "N", vec![0.0])
+        .dataset("/floor_contacts/i", "1", Vec::<u32>::new())
+        .dataset("/floor_contacts/k", "1", Vec::<u32>::new())
+        .dataset("/floor_contacts/f_damp", "N", Vec::<f64>::new());
     let nf = s.floor.x.len();
     w.dataset("/floor/z", "m", vec![0.0; nf])
         .dataset("/floor/d", "m", vec![s.floor.d; nf])
@@ -391,6 +406,7 @@ fn write_refuses_inconsistent_beds() {
         i: 3,
         j: 2,
         delta_t: 0.0,
+        f_damp: 1.0e-7,
     };
     let e = write_bed(&p, &bed).unwrap_err().to_string();
     assert!(e.contains("need i < j"), "{e}");

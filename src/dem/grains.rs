@@ -35,6 +35,7 @@ impl Grains {
     }
 
     /// Append one grain of diameter `d` and mass `m` with acceleration (0, -g) now and before.
+    #[allow(clippy::too_many_arguments)]
     pub fn push(&mut self, x: f64, z: f64, vx: f64, vz: f64, g: f64, d: f64, m: f64) {
         self.x.push(x);
         self.z.push(z);

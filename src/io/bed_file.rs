@@ -4,14 +4,17 @@
 //! Layout:
 //! - `/grains/{x,z,vx,vz,ax,az,d,m}` (f64; m, m, m/s, m/s, m/s^2, m/s^2, m, kg)
 //! - `/floor/{x,z,d}` (f64, m; z is 0 and d the same for every floor grain)
-//! - `/contacts/{i,j}` (u32, grain indices, i < j < n, sorted) and `/contacts/delta_t` (f64, m)
+//! - `/grains/{ax_prev,az_prev}` (m/s^2): the acceleration one step earlier (velocity predictor)
+//! - `/contacts/{i,j}` (u32, grain indices, i < j < n, sorted), `/contacts/delta_t` (f64, m,
+//!   tangential spring) and `/contacts/f_damp` (f64, N, last normal dashpot force)
+//! - `/floor_contacts/{i,k}` (u32: grain, floor grain) and `/floor_contacts/f_damp` (f64, N)
 //! - `/state` attributes: `t` (s), `steps`, `dt` (s), `z_b` (m), `kinetic_energy` (J),
 //!   `max_speed` (m/s), `at_rest`, `n_grains`, `n_floor`, `n_contacts`, and when known
 //!   `packing_fraction`, `coordination_number`, `floor_force_over_weight`.
 
 use super::h5::{Attr, FileKind, H5File, H5Writer};
 use super::IoError;
-use crate::dem::{BedState, Contact, Floor, Grains};
+use crate::dem::{BedState, Contact, Floor, FloorContact, Grains};
 use std::path::Path;
 
 /// Version of the bed layout; bump when it changes incompatibly.
@@ -84,6 +87,8 @@ fn check_state(s: &BedState) -> Result<(), String> {
         ("vz", g.vz.len()),
         ("ax", g.ax.len()),
         ("az", g.az.len()),
+        ("ax_prev", g.ax_prev.len()),
+        ("az_prev", g.az_prev.len()),
         ("d", g.d.len()),
         ("m", g.m.len()),
     ] {
@@ -111,6 +116,15 @@ fn check_state(s: &BedState) -> Result<(), String> {
                     p.i, p.j, c.i, c.j
                 ));
             }
+        }
+    }
+    let nf = s.floor.x.len();
+    for (k, c) in s.floor_contacts.iter().enumerate() {
+        if !((c.i as usize) < n && (c.k as usize) < nf) {
+            return Err(format!(
+                "floor contact {k} joins grain {} and floor grain {}; need grain < {n} and floor grain < {nf}",
+                c.i, c.k
+            ));
         }
     }
     Ok(())
@@ -142,6 +156,8 @@ pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
         .dataset("/grains/vz", "m/s", g.vz.clone())
         .dataset("/grains/ax", "m/s^2", g.ax.clone())
         .dataset("/grains/az", "m/s^2", g.az.clone())
+        .dataset("/grains/ax_prev", "m/s^2", g.ax_prev.clone())
+        .dataset("/grains/az_prev", "m/s^2", g.az_prev.clone())
         .dataset("/grains/d", "m", g.d.clone())
         .dataset("/grains/m", "kg", g.m.clone());
     let nf = s.floor.x.len();
@@ -162,6 +178,29 @@ pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
         "/contacts/delta_t",
         "m",
         s.contacts.iter().map(|c| c.delta_t).collect::<Vec<f64>>(),
+    )
+    .dataset(
+        "/contacts/f_damp",
+        "N",
+        s.contacts.iter().map(|c| c.f_damp).collect::<Vec<f64>>(),
+    )
+    .dataset(
+        "/floor_contacts/i",
+        "1",
+        s.floor_contacts.iter().map(|c| c.i).collect::<Vec<u32>>(),
+    )
+    .dataset(
+        "/floor_contacts/k",
+        "1",
+        s.floor_contacts.iter().map(|c| c.k).collect::<Vec<u32>>(),
+    )
+    .dataset(
+        "/floor_contacts/f_damp",
+        "N",
+        s.floor_contacts
+            .iter()
+            .map(|c| c.f_damp)
+            .collect::<Vec<f64>>(),
     );
     w.group_attr("/state", "t", info.t)
         .group_attr("/state", "steps", info.steps)
@@ -204,6 +243,8 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
         vz: f.read_f64("/grains/vz")?,
         ax: f.read_f64("/grains/ax")?,
         az: f.read_f64("/grains/az")?,
+        ax_prev: f.read_f64("/grains/ax_prev")?,
+        az_prev: f.read_f64("/grains/az_prev")?,
         d: f.read_f64("/grains/d")?,
         m: f.read_f64("/grains/m")?,
     };
@@ -235,19 +276,41 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
     let ci = f.read_u32("/contacts/i")?;
     let cj = f.read_u32("/contacts/j")?;
     let cd = f.read_f64("/contacts/delta_t")?;
-    if cj.len() != ci.len() || cd.len() != ci.len() {
+    let cf = f.read_f64("/contacts/f_damp")?;
+    if cj.len() != ci.len() || cd.len() != ci.len() || cf.len() != ci.len() {
         return Err(f.invalid(format!(
-            "/contacts/i, /contacts/j, /contacts/delta_t have {}, {}, {} entries",
+            "/contacts/i, /contacts/j, /contacts/delta_t, /contacts/f_damp have {}, {}, {}, {} entries",
             ci.len(),
             cj.len(),
-            cd.len()
+            cd.len(),
+            cf.len()
         )));
     }
-    let contacts = ci
-        .iter()
-        .zip(&cj)
-        .zip(&cd)
-        .map(|((&i, &j), &delta_t)| Contact { i, j, delta_t })
+    let contacts = (0..ci.len())
+        .map(|k| Contact {
+            i: ci[k],
+            j: cj[k],
+            delta_t: cd[k],
+            f_damp: cf[k],
+        })
+        .collect();
+    let fi = f.read_u32("/floor_contacts/i")?;
+    let fk = f.read_u32("/floor_contacts/k")?;
+    let ff = f.read_f64("/floor_contacts/f_damp")?;
+    if fk.len() != fi.len() || ff.len() != fi.len() {
+        return Err(f.invalid(format!(
+            "/floor_contacts/i, /floor_contacts/k, /floor_contacts/f_damp have {}, {}, {} entries",
+            fi.len(),
+            fk.len(),
+            ff.len()
+        )));
+    }
+    let floor_contacts = (0..fi.len())
+        .map(|k| FloorContact {
+            i: fi[k],
+            k: fk[k],
+            f_damp: ff[k],
+        })
         .collect();
 
     let info = BedInfo {
@@ -266,6 +329,7 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
         grains,
         floor: Floor { x: fx, d: floor_d },
         contacts,
+        floor_contacts,
         t: info.t,
         steps: info.steps,
     };

@@ -60,11 +60,11 @@ fn inspect_bed(path: &Path) -> Result<()> {
         i.steps,
         i.dt
     );
+    println!("  at rest         {}", if i.at_rest { "yes" } else { "no" });
     println!(
-        "  at rest         {}",
-        if i.at_rest { "yes" } else { "no" }
+        "  z_b             {:.4} mm (highest grain top)",
+        i.z_b * 1e3
     );
-    println!("  z_b             {:.4} mm (highest grain top)", i.z_b * 1e3);
     println!("  kinetic energy  {:.3e} J", i.kinetic_energy);
     println!("  max speed       {:.3e} m/s", i.max_speed);
     println!(

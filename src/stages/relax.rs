@@ -44,7 +44,10 @@ pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
     let bed = read_bed(input).map_err(|e| e.with_hint("regenerate it with `splash generate`"))?;
     let cfg = match opt.config {
         Some(p) => Config::load(p)?,
-        None => Config::from_toml(&bed.config_toml, &format!("{} (stored config)", input.display()))?,
+        None => Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", input.display()),
+        )?,
     };
     let params = cfg.sim_params();
     if bed.state.steps > 0 && bed.info.dt.to_bits() != params.dt.to_bits() {
@@ -59,10 +62,7 @@ pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
     let input_hash = crate::io::h5::H5File::open(input)?.recompute_content_sha256()?;
     let mut sim = Simulation::new(params, bed.state)
         .map_err(|e| anyhow::anyhow!("{}: {e}; regenerate it", input.display()))?;
-    let pb = super::progress_bar(
-        None,
-        "{spinner} relax [{elapsed_precise}] {msg}",
-    );
+    let pb = super::progress_bar(None, "{spinner} relax [{elapsed_precise}] {msg}");
     let start = Instant::now();
     let steps0 = sim.steps;
     let mut last_checkpoint = sim.steps;

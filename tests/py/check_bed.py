@@ -26,6 +26,8 @@ def main():
         "/grains/vz": ("f8", n, "m/s"),
         "/grains/ax": ("f8", n, "m/s^2"),
         "/grains/az": ("f8", n, "m/s^2"),
+        "/grains/ax_prev": ("f8", n, "m/s^2"),
+        "/grains/az_prev": ("f8", n, "m/s^2"),
         "/grains/d": ("f8", n, "m"),
         "/grains/m": ("f8", n, "kg"),
         "/floor/x": ("f8", nf, "m"),
@@ -34,6 +36,7 @@ def main():
         "/contacts/i": ("u4", nc, "1"),
         "/contacts/j": ("u4", nc, "1"),
         "/contacts/delta_t": ("f8", nc, "m"),
+        "/contacts/f_damp": ("f8", nc, "N"),
     }
     seen = []
 
