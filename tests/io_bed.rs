@@ -42,18 +42,21 @@ fn sample_state() -> BedState {
                 j: 1,
                 delta_t: 0.1 + 0.2,
                 f_damp: 1.0e-7,
+                f_t: -2.0e-8,
             },
             Contact {
                 i: 0,
                 j: 6,
                 delta_t: -0.0,
                 f_damp: 1.0e-7,
+                f_t: -2.0e-8,
             },
             Contact {
                 i: 2,
                 j: 3,
                 delta_t: f64::MIN_POSITIVE / 7.0,
                 f_damp: 1.0e-7,
+                f_t: -2.0e-8,
             },
         ],
         floor_contacts: vec![FloorContact {
@@ -334,6 +337,7 @@ fn write_raw_bed(p: &Path, tweak: impl FnOnce(&mut H5Writer, &BedState)) {
         w.dataset(&format!("/grains/{name}"), u, v.clone());
     }
     w.dataset("/contacts/f_damp", "N", vec![0.0])
+        .dataset("/contacts/f_t", "N", vec![0.0])
         .dataset("/floor_contacts/i", "1", Vec::<u32>::new())
         .dataset("/floor_contacts/k", "1", Vec::<u32>::new())
         .dataset("/floor_contacts/f_damp", "N", Vec::<f64>::new());
@@ -407,6 +411,7 @@ fn write_refuses_inconsistent_beds() {
         j: 2,
         delta_t: 0.0,
         f_damp: 1.0e-7,
+        f_t: -2.0e-8,
     };
     let e = write_bed(&p, &bed).unwrap_err().to_string();
     assert!(e.contains("need i < j"), "{e}");

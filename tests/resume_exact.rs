@@ -36,6 +36,7 @@ pub fn assert_same_state(a: &BedState, b: &BedState) {
         assert_eq!((c.i, c.j), (d.i, d.j));
         assert_eq!(c.delta_t.to_bits(), d.delta_t.to_bits());
         assert_eq!(c.f_damp.to_bits(), d.f_damp.to_bits());
+        assert_eq!(c.f_t.to_bits(), d.f_t.to_bits());
     }
     assert_eq!(a.floor_contacts, b.floor_contacts);
     assert_eq!(a.t.to_bits(), b.t.to_bits());

@@ -57,36 +57,39 @@ pub struct PairForce {
     pub sliding: bool,
 }
 
-/// The weight of the dashpot in the step that first sees a contact. The spring force rises from
-/// zero and needs no such care, but the dashpot force jumps to eta |delta_n'| as the contact
-/// closes and drops back as it opens; applied over whole steps this is an O(dt) error in the
-/// impulse (about 2 % in the restitution of two 240 um grains at dt = t_c,min / 20, over 10 % for
-/// a grain on the floor). In velocity Verlet a force evaluated at t acts over the window
-/// [t - dt/2, t + dt/2]. A contact that began a fraction a = delta_n / (delta_n' dt) of a step
-/// before t existed for a + 1/2 of the window plus the part of the previous window it was missed
-/// in, so the dashpot is weighted by a + 1/2 in the first contact step and by 1 afterwards. The
-/// closing edge is the mirror image, handled by [`end_correction`] in the step that first sees
-/// the pair apart. Both depend on the current state and the stored history only, so a resumed
-/// run reproduces them exactly.
+/// The fraction of the last step during which a contact that is seen for the first time has
+/// existed: a = delta_n / (delta_n' dt), at most 1 (linear interpolation of the overlap).
+///
+/// It matters twice. The spring forces rise from zero, but the dashpot force jumps to
+/// eta |delta_n'| as the contact closes (and back as it opens); applied over whole steps this is
+/// an O(dt) error in the impulse (about 2 % in the restitution of two 240 um grains at
+/// dt = t_c,min / 20, over 10 % for a grain on the floor). In velocity Verlet a force evaluated at
+/// t acts over the window [t - dt/2, t + dt/2]; a contact that began a fraction a of a step before
+/// t existed for a + 1/2 of that window plus the part of the previous window it was missed in,
+/// so in its first step the dashpots are weighted by a + 1/2. And the tangential spring starts
+/// with the displacement of that fraction of the step only, delta_t = delta_t' a dt, not a whole
+/// step's. The closing edge is the mirror image, see [`end_correction`]. Both depend on the
+/// current state and the stored history only, so a resumed run reproduces them exactly.
 #[inline(always)]
-pub fn onset_weight(delta_n: f64, rate_n: f64, dt: f64) -> f64 {
+pub fn onset_fraction(delta_n: f64, rate_n: f64, dt: f64) -> f64 {
     let span = rate_n.abs() * dt;
     if delta_n < span {
-        delta_n / span + 0.5
+        delta_n / span
     } else {
-        1.5
+        1.0
     }
 }
 
-/// The dashpot impulse correction, as a force to apply for one step, for a contact that was
-/// open at this evaluation but closed at the previous one (overlap `overlap_prev` > 0, dashpot
-/// force `fd_prev`): the contact ended a fraction s of the step after the previous evaluation,
-/// whose window covered only the first half step, so (s - 1/2) of a step of dashpot force is
-/// added (negative when the contact ended inside that window).
+/// The forces that jump to zero when a contact opens (the pulling dashpot of the unclamped law,
+/// and the tangential force, which the spring still carries at separation) act over the
+/// evaluation window of the last contact step, [t - dt/2, t + dt/2], although the contact really
+/// ended a fraction s of the step after t (found from the overlaps at the two evaluations,
+/// linearly interpolated). The step that first sees the pair apart therefore applies those
+/// forces once more, weighted by s - 1/2 (negative when the contact ended inside the window).
+/// Returns that weight.
 #[inline(always)]
-pub fn end_correction(overlap_prev: f64, overlap_now: f64, fd_prev: f64) -> f64 {
-    let s = overlap_prev / (overlap_prev - overlap_now);
-    fd_prev * (s - 0.5)
+pub fn end_correction(overlap_prev: f64, overlap_now: f64) -> f64 {
+    overlap_prev / (overlap_prev - overlap_now) - 0.5
 }
 
 impl ContactLaw {
@@ -107,9 +110,14 @@ impl ContactLaw {
     }
 
     /// A grain–grain contact: overlap `delta_n` (> 0) and rate `rate_n`, the stored tangential
-    /// elongation `delta_t_old`, the tangential relative velocity `rate_t`, the step `dt` and the
-    /// dashpot weight `w` (1 except in the step a contact closes, see [`onset_weight`]).
-    /// The elongation is integrated over this step (delta_t = delta_t_old + rate_t dt), then the
+    /// elongation `delta_t_old`, the tangential relative velocity `rate_t` (for the dashpot) and
+    /// the tangential relative displacement of this step `shift_t`: the integral of delta_t' over
+    /// the step, which is (dr_i - dr_j).t with the positions' own update (the half-step velocity
+    /// of velocity Verlet). Integrating the spring with the predicted end-of-step velocity instead
+    /// would lead the positions by half a step and leak energy at every contact. And
+    /// `onset`: for a contact seen for the first time, the fraction of the step it has existed
+    /// (see [`onset_fraction`]); None for an established contact.
+    /// The elongation is integrated over this step (delta_t = delta_t_old + shift_t), then the
     /// trial force is checked against the Coulomb limit; a sliding contact has its spring
     /// truncated to carry exactly the limiting force, delta_t = -F_t / k_t.
     #[inline(always)]
@@ -119,11 +127,15 @@ impl ContactLaw {
         rate_n: f64,
         delta_t_old: f64,
         rate_t: f64,
-        dt: f64,
-        w: f64,
+        shift_t: f64,
+        onset: Option<f64>,
     ) -> PairForce {
+        let (w, span) = match onset {
+            None => (1.0, 1.0),
+            Some(a) => (a + 0.5, a),
+        };
         let (f_n, f_damp) = self.normal(delta_n, rate_n, self.eta_n, w);
-        let delta_t = delta_t_old + rate_t * dt;
+        let delta_t = delta_t_old + shift_t * span;
         let f_trial = -self.kt * delta_t - w * self.eta_t * rate_t;
         let limit = self.mu * f_n.abs();
         if f_trial.abs() > limit {
@@ -150,7 +162,8 @@ impl ContactLaw {
     /// moving grain to the floor grain) with the floor damping eta_f and no tangential force;
     /// returns (force, full-window dashpot part).
     #[inline(always)]
-    pub fn floor(&self, delta_n: f64, rate_n: f64, w: f64) -> (f64, f64) {
+    pub fn floor(&self, delta_n: f64, rate_n: f64, onset: Option<f64>) -> (f64, f64) {
+        let w = onset.map_or(1.0, |a| a + 0.5);
         self.normal(delta_n, rate_n, self.eta_floor, w)
     }
 
@@ -186,7 +199,7 @@ mod tests {
         let mut dtan = 0.0;
         let mut first_slide = None;
         for step in 0..2000 {
-            let p = law.pair(delta_n, rate_n, dtan, rate_t, dt, 1.0);
+            let p = law.pair(delta_n, rate_n, dtan, rate_t, rate_t * dt, None);
             if p.sliding {
                 first_slide.get_or_insert(step);
                 assert!((p.f_t.abs() - limit).abs() <= 1e-15);
@@ -202,7 +215,7 @@ mod tests {
         let s = first_slide.expect("never slid");
         assert!((999..=1001).contains(&s), "slid at step {s}");
         // Reversing the motion: the truncated spring unloads elastically at once.
-        let p = law.pair(delta_n, rate_n, dtan, -rate_t, dt, 1.0);
+        let p = law.pair(delta_n, rate_n, dtan, -rate_t, -rate_t * dt, None);
         assert!(!p.sliding);
         assert!(p.f_t.abs() < limit);
     }
@@ -211,13 +224,13 @@ mod tests {
     fn normal_force_is_unclamped_by_default_and_clamped_on_request() {
         let law = ContactLaw::default();
         // Separating fast at a small overlap: the dashpot pulls.
-        let f = law.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, 1.0).f_n;
+        let f = law.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, None).f_n;
         assert!(f > 0.0);
         let clamped = ContactLaw {
             clamp_normal: true,
             ..law
         };
-        assert_eq!(clamped.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, 1.0).f_n, 0.0);
-        assert_eq!(law.floor(1e-6, 0.0, 1.0).0, -law.kn * 1e-6);
+        assert_eq!(clamped.pair(1e-9, -1.0, 0.0, 0.0, 1e-8, None).f_n, 0.0);
+        assert_eq!(law.floor(1e-6, 0.0, None).0, -law.kn * 1e-6);
     }
 }

@@ -79,6 +79,8 @@ pub struct Contact {
     pub j: u32,
     pub delta_t: f64,
     pub f_damp: f64,
+    /// Tangential force of the last evaluation (N), for the same reason.
+    pub f_t: f64,
 }
 
 /// One contact of grain i with floor grain k: the normal dashpot force of the last evaluation (N).

@@ -13,7 +13,7 @@
 //! 3. a(t+dt) from the contact forces at r(t+dt), v*;
 //! 4. v(t+dt) = v + (a + a(t+dt)) dt / 2.
 
-use super::contact::{end_correction, onset_weight, ContactLaw};
+use super::contact::{end_correction, onset_fraction, ContactLaw};
 use super::grains::{BedState, Contact, Floor, FloorContact, Grains};
 use super::neighbors::{min_image, NeighborList};
 
@@ -91,6 +91,9 @@ pub struct Simulation {
     inv_m: Vec<f64>,
     vxe: Vec<f64>,
     vze: Vec<f64>,
+    /// Displacement of each grain in the current step (m).
+    sx: Vec<f64>,
+    sz: Vec<f64>,
     fx: Vec<f64>,
     fz: Vec<f64>,
     /// Vertical force of the floor on the grains at the last step (N).
@@ -117,6 +120,8 @@ impl Simulation {
             nl: NeighborList::new(p.skin),
             vxe: vec![0.0; n],
             vze: vec![0.0; n],
+            sx: vec![0.0; n],
+            sz: vec![0.0; n],
             fx: vec![0.0; n],
             fz: vec![0.0; n],
             floor_force: 0.0,
@@ -138,6 +143,7 @@ impl Simulation {
                 Some(k) if sim.nl.pairs.ov[k] >= 0.0 => {
                     sim.nl.pairs.hist[k] = c.delta_t;
                     sim.nl.pairs.fd[k] = c.f_damp;
+                    sim.nl.pairs.ft[k] = c.f_t;
                 }
                 _ => {
                     return Err(format!(
@@ -222,6 +228,7 @@ impl Simulation {
                 j: pl.b[k],
                 delta_t: pl.hist[k],
                 f_damp: pl.fd[k],
+                f_t: pl.ft[k],
             })
             .collect()
     }
@@ -275,14 +282,18 @@ impl Simulation {
                 if self.removed[i] {
                     continue;
                 }
-                let mut x = g.x[i] + g.vx[i] * dt + g.ax[i] * half_dt2;
+                let sx = g.vx[i] * dt + g.ax[i] * half_dt2;
+                let sz = g.vz[i] * dt + g.az[i] * half_dt2;
+                self.sx[i] = sx;
+                self.sz[i] = sz;
+                let mut x = g.x[i] + sx;
                 if x >= l {
                     x -= l;
                 } else if x < 0.0 {
                     x += l;
                 }
                 g.x[i] = x;
-                g.z[i] += g.vz[i] * dt + g.az[i] * half_dt2;
+                g.z[i] += sz;
                 self.vxe[i] = g.vx[i] + (1.5 * g.ax[i] - 0.5 * g.ax_prev[i]) * dt;
                 self.vze[i] = g.vz[i] + (1.5 * g.az[i] - 0.5 * g.az_prev[i]) * dt;
             }
@@ -323,6 +334,7 @@ impl Simulation {
         let hl = 0.5 * l;
         let (x, z) = (&self.g.x, &self.g.z);
         let (vxe, vze) = (&self.vxe, &self.vze);
+        let (sx, sz) = (&self.sx, &self.sz);
         let (fx, fz) = (&mut self.fx, &mut self.fz);
         let pl = &mut self.nl.pairs;
         let mut contacts = 0;
@@ -341,15 +353,24 @@ impl Simulation {
                 if ov_prev >= 0.0 {
                     // The contact opened during this step.
                     let r = r2.sqrt();
-                    let f = end_correction(ov_prev, s - r, pl.fd[k]);
+                    let late = end_correction(ov_prev, s - r);
+                    let f = pl.fd[k] * late;
+                    let ft = pl.ft[k] * late;
                     let (nx, nz) = (dx / r, dz / r);
-                    fx[i] += f * nx;
-                    fz[i] += f * nz;
-                    fx[j] -= f * nx;
-                    fz[j] -= f * nz;
-                    dropped += law.tangential_energy(pl.hist[k]);
+                    // The spring's elongation when the contact opened, a fraction
+                    // late + 1/2 into this step: its energy is what is dropped.
+                    let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
+                    let at_open = pl.hist[k] + (late + 0.5) * shift_t;
+                    let fxk = f * nx - ft * nz;
+                    let fzk = f * nz + ft * nx;
+                    fx[i] += fxk;
+                    fz[i] += fzk;
+                    fx[j] -= fxk;
+                    fz[j] -= fzk;
+                    dropped += law.tangential_energy(at_open);
                     pl.hist[k] = 0.0;
                     pl.fd[k] = 0.0;
+                    pl.ft[k] = 0.0;
                     pl.ov[k] = -1.0;
                 }
                 continue;
@@ -361,15 +382,13 @@ impl Simulation {
             let dvz = vze[i] - vze[j];
             let rate_n = dvx * nx + dvz * nz;
             let rate_t = dvz * nx - dvx * nz;
+            let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
             let delta = s - r;
-            let w = if ov_prev >= 0.0 {
-                1.0
-            } else {
-                onset_weight(delta, rate_n, dt)
-            };
-            let pf = law.pair(delta, rate_n, pl.hist[k], rate_t, dt, w);
+            let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
+            let pf = law.pair(delta, rate_n, pl.hist[k], rate_t, shift_t, onset);
             pl.hist[k] = pf.delta_t;
             pl.fd[k] = pf.f_damp;
+            pl.ft[k] = pf.f_t;
             pl.ov[k] = delta;
             let fxk = pf.f_n * nx - pf.f_t * nz;
             let fzk = pf.f_n * nz + pf.f_t * nx;
@@ -408,7 +427,7 @@ impl Simulation {
             if r2 >= s2 {
                 if ov_prev >= 0.0 {
                     let r = r2.sqrt();
-                    let f = end_correction(ov_prev, s - r, fl.fd[k]);
+                    let f = fl.fd[k] * end_correction(ov_prev, s - r);
                     fx[i] += f * dx / r;
                     fz[i] += f * dz / r;
                     support += f * dz / r;
@@ -422,12 +441,8 @@ impl Simulation {
             let nz = dz / r;
             let rate_n = vxe[i] * nx + vze[i] * nz;
             let delta = s - r;
-            let w = if ov_prev >= 0.0 {
-                1.0
-            } else {
-                onset_weight(delta, rate_n, dt)
-            };
-            let (f, f_damp) = law.floor(delta, rate_n, w);
+            let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
+            let (f, f_damp) = law.floor(delta, rate_n, onset);
             fl.fd[k] = f_damp;
             fl.ov[k] = delta;
             fx[i] += f * nx;

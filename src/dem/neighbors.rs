@@ -1,7 +1,7 @@
 //! Neighbour search: a cell grid builds a Verlet half list of grain pairs (i < j) within their
 //! contact distance plus a skin, and a list of (grain, floor grain) pairs; both are rebuilt only
 //! when some grain has moved more than half the skin since the last build. Each pair slot carries
-//! that contact's history (tangential elongation, last overlap, last dashpot force), so
+//! that contact's history (tangential elongation, last overlap, last dashpot and tangential forces), so
 //! the hot loop touches no map. Pairs are kept sorted: the order in which forces are summed is
 //! then a function of the state alone, never of when the list was last rebuilt, which is what
 //! makes a run resumed from a saved bed bit-identical to an uninterrupted one.
@@ -31,6 +31,8 @@ pub struct PairList {
     pub ov: Vec<f64>,
     /// Normal dashpot force at the last evaluation, unweighted (N); zero when not in contact.
     pub fd: Vec<f64>,
+    /// Tangential force at the last evaluation (N); zero when not in contact.
+    pub ft: Vec<f64>,
 }
 
 #[inline]
@@ -54,6 +56,7 @@ impl PairList {
         self.hist.clear();
         self.ov.clear();
         self.fd.clear();
+        self.ft.clear();
     }
 
     fn push(&mut self, a: u32, b: u32, rsum: f64) {
@@ -63,6 +66,7 @@ impl PairList {
         self.hist.push(0.0);
         self.ov.push(-1.0);
         self.fd.push(0.0);
+        self.ft.push(0.0);
     }
 
     /// Copy the history of the pairs that `old` also lists.
@@ -77,6 +81,7 @@ impl PairList {
                 self.hist[k] = old.hist[k_old];
                 self.ov[k] = old.ov[k_old];
                 self.fd[k] = old.fd[k_old];
+                self.ft[k] = old.ft[k_old];
             }
         }
     }

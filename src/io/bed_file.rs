@@ -6,7 +6,8 @@
 //! - `/floor/{x,z,d}` (f64, m; z is 0 and d the same for every floor grain)
 //! - `/grains/{ax_prev,az_prev}` (m/s^2): the acceleration one step earlier (velocity predictor)
 //! - `/contacts/{i,j}` (u32, grain indices, i < j < n, sorted), `/contacts/delta_t` (f64, m,
-//!   tangential spring) and `/contacts/f_damp` (f64, N, last normal dashpot force)
+//!   tangential spring), `/contacts/f_damp` and `/contacts/f_t` (f64, N, last normal dashpot
+//!   and tangential forces)
 //! - `/floor_contacts/{i,k}` (u32: grain, floor grain) and `/floor_contacts/f_damp` (f64, N)
 //! - `/state` attributes: `t` (s), `steps`, `dt` (s), `z_b` (m), `kinetic_energy` (J),
 //!   `max_speed` (m/s), `at_rest`, `n_grains`, `n_floor`, `n_contacts`, and when known
@@ -185,6 +186,11 @@ pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
         s.contacts.iter().map(|c| c.f_damp).collect::<Vec<f64>>(),
     )
     .dataset(
+        "/contacts/f_t",
+        "N",
+        s.contacts.iter().map(|c| c.f_t).collect::<Vec<f64>>(),
+    )
+    .dataset(
         "/floor_contacts/i",
         "1",
         s.floor_contacts.iter().map(|c| c.i).collect::<Vec<u32>>(),
@@ -277,13 +283,18 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
     let cj = f.read_u32("/contacts/j")?;
     let cd = f.read_f64("/contacts/delta_t")?;
     let cf = f.read_f64("/contacts/f_damp")?;
-    if cj.len() != ci.len() || cd.len() != ci.len() || cf.len() != ci.len() {
+    let ct = f.read_f64("/contacts/f_t")?;
+    if [cj.len(), cd.len(), cf.len(), ct.len()]
+        .iter()
+        .any(|&l| l != ci.len())
+    {
         return Err(f.invalid(format!(
-            "/contacts/i, /contacts/j, /contacts/delta_t, /contacts/f_damp have {}, {}, {}, {} entries",
+            "/contacts/i, j, delta_t, f_damp, f_t have {}, {}, {}, {}, {} entries",
             ci.len(),
             cj.len(),
             cd.len(),
-            cf.len()
+            cf.len(),
+            ct.len()
         )));
     }
     let contacts = (0..ci.len())
@@ -292,6 +303,7 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
             j: cj[k],
             delta_t: cd[k],
             f_damp: cf[k],
+            f_t: ct[k],
         })
         .collect();
     let fi = f.read_u32("/floor_contacts/i")?;

@@ -42,6 +42,13 @@ pub fn progress_bar(total: Option<u64>, template: &str) -> indicatif::ProgressBa
     pb
 }
 
+/// How an input is named in a file's provenance: its file name, never a folder of this machine.
+pub fn file_label(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
+}
+
 /// Refuse to write an output over one of the inputs.
 pub fn check_distinct(input: &Path, output: &Path) -> Result<()> {
     let same = match (input.canonicalize(), output.canonicalize()) {

@@ -70,7 +70,7 @@ pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
         let bf = BedFile {
             state: sim.state(),
             config_toml: cfg.to_toml(),
-            inputs: vec![(input.display().to_string(), input_hash.clone())],
+            inputs: vec![(super::file_label(input), input_hash.clone())],
             info: info_of(sim, at_rest),
         };
         write_bed(path, &bf).with_context(|| format!("writing {}", path.display()))

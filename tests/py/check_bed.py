@@ -37,6 +37,7 @@ def main():
         "/contacts/j": ("u4", nc, "1"),
         "/contacts/delta_t": ("f8", nc, "m"),
         "/contacts/f_damp": ("f8", nc, "N"),
+        "/contacts/f_t": ("f8", nc, "N"),
     }
     seen = []
 
