@@ -157,7 +157,7 @@ pub fn ejection_angle_distribution(hists: &[AngleHistogram], reference: Option<&
                 x: Axis::linear(ANGLE_LABEL).range(0.0, 180.0),
                 y: Axis::log(PER_DEGREE),
                 series,
-                legend: LegendPos::UpperRight,
+                legend: LegendPos::Auto,
             }],
         )
     }
@@ -190,7 +190,7 @@ pub fn ejection_angle_panels(hists: &[AngleHistogram], reference: Option<&Curve>
                 x: Axis::linear(ANGLE_LABEL).range(0.0, 180.0),
                 y: Axis::log(PER_DEGREE),
                 series,
-                legend: LegendPos::UpperRight,
+                legend: LegendPos::Auto,
             }
         })
         .collect();
@@ -234,7 +234,7 @@ pub fn speed_distribution(
                     Axis::linear(y_label)
                 },
                 series,
-                legend: LegendPos::UpperRight,
+                legend: LegendPos::Auto,
             }],
         )
     }
@@ -289,19 +289,18 @@ pub fn versus_impact_angle(title: &str, y_label: &str, lines: &[ErrorLine]) -> P
         x: Axis::linear("impact angle θᵢ (deg)").range(0.0, 92.0),
         y: Axis::linear(y_label),
         series,
-        legend: LegendPos::UpperRight,
+        legend: LegendPos::Auto,
     }
 }
 
 /// The splash function: (a) bed ejecta per impact, (b) the rebound's restitution coefficient,
 /// each against the impact angle, one line per impact speed.
 pub fn splash_function(ejecta: &[ErrorLine], restitution: &[ErrorLine]) -> Figure {
-    let mut b = versus_impact_angle(
+    let b = versus_impact_angle(
         "(b) rebound restitution",
-        "restitution coefficient e = vᵣ/vᵢ (dimensionless)",
+        "restitution e = vᵣ/vᵢ (dimensionless)",
         restitution,
     );
-    b.legend = LegendPos::UpperRight;
     Figure::panels(
         None,
         2,

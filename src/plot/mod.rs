@@ -211,6 +211,8 @@ impl Axis {
 pub enum LegendPos {
     /// No legend.
     None,
+    /// The corner where the legend hides the least data.
+    Auto,
     /// Inside the plot, upper right corner.
     UpperRight,
     /// Inside the plot, upper left corner.
