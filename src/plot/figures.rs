@@ -206,9 +206,12 @@ pub fn speed_distribution(
     curves: &[Curve],
     log_y: bool,
 ) -> Figure {
+    // On a log axis, bars from the bottom edge would only fill the panel: draw the outline.
+    let hist_style = if log_y { Style::Steps } else { Style::Bars };
+    let hist_color = if log_y { Rgb::BLACK } else { Rgb::GREY };
     let mut series = vec![
-        Series::histogram(Some("simulation"), edges, density, Style::Bars)
-            .color(Rgb::GREY)
+        Series::histogram(Some("simulation"), edges, density, hist_style)
+            .color(hist_color)
             .opacity(0.45),
     ];
     for (i, c) in curves.iter().enumerate() {
@@ -228,16 +231,29 @@ pub fn speed_distribution(
             vec![Panel {
                 title: title.to_owned(),
                 x: Axis::linear("normalised ejection speed v* = vₑ/⟨vₑ⟩ (dimensionless)"),
-                y: if log_y {
-                    Axis::log(y_label)
-                } else {
-                    Axis::linear(y_label)
+                // A log axis spans the histogram's decades; curves leaving them are clipped.
+                y: match decade_range(density) {
+                    Some((lo, hi)) if log_y => Axis::log(y_label).range(lo, hi),
+                    _ if log_y => Axis::log(y_label),
+                    _ => Axis::linear(y_label),
                 },
                 series,
                 legend: LegendPos::Auto,
             }],
         )
     }
+}
+
+/// The whole decades spanned by the positive values, if any.
+fn decade_range(values: &[f64]) -> Option<(f64, f64)> {
+    let pos = values.iter().copied().filter(|v| v.is_finite() && *v > 0.0);
+    let (lo, hi) = pos.fold(None, |acc: Option<(f64, f64)>, v| match acc {
+        None => Some((v, v)),
+        Some((a, b)) => Some((a.min(v), b.max(v))),
+    })?;
+    let lo = 10f64.powf(lo.log10().floor());
+    let hi = 10f64.powf(hi.log10().ceil()).max(lo * 10.0);
+    Some((lo * (1.0 - 1e-9), hi * (1.0 + 1e-9)))
 }
 
 /// Fig 4: ejection angle against ejection speed, (a) the rebound, (b) the bed ejecta.
