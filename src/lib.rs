@@ -5,11 +5,13 @@
 //! - [`prep`]: bed generation and relaxation, without files.
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
 //! - [`stats`]: histograms, distribution families, fits, bootstrap.
+//! - [`plot`]: the study's figures as SVG and PNG, from plain data.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
 pub mod config;
 pub mod dem;
 pub mod io;
+pub mod plot;
 pub mod prep;
 pub mod stages;
 pub mod stats;
