@@ -1,0 +1,226 @@
+//! The command line end to end: generate, relax (with a mid-fall stop and resume through files),
+//! inspect and verify; and bad input giving one clear line, a non-zero exit, no panic, and no
+//! damage to an existing output.
+
+use splash::io::{read_bed, FileKind, H5Writer};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const TINY: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 26]\nseed = 3\n";
+
+fn splash(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(args)
+        .output()
+        .expect("run splash")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = splash(args);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "splash {args:?} failed: {err}");
+    String::from_utf8_lossy(&out.stdout).to_string() + &err
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn tiny_raw(dir: &Path) -> PathBuf {
+    let cfg = dir.join("tiny.toml");
+    fs::write(&cfg, TINY).unwrap();
+    let raw = dir.join("raw.h5");
+    ok(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
+    raw
+}
+
+#[test]
+fn relax_stopped_mid_fall_and_resumed_equals_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let raw = tiny_raw(d);
+    let (a, b, c) = (d.join("a.h5"), d.join("b.h5"), d.join("c.h5"));
+    // 300,000 + 30,000 steps in two runs (the first stops 27 ms into the fall, as grains land
+    // and pile up), against 330,000 in one.
+    let msg = ok(&[
+        "relax",
+        "--bed",
+        s(&raw),
+        "--out",
+        s(&a),
+        "--max-steps",
+        "300000",
+    ]);
+    assert!(msg.contains("not at rest"), "{msg}");
+    ok(&[
+        "relax",
+        "--bed",
+        s(&a),
+        "--out",
+        s(&b),
+        "--max-steps",
+        "30000",
+    ]);
+    ok(&[
+        "relax",
+        "--bed",
+        s(&raw),
+        "--out",
+        s(&c),
+        "--max-steps",
+        "330000",
+    ]);
+    let (mid, resumed, straight) = (
+        read_bed(&a).unwrap(),
+        read_bed(&b).unwrap(),
+        read_bed(&c).unwrap(),
+    );
+    assert!(
+        !mid.info.at_rest && mid.info.max_speed > 0.01,
+        "not mid-fall"
+    );
+    assert!(
+        mid.state
+            .contacts
+            .iter()
+            .filter(|c| c.delta_t != 0.0)
+            .count()
+            > 20
+    );
+    assert_eq!(resumed.state.steps, 330_000);
+    assert!(
+        resumed.state == straight.state,
+        "resumed state differs from the uninterrupted one"
+    );
+}
+
+#[test]
+fn full_tiny_pipeline_relaxes_and_inspects() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let raw = tiny_raw(d);
+    let bed = d.join("bed.h5");
+    let cp = d.join("checkpoint.h5");
+    let msg = ok(&[
+        "relax",
+        "--bed",
+        s(&raw),
+        "--out",
+        s(&bed),
+        "--checkpoint",
+        s(&cp),
+        "--checkpoint-every",
+        "200000",
+    ]);
+    assert!(msg.contains("at rest after"), "{msg}");
+    assert!(cp.exists(), "no checkpoint written");
+    let b = read_bed(&bed).unwrap();
+    assert!(b.info.at_rest);
+    assert!((b.info.floor_force_over_weight.unwrap() - 1.0).abs() < 1e-3);
+    let text = ok(&["inspect", s(&bed)]);
+    for needle in [
+        "splash bed file",
+        "at rest         yes",
+        "z_b",
+        "floor / weight",
+        "content sha256",
+        "raw.h5",
+    ] {
+        assert!(text.contains(needle), "inspect lacks {needle:?}:\n{text}");
+    }
+    assert!(ok(&["verify", s(&bed)]).contains("OK"));
+    // The provenance names inputs by file name, never by folder.
+    let provenance: Vec<&str> = text.lines().skip(1).collect();
+    assert!(
+        !provenance.join("\n").contains(s(d)),
+        "a folder path in the provenance:\n{text}"
+    );
+}
+
+/// A failing command: exit code 1, one line on stderr naming `needle`, no panic, and the
+/// existing output file untouched.
+fn refused(args: &[&str], needle: &str, existing: &Path) {
+    let before = fs::read(existing).unwrap();
+    let out = splash(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "splash {args:?}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{needle:?} not in: {err}");
+    assert_eq!(
+        fs::read(existing).unwrap(),
+        before,
+        "existing output changed"
+    );
+}
+
+#[test]
+fn bad_input_gives_one_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let existing = d.join("existing.h5");
+    fs::write(&existing, b"precious results").unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
+    let bytes = fs::read(&shipped).unwrap();
+
+    let truncated = d.join("truncated.h5");
+    fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    refused(
+        &["relax", "--bed", s(&truncated), "--out", s(&existing)],
+        "truncated.h5",
+        &existing,
+    );
+    refused(&["inspect", s(&truncated)], "truncated.h5", &existing);
+
+    let random = d.join("random.h5");
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let noise: Vec<u8> = (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    fs::write(&random, noise).unwrap();
+    refused(
+        &["relax", "--bed", s(&random), "--out", s(&existing)],
+        "not an HDF5 file",
+        &existing,
+    );
+    refused(&["bench", "--bed", s(&random)], "random.h5", &existing);
+
+    let other = d.join("ejecta.h5");
+    let mut w = H5Writer::new(FileKind::Ejecta, 1, "", &[]);
+    w.dataset("/injections/speed", "m/s", vec![1.0f64]);
+    w.write(&other).unwrap();
+    refused(
+        &["relax", "--bed", s(&other), "--out", s(&existing)],
+        "its kind is 'ejecta'",
+        &existing,
+    );
+
+    let neg = d.join("neg.toml");
+    fs::write(&neg, "[contact]\nkn = -1.0e4\n").unwrap();
+    refused(
+        &["generate", "--config", s(&neg), "--out", s(&existing)],
+        "contact.kn",
+        &existing,
+    );
+
+    let unknown = d.join("unknown.toml");
+    fs::write(&unknown, "[contact]\nstiffness = 1.0\n").unwrap();
+    refused(
+        &["generate", "--config", s(&unknown), "--out", s(&existing)],
+        "unknown field `stiffness`",
+        &existing,
+    );
+
+    let missing = d.join("nope.toml");
+    refused(
+        &["generate", "--config", s(&missing), "--out", s(&existing)],
+        "nope.toml",
+        &existing,
+    );
+}
