@@ -80,7 +80,7 @@ fn h5py_reads_bed_file() {
     let out = Command::new(&python)
         .arg(&script)
         .arg(&p)
-        .args(["5", "8", "2"])
+        .args(["5", "8", "2", "synthetic"])
         .output()
         .expect("run the check script");
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -88,6 +88,36 @@ fn h5py_reads_bed_file() {
     assert!(
         out.status.success() && stdout.trim_end().ends_with("OK"),
         "check_bed.py failed:\n{stdout}\n{stderr}"
+    );
+}
+
+/// The shipped prepared bed opens in h5py with every dataset, shape and unit.
+#[test]
+fn h5py_reads_shipped_bed() {
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    if !Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+    {
+        return skip_or_fail(&format!("`{python}` with h5py and numpy is not available"));
+    }
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
+    let bed = splash::io::read_bed(&p).unwrap();
+    let out = Command::new(&python)
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_bed.py"))
+        .arg(&p)
+        .arg(bed.state.grains.len().to_string())
+        .arg(bed.state.floor.x.len().to_string())
+        .arg(bed.state.contacts.len().to_string())
+        .output()
+        .expect("run the check script");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.trim_end().ends_with("OK"),
+        "check_bed.py failed on the shipped bed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
     );
 }
 

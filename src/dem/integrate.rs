@@ -47,6 +47,26 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     ))
 }
 
+/// max_i (a_i^2 + b_i^2), written as two lanes of selects so that it compiles to packed
+/// instructions.
+fn max_square(a: &[f64], b: &[f64]) -> f64 {
+    let mut m = [0.0f64; 2];
+    let (ca, cb) = (a.chunks_exact(2), b.chunks_exact(2));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (pa, pb) in ca.zip(cb) {
+        for l in 0..2 {
+            let s2 = pa[l] * pa[l] + pb[l] * pb[l];
+            m[l] = if s2 > m[l] { s2 } else { m[l] };
+        }
+    }
+    let mut best = if m[0] > m[1] { m[0] } else { m[1] };
+    for (x, y) in ra.iter().zip(rb) {
+        let s2 = x * x + y * y;
+        best = if s2 > best { s2 } else { best };
+    }
+    best
+}
+
 /// Energy bookkeeping of the current state (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
@@ -89,6 +109,10 @@ pub struct Simulation {
     pub removed: Vec<bool>,
     nl: NeighborList,
     inv_m: Vec<f64>,
+    /// Gravity of each grain (m/s^2): g, or 0 for a removed grain.
+    grav: Vec<f64>,
+    /// Upper bound of any grain's displacement since the last neighbour-list build (m).
+    moved: f64,
     vxe: Vec<f64>,
     vze: Vec<f64>,
     /// Displacement of each grain in the current step (m).
@@ -112,6 +136,8 @@ impl Simulation {
         let mut sim = Simulation {
             p,
             inv_m: state.grains.m.iter().map(|m| 1.0 / m).collect(),
+            grav: vec![p.gravity; n],
+            moved: 0.0,
             g: state.grains,
             floor: state.floor,
             t: state.t,
@@ -168,6 +194,7 @@ impl Simulation {
     }
 
     fn rebuild(&mut self) {
+        self.moved = 0.0;
         self.nl.build(
             &self.g.x,
             &self.g.z,
@@ -246,6 +273,11 @@ impl Simulation {
             .collect()
     }
 
+    /// Number of listed grain–grain and floor pairs.
+    pub fn listed_pairs(&self) -> (usize, usize) {
+        (self.nl.pairs.len(), self.nl.floor.len())
+    }
+
     /// Number of neighbour-list builds so far.
     pub fn list_builds(&self) -> u64 {
         self.nl.builds
@@ -254,6 +286,10 @@ impl Simulation {
     /// Take grain `i` out of the simulation: it stops moving and touches nothing from now on.
     pub fn remove(&mut self, i: usize) {
         self.removed[i] = true;
+        self.inv_m[i] = 0.0;
+        self.grav[i] = 0.0;
+        self.g.ax_prev[i] = 0.0;
+        self.g.az_prev[i] = 0.0;
         self.g.vx[i] = 0.0;
         self.g.vz[i] = 0.0;
         self.g.ax[i] = 0.0;
@@ -274,93 +310,108 @@ impl Simulation {
         let dt = self.p.dt;
         let half_dt2 = 0.5 * dt * dt;
         let l = self.p.box_l;
-        let n = self.g.len();
-        // 1–2: drift and predicted velocity.
+        // 1–2: drift and predicted velocity. Removed grains have zero velocity and
+        // acceleration and no gravity, so the loops need no branch for them.
+        let s2max;
         {
             let g = &mut self.g;
+            let n = g.x.len();
+            let (x, z) = (&mut g.x[..n], &mut g.z[..n]);
+            let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
+            let (ax, az) = (&g.ax[..n], &g.az[..n]);
+            let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
+            let (sxs, szs) = (&mut self.sx[..n], &mut self.sz[..n]);
+            let (vxe, vze) = (&mut self.vxe[..n], &mut self.vze[..n]);
             for i in 0..n {
-                if self.removed[i] {
-                    continue;
-                }
-                let sx = g.vx[i] * dt + g.ax[i] * half_dt2;
-                let sz = g.vz[i] * dt + g.az[i] * half_dt2;
-                self.sx[i] = sx;
-                self.sz[i] = sz;
-                let mut x = g.x[i] + sx;
-                if x >= l {
-                    x -= l;
-                } else if x < 0.0 {
-                    x += l;
-                }
-                g.x[i] = x;
-                g.z[i] += sz;
-                self.vxe[i] = g.vx[i] + (1.5 * g.ax[i] - 0.5 * g.ax_prev[i]) * dt;
-                self.vze[i] = g.vz[i] + (1.5 * g.az[i] - 0.5 * g.az_prev[i]) * dt;
+                let sx = vx[i] * dt + ax[i] * half_dt2;
+                let sz = vz[i] * dt + az[i] * half_dt2;
+                sxs[i] = sx;
+                szs[i] = sz;
+                let mut xi = x[i] + sx;
+                xi = if xi >= l { xi - l } else { xi };
+                xi = if xi < 0.0 { xi + l } else { xi };
+                x[i] = xi;
+                z[i] += sz;
+                vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
+                vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
             }
+            s2max = max_square(sxs, szs);
         }
-        if self.nl.needs_rebuild(&self.g.x, &self.g.z, l) {
+        // Every grain has moved at most `moved` since the last build; listed pairs are
+        // complete while that is under half the skin.
+        self.moved += s2max.sqrt();
+        if self.moved > 0.5 * self.p.skin {
             self.rebuild();
         }
         // 3: forces.
-        self.fx.iter_mut().for_each(|f| *f = 0.0);
-        self.fz.iter_mut().for_each(|f| *f = 0.0);
         self.pair_forces();
         self.floor_forces();
-        // 4: accelerations and velocities.
-        let gz = self.p.gravity;
+        // 4: accelerations and velocities; forces cleared for the next step.
         let half_dt = 0.5 * dt;
         let g = &mut self.g;
+        let n = g.x.len();
+        let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
+        let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);
+        let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
+        let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
+        let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
         for i in 0..n {
-            if self.removed[i] {
-                continue;
-            }
-            let ax = self.fx[i] * self.inv_m[i];
-            let az = self.fz[i] * self.inv_m[i] - gz;
-            g.vx[i] += (g.ax[i] + ax) * half_dt;
-            g.vz[i] += (g.az[i] + az) * half_dt;
-            g.ax_prev[i] = g.ax[i];
-            g.az_prev[i] = g.az[i];
-            g.ax[i] = ax;
-            g.az[i] = az;
+            let axi = fx[i] * inv_m[i];
+            let azi = fz[i] * inv_m[i] - grav[i];
+            vx[i] += (ax[i] + axi) * half_dt;
+            vz[i] += (az[i] + azi) * half_dt;
+            apx[i] = ax[i];
+            apz[i] = az[i];
+            ax[i] = axi;
+            az[i] = azi;
+            fx[i] = 0.0;
+            fz[i] = 0.0;
         }
         self.t += dt;
         self.steps += 1;
     }
 
+    #[inline(never)]
     fn pair_forces(&mut self) {
         let law = self.p.law;
         let dt = self.p.dt;
         let l = self.p.box_l;
         let hl = 0.5 * l;
-        let (x, z) = (&self.g.x, &self.g.z);
-        let (vxe, vze) = (&self.vxe, &self.vze);
-        let (sx, sz) = (&self.sx, &self.sz);
-        let (fx, fz) = (&mut self.fx, &mut self.fz);
+        let n = self.g.x.len();
+        let (x, z) = (&self.g.x[..n], &self.g.z[..n]);
+        let (vxe, vze) = (&self.vxe[..n], &self.vze[..n]);
+        let (sx, sz) = (&self.sx[..n], &self.sz[..n]);
+        let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
         let pl = &mut self.nl.pairs;
+        let np = pl.a.len();
+        let (pa, pb, rsum) = (&pl.a[..np], &pl.b[..np], &pl.rsum[..np]);
+        let (hist, ovs) = (&mut pl.hist[..np], &mut pl.ov[..np]);
+        let (fds, fts) = (&mut pl.fd[..np], &mut pl.ft[..np]);
         let mut contacts = 0;
         let mut sliding = 0;
         let mut dropped = 0.0;
-        for k in 0..pl.a.len() {
-            let i = pl.a[k] as usize;
-            let j = pl.b[k] as usize;
+        for k in 0..np {
+            let i = pa[k] as usize;
+            let j = pb[k] as usize;
+            assert!(i < n && j < n);
             let dx = min_image(x[j] - x[i], l, hl);
             let dz = z[j] - z[i];
             let r2 = dx * dx + dz * dz;
-            let s = pl.rsum[k];
-            let s2 = s * s;
-            let ov_prev = pl.ov[k];
-            if r2 >= s2 {
+            let s = rsum[k];
+            let ov_prev = ovs[k];
+            if r2 >= s * s {
                 if ov_prev >= 0.0 {
                     // The contact opened during this step.
                     let r = r2.sqrt();
+                    let inv_r = 1.0 / r;
+                    let (nx, nz) = (dx * inv_r, dz * inv_r);
                     let late = end_correction(ov_prev, s - r);
-                    let f = pl.fd[k] * late;
-                    let ft = pl.ft[k] * late;
-                    let (nx, nz) = (dx / r, dz / r);
+                    let f = fds[k] * late;
+                    let ft = fts[k] * late;
                     // The spring's elongation when the contact opened, a fraction
                     // late + 1/2 into this step: its energy is what is dropped.
                     let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
-                    let at_open = pl.hist[k] + (late + 0.5) * shift_t;
+                    let at_open = hist[k] + (late + 0.5) * shift_t;
                     let fxk = f * nx - ft * nz;
                     let fzk = f * nz + ft * nx;
                     fx[i] += fxk;
@@ -368,16 +419,17 @@ impl Simulation {
                     fx[j] -= fxk;
                     fz[j] -= fzk;
                     dropped += law.tangential_energy(at_open);
-                    pl.hist[k] = 0.0;
-                    pl.fd[k] = 0.0;
-                    pl.ft[k] = 0.0;
-                    pl.ov[k] = -1.0;
+                    hist[k] = 0.0;
+                    fds[k] = 0.0;
+                    fts[k] = 0.0;
+                    ovs[k] = -1.0;
                 }
                 continue;
             }
             let r = r2.sqrt();
-            let nx = dx / r;
-            let nz = dz / r;
+            let inv_r = 1.0 / r;
+            let nx = dx * inv_r;
+            let nz = dz * inv_r;
             let dvx = vxe[i] - vxe[j];
             let dvz = vze[i] - vze[j];
             let rate_n = dvx * nx + dvz * nz;
@@ -385,11 +437,11 @@ impl Simulation {
             let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
             let delta = s - r;
             let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
-            let pf = law.pair(delta, rate_n, pl.hist[k], rate_t, shift_t, onset);
-            pl.hist[k] = pf.delta_t;
-            pl.fd[k] = pf.f_damp;
-            pl.ft[k] = pf.f_t;
-            pl.ov[k] = delta;
+            let pf = law.pair(delta, rate_n, hist[k], rate_t, shift_t, onset);
+            hist[k] = pf.delta_t;
+            fds[k] = pf.f_damp;
+            fts[k] = pf.f_t;
+            ovs[k] = delta;
             let fxk = pf.f_n * nx - pf.f_t * nz;
             let fzk = pf.f_n * nz + pf.f_t * nx;
             fx[i] += fxk;
@@ -404,6 +456,7 @@ impl Simulation {
         self.counts.sliding = sliding;
     }
 
+    #[inline(never)]
     fn floor_forces(&mut self) {
         let law = self.p.law;
         let dt = self.p.dt;
@@ -428,9 +481,10 @@ impl Simulation {
                 if ov_prev >= 0.0 {
                     let r = r2.sqrt();
                     let f = fl.fd[k] * end_correction(ov_prev, s - r);
-                    fx[i] += f * dx / r;
-                    fz[i] += f * dz / r;
-                    support += f * dz / r;
+                    let inv_r = 1.0 / r;
+                    fx[i] += f * dx * inv_r;
+                    fz[i] += f * dz * inv_r;
+                    support += f * dz * inv_r;
                     fl.fd[k] = 0.0;
                     fl.ov[k] = -1.0;
                 }

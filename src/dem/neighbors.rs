@@ -1,6 +1,6 @@
 //! Neighbour search: a cell grid builds a Verlet half list of grain pairs (i < j) within their
-//! contact distance plus a skin, and a list of (grain, floor grain) pairs; both are rebuilt only
-//! when some grain has moved more than half the skin since the last build. Each pair slot carries
+//! contact distance plus a skin, and a list of (grain, floor grain) pairs; the simulation
+//! rebuilds both only when some grain may have moved more than half the skin since the last build. Each pair slot carries
 //! that contact's history (tangential elongation, last overlap, last dashpot and tangential forces), so
 //! the hot loop touches no map. Pairs are kept sorted: the order in which forces are summed is
 //! then a function of the state alone, never of when the list was last rebuilt, which is what
@@ -112,9 +112,6 @@ pub struct NeighborList {
     pub pairs: PairList,
     /// Grain–floor pairs (grain i, floor grain k).
     pub floor: PairList,
-    /// Positions at the last build.
-    x_ref: Vec<f64>,
-    z_ref: Vec<f64>,
     /// Number of builds so far.
     pub builds: u64,
     // Scratch.
@@ -131,24 +128,6 @@ impl NeighborList {
             skin,
             ..Default::default()
         }
-    }
-
-    /// True when some grain has moved more than half the skin since the last build (or the
-    /// list was never built).
-    pub fn needs_rebuild(&self, x: &[f64], z: &[f64], box_l: f64) -> bool {
-        if self.x_ref.len() != x.len() {
-            return true;
-        }
-        let lim2 = 0.25 * self.skin * self.skin;
-        let hl = 0.5 * box_l;
-        x.iter()
-            .zip(z)
-            .zip(self.x_ref.iter().zip(&self.z_ref))
-            .any(|((&x, &z), (&x0, &z0))| {
-                let dx = min_image(x - x0, box_l, hl);
-                let dz = z - z0;
-                dx * dx + dz * dz > lim2
-            })
     }
 
     /// Rebuild both lists from the positions; grains with `removed[i]` are left out. The
@@ -287,10 +266,6 @@ impl NeighborList {
         }
         new.carry_from(&self.floor);
         self.spare = std::mem::replace(&mut self.floor, new);
-        self.x_ref.clear();
-        self.x_ref.extend_from_slice(x);
-        self.z_ref.clear();
-        self.z_ref.extend_from_slice(z);
         self.builds += 1;
     }
 }

@@ -11,7 +11,8 @@ use std::time::Instant;
 pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
     let bed = read_bed(bed_path)?;
     let cfg = Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?;
-    let params = cfg.sim_params();
+    let mut params = cfg.sim_params();
+    if let Ok(v) = std::env::var("SKIN") { params.skin = v.parse::<f64>().unwrap() * 160e-6; }
     let n = bed.state.grains.len();
     println!(
         "bed {}: {} grains, {} floor grains, {} contacts",
@@ -36,11 +37,14 @@ pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
         let secs = t0.elapsed().as_secs_f64();
         let ns = secs * 1e9 / (steps as f64 * n as f64);
         println!(
-            "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds",
+            "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs ({} in contact), {} floor pairs",
             r + 1,
             secs,
             ns,
-            sim.list_builds()
+            sim.list_builds(),
+            sim.listed_pairs().0,
+            sim.counts.contacts,
+            sim.listed_pairs().1
         );
         per.push(ns);
     }

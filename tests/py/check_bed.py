@@ -1,6 +1,6 @@
 """Open a bed file written by splash with h5py and check its layout.
 
-Usage: check_bed.py BED.h5 N_GRAINS N_FLOOR N_CONTACTS
+Usage: check_bed.py BED.h5 N_GRAINS N_FLOOR N_CONTACTS [synthetic]
 Checks datasets, shapes, dtypes, that every dataset has a non-empty `units` attribute, and the
 standard root attributes; prints OK on success, exits non-zero with a message otherwise.
 """
@@ -83,6 +83,14 @@ def main():
         for key in ("t", "dt", "z_b", "kinetic_energy", "max_speed", "steps", "at_rest"):
             if key not in st:
                 fail(f"/state attribute {key} missing")
+        if len(sys.argv) > 5 and sys.argv[5] == "synthetic":
+            check_synthetic(f, st, n)
+    print("OK")
+
+
+def check_synthetic(f, st, n):
+    """Bit-exact values of the synthetic bed the Rust test writes."""
+    if True:
         if float(st["t"]) != 0.1 + 0.2:
             fail(f"/state t = {st['t']!r} not bit-exact")
         x = f["/grains/x"][()]
@@ -90,7 +98,6 @@ def main():
             fail(f"/grains/x[1] = {x[1]!r}, expected 0.1 + 0.2 exactly")
         if n > 2 and not (x[2] == 0.0 and np.signbit(x[2])):
             fail("/grains/x[2] is not -0.0")
-    print("OK")
 
 
 if __name__ == "__main__":
