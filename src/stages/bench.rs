@@ -11,8 +11,7 @@ use std::time::Instant;
 pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
     let bed = read_bed(bed_path)?;
     let cfg = Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?;
-    let mut params = cfg.sim_params();
-    if let Ok(v) = std::env::var("SKIN") { params.skin = v.parse::<f64>().unwrap() * 160e-6; }
+    let params = cfg.sim_params();
     let n = bed.state.grains.len();
     println!(
         "bed {}: {} grains, {} floor grains, {} contacts",
