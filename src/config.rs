@@ -202,6 +202,71 @@ impl Default for Relax {
     }
 }
 
+/// How ejecta are counted (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SweepMode {
+    /// Every grain stays in the simulation; each is recorded the first time it reaches z0.
+    Study,
+    /// A recorded grain leaves the simulation at once: only the first impact's splash counts.
+    SingleImpact,
+}
+
+impl SweepMode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SweepMode::Study => "study",
+            SweepMode::SingleImpact => "single-impact",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sweep {
+    /// Impact speeds v_i (m/s).
+    pub speeds: Vec<f64>,
+    /// Impact angles theta_i below the horizontal (degrees).
+    pub angles: Vec<f64>,
+    /// Injections per (speed, angle) cell, each with its own random x0.
+    pub injections_per_cell: u64,
+    /// Master seed; each injection's seed is derived from it and the injection's values.
+    pub seed: u64,
+    /// Counting mode: "study" or "single-impact".
+    pub mode: SweepMode,
+    /// Hard cap on one injection's physical time (s).
+    pub max_time: f64,
+    /// An injection may stop once the grains' kinetic energy is below this fraction of the
+    /// incident grain's.
+    pub energy_fraction: f64,
+}
+
+impl Default for Sweep {
+    fn default() -> Self {
+        Sweep {
+            speeds: vec![1.5, 2.0, 3.0, 4.0],
+            angles: (1..=18).map(|k| 5.0 * k as f64).collect(),
+            injections_per_cell: 100,
+            seed: 1,
+            mode: SweepMode::Study,
+            max_time: 1.0,
+            energy_fraction: 1e-3,
+        }
+    }
+}
+
+impl Sweep {
+    /// The canonical TOML text of this section (what the inject stage's provenance hashes).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("sweep section serialises")
+    }
+
+    /// Number of injections of the whole sweep.
+    pub fn total(&self) -> u64 {
+        (self.speeds.len() * self.angles.len()) as u64 * self.injections_per_cell
+    }
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -213,6 +278,7 @@ pub struct Config {
     pub bed: BedSection,
     pub integration: Integration,
     pub relax: Relax,
+    pub sweep: Sweep,
 }
 
 fn check(path: &str, field: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
@@ -357,6 +423,60 @@ impl Config {
                 allowed: "must be >= 1 (steps)".into(),
             });
         }
+        let sw = &self.sweep;
+        if sw.speeds.is_empty() || sw.angles.is_empty() {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: if sw.speeds.is_empty() {
+                    "sweep.speeds"
+                } else {
+                    "sweep.angles"
+                }
+                .into(),
+                value: "[]".into(),
+                allowed: "needs at least one value".into(),
+            });
+        }
+        for (k, &v) in sw.speeds.iter().enumerate() {
+            check(p, &format!("sweep.speeds[{k}]"), v, v > 0.0, pos)?;
+        }
+        for (k, &a) in sw.angles.iter().enumerate() {
+            check(
+                p,
+                &format!("sweep.angles[{k}]"),
+                a,
+                a > 0.0 && a <= 90.0,
+                "must be in (0, 90] degrees below the horizontal",
+            )?;
+        }
+        for (name, list) in [("sweep.speeds", &sw.speeds), ("sweep.angles", &sw.angles)] {
+            let mut v = list.clone();
+            v.sort_by(f64::total_cmp);
+            if v.windows(2).any(|w| w[0] == w[1]) {
+                return Err(ConfigError::Invalid {
+                    path: p.into(),
+                    field: name.into(),
+                    value: format!("{list:?}"),
+                    allowed: "must not repeat a value".into(),
+                });
+            }
+        }
+        if sw.injections_per_cell == 0 {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "sweep.injections_per_cell".into(),
+                value: "0".into(),
+                allowed: "must be >= 1".into(),
+            });
+        }
+        check(p, "sweep.max_time", sw.max_time, sw.max_time > 0.0, pos)?;
+        check(
+            p,
+            "sweep.energy_fraction",
+            sw.energy_fraction,
+            sw.energy_fraction > 0.0 && sw.energy_fraction < 1.0,
+            "must be in (0, 1)",
+        )?;
         Ok(())
     }
 
@@ -422,6 +542,22 @@ mod tests {
         assert!(e.to_string().contains("unknown field `kx`"), "{e}");
         let e = Config::from_toml("[bed]\ncounts = [1, 2]\n", "t.toml").unwrap_err();
         assert!(e.to_string().contains("bed.counts"), "{e}");
+        let e = Config::from_toml("[sweep]\nangles = [5.0, 95.0]\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("sweep.angles[1]"), "{e}");
+        let e = Config::from_toml("[sweep]\nmode = \"both\"\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("t.toml"), "{e}");
+        let c = Config::from_toml("[sweep]\nmode = \"single-impact\"\n", "t.toml").unwrap();
+        assert_eq!(c.sweep.mode, SweepMode::SingleImpact);
+        assert_eq!(Config::default().sweep.total(), 7200);
+    }
+
+    #[test]
+    fn paper_toml_is_the_defaults() {
+        let text = include_str!("../data/paper.toml");
+        assert_eq!(
+            Config::from_toml(text, "paper.toml").unwrap(),
+            Config::default()
+        );
     }
 
     #[test]

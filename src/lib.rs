@@ -3,12 +3,14 @@
 //! - [`dem`]: the engine (grains, contact law, neighbour list, time step); no files, no CLI.
 //! - [`config`]: the TOML configuration, its defaults (the published study) and validation.
 //! - [`prep`]: bed generation and relaxation, without files.
+//! - [`inject`]: one injection into a prepared bed and the sweep's seeds, without files.
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
 //! - [`stats`]: histograms, distribution families, fits, bootstrap.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
 pub mod config;
 pub mod dem;
+pub mod inject;
 pub mod io;
 pub mod prep;
 pub mod stages;

@@ -1,0 +1,271 @@
+//! One injection (MODEL.md §5), engine-side and without files: a grain of diameter d_bar is shot
+//! into a clone of a prepared bed, and every grain that comes up through the height
+//! z0 = z_b + d_bar is recorded once, at its crossing. Also the seed derivation of the sweep
+//! (MODEL.md §6): each injection's x0 comes from a generator seeded by its *values*
+//! (master seed, speed, angle, k), never by its position in a list, a thread or a shard.
+//!
+//! # Crossing rule
+//! After every step, a grain i not yet recorded is recorded when z_prev < z0 <= z_now and
+//! v_z > 0. The incident grain counts (as the rebound) only after its first contact, detected
+//! as an acceleration other than free fall (0, -g) after a step. In single-impact mode a
+//! recorded grain leaves the simulation at once ([`Simulation::remove`]).
+//!
+//! # Stopping rule
+//! Checked every [`CHECK_EVERY`] steps; the injection ends ("settled") when all of these hold
+//! for the grains still in the simulation:
+//! 1. no grain can still reach z0 ballistically: z + max(v_z, 0)^2 / (2 g) < z0;
+//! 2. no grain is airborne (every grain touches another grain or the floor);
+//! 3. the grains' kinetic energy is below `energy_fraction` x the incident kinetic energy.
+//!
+//! A grain that cannot reach z0 in free flight (1) and is in contact (2) could only be lifted
+//! by a collision, and (3) bounds the energy left for one. Otherwise the injection stops at the
+//! hard cap `max_time` of physical time ("time cap", counted separately).
+
+use crate::config::{Config, SweepMode};
+use crate::dem::{BedState, SimParams, Simulation};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// Diameter of the incident grain (m): the recipe's mean, 240 um.
+pub const D_INCIDENT: f64 = 240e-6;
+
+/// Steps between two checks of the stopping rule.
+pub const CHECK_EVERY: u64 = 100;
+
+/// Why an injection stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopReason {
+    /// The stopping rule of the module doc held.
+    Settled,
+    /// The hard cap `sweep.max_time` was reached first.
+    TimeCap,
+}
+
+impl StopReason {
+    /// Stored code: 0 settled, 1 time cap.
+    pub fn code(self) -> u8 {
+        match self {
+            StopReason::Settled => 0,
+            StopReason::TimeCap => 1,
+        }
+    }
+
+    pub fn from_code(c: u8) -> Option<StopReason> {
+        match c {
+            0 => Some(StopReason::Settled),
+            1 => Some(StopReason::TimeCap),
+            _ => None,
+        }
+    }
+}
+
+/// One grain recorded at its upward crossing of z0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ejectum {
+    /// Index of the grain in the injection's simulation (the incident grain is the last one).
+    pub grain: u32,
+    /// Diameter (m) and mass (kg).
+    pub d: f64,
+    pub m: f64,
+    /// The incident grain coming back up.
+    pub is_rebound: bool,
+    /// Velocity at the crossing (m/s), speed (m/s), angle atan2(v_z, v_x) (degrees, 0..180).
+    pub vx: f64,
+    pub vz: f64,
+    pub speed: f64,
+    pub angle: f64,
+    /// Time since launch (s) and horizontal position (m) at the crossing.
+    pub t: f64,
+    pub x: f64,
+    /// Recorded after the incident grain's rebound crossing (always false for the rebound).
+    pub after_rebound: bool,
+}
+
+/// What one injection produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InjectionResult {
+    /// Impact speed (m/s), angle (degrees below horizontal), launch position (m).
+    pub speed: f64,
+    pub angle: f64,
+    pub x0: f64,
+    /// Recorded grains in order of recording (the rebound among them if it happened).
+    pub ejecta: Vec<Ejectum>,
+    /// Physical time (s) and steps from launch to the stop.
+    pub duration: f64,
+    pub steps: u64,
+    pub stop: StopReason,
+}
+
+impl InjectionResult {
+    /// Number of bed grains recorded (the rebound excluded).
+    pub fn n_bed_ejecta(&self) -> u64 {
+        self.ejecta.iter().filter(|e| !e.is_rebound).count() as u64
+    }
+
+    pub fn rebound(&self) -> Option<&Ejectum> {
+        self.ejecta.iter().find(|e| e.is_rebound)
+    }
+
+    /// Total kinetic energy of the bed ejecta at their crossings (J; the rebound excluded).
+    pub fn ejecta_energy(&self) -> f64 {
+        self.ejecta
+            .iter()
+            .filter(|e| !e.is_rebound)
+            .map(|e| 0.5 * e.m * e.speed * e.speed)
+            .sum()
+    }
+}
+
+/// The seed of injection k of cell (speed, angle) under `master`: the first 8 bytes
+/// (little-endian) of SHA-256(master, speed bits, angle bits, k), all little-endian u64.
+pub fn injection_seed(master: u64, speed: f64, angle_deg: f64, k: u64) -> u64 {
+    let mut h = Sha256::new();
+    h.update(master.to_le_bytes());
+    h.update(speed.to_bits().to_le_bytes());
+    h.update(angle_deg.to_bits().to_le_bytes());
+    h.update(k.to_le_bytes());
+    let d = h.finalize();
+    u64::from_le_bytes(d[..8].try_into().expect("8 bytes"))
+}
+
+/// The launch position x0 = R, R uniform on [0, L), of the injection with `seed`.
+pub fn launch_x(seed: u64, box_l: f64) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.random::<f64>() * box_l
+}
+
+/// Run one injection into a clone of `bed` (see the module doc for the rules).
+pub fn inject(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    speed: f64,
+    angle_deg: f64,
+    x0: f64,
+    mode: SweepMode,
+) -> Result<InjectionResult, String> {
+    let g = params.gravity;
+    let z_b = bed.z_top();
+    let z0 = z_b + D_INCIDENT;
+    let th = angle_deg.to_radians();
+    let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
+    let m_inc = cfg.mass(D_INCIDENT);
+    let e_inc = 0.5 * m_inc * speed * speed;
+    let mut state = bed.clone();
+    state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
+    let inc = state.grains.len() - 1;
+    let mut sim = Simulation::new(*params, state)?;
+    let (t_start, s_start) = (sim.t, sim.steps);
+    let n = sim.g.len();
+    let mut z_prev = sim.g.z.clone();
+    let mut recorded = vec![false; n];
+    let mut touched = false;
+    let mut rebound_done = false;
+    let mut ejecta = Vec::new();
+    let stop = loop {
+        sim.step();
+        if !touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -g) {
+            touched = true;
+        }
+        let mut leaving = Vec::new();
+        for i in 0..n {
+            let z = sim.g.z[i];
+            let zp = z_prev[i];
+            z_prev[i] = z;
+            if recorded[i] || sim.removed[i] || !(zp < z0 && z0 <= z) || sim.g.vz[i] <= 0.0 {
+                continue;
+            }
+            let is_rebound = i == inc;
+            if is_rebound && !touched {
+                continue;
+            }
+            recorded[i] = true;
+            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+            ejecta.push(Ejectum {
+                grain: i as u32,
+                d: sim.g.d[i],
+                m: sim.g.m[i],
+                is_rebound,
+                vx,
+                vz,
+                speed: (vx * vx + vz * vz).sqrt(),
+                angle: libm::atan2(vz, vx).to_degrees(),
+                t: sim.t - t_start,
+                x: sim.g.x[i],
+                after_rebound: rebound_done,
+            });
+            if is_rebound {
+                rebound_done = true;
+            }
+            if mode == SweepMode::SingleImpact {
+                leaving.push(i);
+            }
+        }
+        for i in leaving {
+            sim.remove(i);
+        }
+        let steps = sim.steps - s_start;
+        if steps % CHECK_EVERY == 0 {
+            if sim.t - t_start >= cfg.sweep.max_time {
+                break StopReason::TimeCap;
+            }
+            if settled(&sim, z0, e_inc * cfg.sweep.energy_fraction) {
+                break StopReason::Settled;
+            }
+        }
+    };
+    Ok(InjectionResult {
+        speed,
+        angle: angle_deg,
+        x0,
+        ejecta,
+        duration: sim.t - t_start,
+        steps: sim.steps - s_start,
+        stop,
+    })
+}
+
+/// The stopping rule of the module doc.
+fn settled(sim: &Simulation, z0: f64, ke_max: f64) -> bool {
+    let g = &sim.g;
+    let grav = sim.p.gravity;
+    for i in 0..g.len() {
+        if sim.removed[i] {
+            continue;
+        }
+        let up = g.vz[i].max(0.0);
+        let reach = if grav > 0.0 {
+            g.z[i] + up * up / (2.0 * grav)
+        } else if up > 0.0 {
+            f64::INFINITY
+        } else {
+            g.z[i]
+        };
+        if reach >= z0 {
+            return false;
+        }
+    }
+    if sim.kinetic_and_max_speed().0 >= ke_max {
+        return false;
+    }
+    let c = sim.coordination();
+    (0..g.len()).all(|i| sim.removed[i] || c[i] > 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_depend_on_values_only() {
+        let a = injection_seed(1, 3.0, 30.0, 7);
+        assert_eq!(a, injection_seed(1, 3.0, 30.0, 7));
+        assert_ne!(a, injection_seed(2, 3.0, 30.0, 7));
+        assert_ne!(a, injection_seed(1, 3.0, 35.0, 7));
+        assert_ne!(a, injection_seed(1, 3.0, 30.0, 8));
+        let x = launch_x(a, 0.025);
+        assert!((0.0..0.025).contains(&x));
+    }
+}
