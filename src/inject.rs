@@ -21,7 +21,7 @@
 //! by a collision, and (3) bounds the energy left for one. Otherwise the injection stops at the
 //! hard cap `max_time` of physical time ("time cap", counted separately).
 
-use crate::config::{Config, SweepMode};
+use crate::config::{Config, Sweep, SweepMode};
 use crate::dem::{BedState, SimParams, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -116,6 +116,58 @@ impl InjectionResult {
             .map(|e| 0.5 * e.m * e.speed * e.speed)
             .sum()
     }
+}
+
+/// One injection of the sweep, before it runs: where it sits in the canonical order
+/// (speed, angle, k ascending by value) and its launch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannedInjection {
+    /// Position in the canonical order, 0..total.
+    pub index: u64,
+    /// Cell index: speed position x number of angles + angle position (sorted values).
+    pub cell: u64,
+    pub k: u64,
+    pub speed: f64,
+    pub angle: f64,
+    pub seed: u64,
+    pub x0: f64,
+}
+
+/// Every injection of `sweep` in canonical order (speeds and angles sorted by value).
+pub fn plan(sweep: &Sweep, box_l: f64) -> Vec<PlannedInjection> {
+    let mut speeds = sweep.speeds.clone();
+    speeds.sort_by(f64::total_cmp);
+    let mut angles = sweep.angles.clone();
+    angles.sort_by(f64::total_cmp);
+    let mut out = Vec::new();
+    for (si, &speed) in speeds.iter().enumerate() {
+        for (ai, &angle) in angles.iter().enumerate() {
+            for k in 0..sweep.injections_per_cell {
+                let seed = injection_seed(sweep.seed, speed, angle, k);
+                out.push(PlannedInjection {
+                    index: out.len() as u64,
+                    cell: (si * angles.len() + ai) as u64,
+                    k,
+                    speed,
+                    angle,
+                    seed,
+                    x0: launch_x(seed, box_l),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// A finished injection with its place in the sweep: the unit of the resume journal and of
+/// the rows of an ejecta file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InjectionRecord {
+    pub index: u64,
+    pub cell: u64,
+    pub k: u64,
+    pub seed: u64,
+    pub result: InjectionResult,
 }
 
 /// The seed of injection k of cell (speed, angle) under `master`: the first 8 bytes

@@ -56,6 +56,40 @@ enum Cmd {
         #[arg(long)]
         max_steps: Option<u64>,
     },
+    /// Run the injection sweep of config section [sweep] (or one shard of it) on a prepared bed.
+    ///
+    /// Finished injections go to the journal <out>.journal as they finish; rerunning the same
+    /// command after a kill continues where it stopped. The output is bit-identical for any
+    /// --threads, any shard split (after `splash merge`) and any number of resumes.
+    Inject {
+        /// The prepared bed (from `splash relax`).
+        #[arg(long)]
+        bed: PathBuf,
+        /// Use this config instead of the one stored in the bed.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output ejecta file, e.g. ejecta.h5.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard I of N: the injections whose canonical index % N == I.
+        #[arg(long, value_parser = stages::inject::parse_shard)]
+        shard: Option<(u64, u64)>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Keep the journal after the output is written.
+        #[arg(long)]
+        keep_journal: bool,
+    },
+    /// Join the shard files of one sweep into the file an unsharded `inject` writes.
+    Merge {
+        /// Output ejecta file.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shard files (all N of them).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
         /// The file to summarise.
@@ -102,6 +136,24 @@ fn main() -> ExitCode {
                 max_steps,
             },
         ),
+        Cmd::Inject {
+            bed,
+            config,
+            out,
+            shard,
+            threads,
+            keep_journal,
+        } => stages::inject::run(
+            &bed,
+            &out,
+            &stages::inject::InjectOptions {
+                config: config.as_deref(),
+                shard,
+                threads,
+                keep_journal,
+            },
+        ),
+        Cmd::Merge { out, shards } => stages::inject::merge(&out, &shards),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Bench {

@@ -6,15 +6,21 @@
 //!   every file carries, and the content hash `splash verify` checks ([`verify`]).
 //! - [`table`]: groups of equal-length 1-D columns with units, for per-row stage outputs.
 //! - [`bed_file`]: the prepared bed (`kind = "bed"`): [`write_bed`] / [`read_bed`].
+//! - [`ejecta_file`]: an injection sweep's results (`kind = "ejecta"`): [`write_ejecta`] /
+//!   [`read_ejecta`].
+//! - [`journal`]: the resume log of `splash inject` (not HDF5: length, CRC, postcard frames).
 //!
 //! Every error is an [`IoError`] whose message names the file, says what was wrong and what to
 //! do about it.
 
 pub mod bed_file;
+pub mod ejecta_file;
 pub mod h5;
+pub mod journal;
 pub mod table;
 
 pub use bed_file::{read_bed, write_bed, BedFile, BedInfo, BED_FORMAT_VERSION};
+pub use ejecta_file::{read_ejecta, write_ejecta, EjectaFile, EJECTA_FORMAT_VERSION};
 pub use h5::{verify, Attr, Column, FileKind, H5File, H5Writer, Provenance};
 pub use table::{Table, TableColumn};
 

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod generate;
+pub mod inject;
 pub mod inspect;
 pub mod relax;
 

@@ -1,0 +1,257 @@
+//! The ejecta file (`kind = "ejecta"`): the results of an injection sweep or of one shard of it.
+//!
+//! Layout (every dataset 1-D with a `units` attribute, rows in canonical order (speed, angle, k)):
+//! - `/injections/*`, one row per injection: `index` (canonical position), `speed` (m/s),
+//!   `angle` (deg), `cell`, `k`, `x0` (m), `seed`, `n_bed_ejecta`, `rebound` (0/1),
+//!   `rebound_speed` (m/s), `rebound_angle` (deg) (NaN without rebound), `duration` (s),
+//!   `steps`, `stop_reason` (0 settled, 1 time cap), `ejecta_energy` (J, bed ejecta only);
+//! - `/ejecta/*`, one row per recorded grain: `injection` (row in `/injections`), `grain`,
+//!   `d` (m), `m` (kg), `is_rebound`, `vx`, `vz`, `speed` (m/s), `angle` (deg), `t` (s since
+//!   launch), `x` (m), `after_rebound`.
+//!
+//! Root attributes beyond the standard ones: `mode`, `total_injections` (of the whole sweep),
+//! `bed_content_sha256`, and for a shard `shard` = "I/N". `inputs` is `bed=<content hash>`.
+
+use super::h5::{Column, FileKind, H5File, H5Writer};
+use super::table::Table;
+use super::IoError;
+use crate::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+use std::path::Path;
+
+/// Version of the ejecta layout.
+pub const EJECTA_FORMAT_VERSION: u64 = 1;
+
+const EJECTA_HINT: &str = "regenerate it with `splash inject`";
+
+/// Everything an ejecta file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EjectaFile {
+    /// The full TOML configuration of the sweep.
+    pub config_toml: String,
+    /// Content hash of the bed the injections were made in.
+    pub bed_hash: String,
+    /// "study" or "single-impact".
+    pub mode: String,
+    /// Injections of the whole sweep (a shard holds fewer).
+    pub total: u64,
+    /// (I, N) for shard I of N; None for a complete sweep.
+    pub shard: Option<(u64, u64)>,
+    /// Sorted by index.
+    pub records: Vec<InjectionRecord>,
+}
+
+/// Write `e` to `path` atomically; returns the content hash.
+pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
+    let mut w = H5Writer::new(
+        FileKind::Ejecta,
+        EJECTA_FORMAT_VERSION,
+        &e.config_toml,
+        &[("bed".to_string(), e.bed_hash.clone())],
+    );
+    w.root_attr("mode", e.mode.as_str())
+        .root_attr("total_injections", e.total)
+        .root_attr("bed_content_sha256", e.bed_hash.as_str());
+    if let Some((i, n)) = e.shard {
+        w.root_attr("shard", format!("{i}/{n}").as_str());
+    }
+    if e.records.windows(2).any(|p| p[0].index >= p[1].index) {
+        w.refuse("injection records are not sorted by index without repeats");
+    }
+    let r = &e.records;
+    let f = |g: &dyn Fn(&InjectionRecord) -> f64| -> Vec<f64> { r.iter().map(g).collect() };
+    let u = |g: &dyn Fn(&InjectionRecord) -> u64| -> Vec<u64> { r.iter().map(g).collect() };
+    let rebound: Vec<bool> = r.iter().map(|x| x.result.rebound().is_some()).collect();
+    let mut inj = Table::new();
+    inj.push("index", "1", u(&|x| x.index))
+        .push("speed", "m/s", f(&|x| x.result.speed))
+        .push("angle", "deg", f(&|x| x.result.angle))
+        .push("cell", "1", u(&|x| x.cell))
+        .push("k", "1", u(&|x| x.k))
+        .push("x0", "m", f(&|x| x.result.x0))
+        .push("seed", "1", u(&|x| x.seed))
+        .push("n_bed_ejecta", "1", u(&|x| x.result.n_bed_ejecta()))
+        .push("rebound", "1", Column::from_bools(&rebound))
+        .push(
+            "rebound_speed",
+            "m/s",
+            f(&|x| x.result.rebound().map_or(f64::NAN, |e| e.speed)),
+        )
+        .push(
+            "rebound_angle",
+            "deg",
+            f(&|x| x.result.rebound().map_or(f64::NAN, |e| e.angle)),
+        )
+        .push("duration", "s", f(&|x| x.result.duration))
+        .push("steps", "1", u(&|x| x.result.steps))
+        .push(
+            "stop_reason",
+            "1",
+            Column::U8(r.iter().map(|x| x.result.stop.code()).collect()),
+        )
+        .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()));
+    w.table("/injections", &inj);
+    w.dataset_attr("/injections/stop_reason", "codes", "0 settled, 1 time cap");
+    let rows: Vec<(u64, &Ejectum)> = r
+        .iter()
+        .enumerate()
+        .flat_map(|(row, x)| x.result.ejecta.iter().map(move |e| (row as u64, e)))
+        .collect();
+    let ef = |g: &dyn Fn(&Ejectum) -> f64| -> Vec<f64> { rows.iter().map(|(_, e)| g(e)).collect() };
+    let eb = |g: &dyn Fn(&Ejectum) -> bool| -> Column {
+        Column::from_bools(&rows.iter().map(|(_, e)| g(e)).collect::<Vec<_>>())
+    };
+    let mut ej = Table::new();
+    ej.push(
+        "injection",
+        "1",
+        rows.iter().map(|(r, _)| *r).collect::<Vec<u64>>(),
+    )
+    .push(
+        "grain",
+        "1",
+        Column::U32(rows.iter().map(|(_, e)| e.grain).collect()),
+    )
+    .push("d", "m", ef(&|e| e.d))
+    .push("m", "kg", ef(&|e| e.m))
+    .push("is_rebound", "1", eb(&|e| e.is_rebound))
+    .push("vx", "m/s", ef(&|e| e.vx))
+    .push("vz", "m/s", ef(&|e| e.vz))
+    .push("speed", "m/s", ef(&|e| e.speed))
+    .push("angle", "deg", ef(&|e| e.angle))
+    .push("t", "s", ef(&|e| e.t))
+    .push("x", "m", ef(&|e| e.x))
+    .push("after_rebound", "1", eb(&|e| e.after_rebound));
+    w.table("/ejecta", &ej);
+    w.write(path)
+}
+
+/// Read and check an ejecta file: kind, format version, content hash, table shapes, row order,
+/// codes and indices. Any problem is one message naming the file.
+pub fn read_ejecta(path: &Path) -> Result<EjectaFile, IoError> {
+    read_inner(path).map_err(|e| e.with_hint(EJECTA_HINT))
+}
+
+fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
+    let f = H5File::open(path)?;
+    f.expect_kind(FileKind::Ejecta, EJECTA_FORMAT_VERSION)?;
+    f.check_content_hash()?;
+    let prov = f.provenance()?;
+    let shard = match f.attr_opt("/", "shard")? {
+        None => None,
+        Some(_) => {
+            let s = f.attr_str("/", "shard")?;
+            let parsed = s
+                .split_once('/')
+                .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)));
+            Some(parsed.ok_or_else(|| f.invalid(format!("root attribute shard = {s:?}")))?)
+        }
+    };
+    let inj = f.read_table("/injections")?;
+    let ej = f.read_table("/ejecta")?;
+    let need = |g: &str, name: &str, ty: &str| {
+        f.invalid(format!("/{g}/{name} missing or not of type {ty}"))
+    };
+    macro_rules! col {
+        ($t:expr, $g:expr, $name:expr, $get:ident, $ty:expr) => {
+            $t.$get($name).ok_or_else(|| need($g, $name, $ty))?
+        };
+    }
+    let index = col!(inj, "injections", "index", u64, "u64");
+    let speed = col!(inj, "injections", "speed", f64, "f64");
+    let angle = col!(inj, "injections", "angle", f64, "f64");
+    let cell = col!(inj, "injections", "cell", u64, "u64");
+    let k = col!(inj, "injections", "k", u64, "u64");
+    let x0 = col!(inj, "injections", "x0", f64, "f64");
+    let seed = col!(inj, "injections", "seed", u64, "u64");
+    let duration = col!(inj, "injections", "duration", f64, "f64");
+    let steps = col!(inj, "injections", "steps", u64, "u64");
+    let stop = col!(inj, "injections", "stop_reason", u8, "u8");
+    let n_bed = col!(inj, "injections", "n_bed_ejecta", u64, "u64");
+    let row = col!(ej, "ejecta", "injection", u64, "u64");
+    let grain = col!(ej, "ejecta", "grain", u32, "u32");
+    let d = col!(ej, "ejecta", "d", f64, "f64");
+    let m = col!(ej, "ejecta", "m", f64, "f64");
+    let vx = col!(ej, "ejecta", "vx", f64, "f64");
+    let vz = col!(ej, "ejecta", "vz", f64, "f64");
+    let sp = col!(ej, "ejecta", "speed", f64, "f64");
+    let an = col!(ej, "ejecta", "angle", f64, "f64");
+    let t = col!(ej, "ejecta", "t", f64, "f64");
+    let x = col!(ej, "ejecta", "x", f64, "f64");
+    let is_reb = ej
+        .bools("is_rebound")
+        .ok_or_else(|| need("ejecta", "is_rebound", "u8 0/1"))?;
+    let after = ej
+        .bools("after_rebound")
+        .ok_or_else(|| need("ejecta", "after_rebound", "u8 0/1"))?;
+    let mut records = Vec::with_capacity(inj.rows());
+    for i in 0..inj.rows() {
+        if i > 0 && index[i - 1] >= index[i] {
+            return Err(f.invalid(format!(
+                "/injections/index not increasing at row {i} ({} then {})",
+                index[i - 1],
+                index[i]
+            )));
+        }
+        let stop = StopReason::from_code(stop[i])
+            .ok_or_else(|| f.invalid(format!("/injections/stop_reason[{i}] = {}", stop[i])))?;
+        records.push(InjectionRecord {
+            index: index[i],
+            cell: cell[i],
+            k: k[i],
+            seed: seed[i],
+            result: InjectionResult {
+                speed: speed[i],
+                angle: angle[i],
+                x0: x0[i],
+                ejecta: Vec::new(),
+                duration: duration[i],
+                steps: steps[i],
+                stop,
+            },
+        });
+    }
+    for j in 0..ej.rows() {
+        let r = row[j] as usize;
+        if r >= records.len() || (j > 0 && row[j - 1] > row[j]) {
+            return Err(f.invalid(format!(
+                "/ejecta/injection[{j}] = {r}: out of range or out of order"
+            )));
+        }
+        records[r].result.ejecta.push(Ejectum {
+            grain: grain[j],
+            d: d[j],
+            m: m[j],
+            is_rebound: is_reb[j],
+            vx: vx[j],
+            vz: vz[j],
+            speed: sp[j],
+            angle: an[j],
+            t: t[j],
+            x: x[j],
+            after_rebound: after[j],
+        });
+    }
+    for (i, r) in records.iter().enumerate() {
+        if r.result.n_bed_ejecta() != n_bed[i] {
+            return Err(f.invalid(format!(
+                "/injections/n_bed_ejecta[{i}] = {} but /ejecta holds {} bed ejecta for it",
+                n_bed[i],
+                r.result.n_bed_ejecta()
+            )));
+        }
+    }
+    let bed_hash = prov
+        .inputs
+        .iter()
+        .find(|(n, _)| n == "bed")
+        .map(|(_, h)| h.clone())
+        .ok_or_else(|| f.invalid("root attribute inputs names no bed"))?;
+    Ok(EjectaFile {
+        config_toml: prov.config,
+        bed_hash,
+        mode: f.attr_str("/", "mode")?,
+        total: f.attr_u64("/", "total_injections")?,
+        shard,
+        records,
+    })
+}

@@ -1,0 +1,176 @@
+//! The resume journal of `splash inject` (`<out>.journal`): a header naming what the sweep
+//! is (magic bytes, schema version, a key hashing the config and the bed's content hash), then
+//! one frame per finished injection: u32 payload length, u32 CRC-32 of the payload (both
+//! little-endian), and the postcard encoding of an [`InjectionRecord`]. Frames are appended and
+//! flushed as injections finish, so a killed run loses at most the frame being written; on
+//! reopening, a torn or corrupt tail is cut off and reported.
+
+use super::IoError;
+use crate::inject::InjectionRecord;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// First bytes of every journal.
+pub const JOURNAL_MAGIC: &[u8; 8] = b"SPLJRNL\0";
+/// Version of the frame payload; bump when [`InjectionRecord`] changes.
+pub const JOURNAL_SCHEMA: u32 = 1;
+
+/// What was read back from a journal.
+#[derive(Debug, Default)]
+pub struct Recovered {
+    /// Records of complete, intact frames, in file order.
+    pub records: Vec<InjectionRecord>,
+    /// Bytes cut from the end (a torn or corrupt frame and anything after it).
+    pub dropped_bytes: u64,
+    /// What was wrong with the dropped tail, when something was.
+    pub problem: Option<String>,
+}
+
+/// An open journal, appending.
+pub struct Journal {
+    file: File,
+    path: PathBuf,
+}
+
+fn os(path: &Path, action: &'static str, e: std::io::Error) -> IoError {
+    IoError::Os {
+        path: path.display().to_string(),
+        action,
+        source: e,
+    }
+}
+
+fn header(key: &str) -> Vec<u8> {
+    let mut h = JOURNAL_MAGIC.to_vec();
+    h.extend_from_slice(&JOURNAL_SCHEMA.to_le_bytes());
+    h.extend_from_slice(&(key.len() as u32).to_le_bytes());
+    h.extend_from_slice(key.as_bytes());
+    h
+}
+
+/// Parse the bytes of a journal: (key, recovered records, length of the good prefix).
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize), IoError> {
+    let shown = path.display().to_string();
+    let bad = |detail: String| IoError::Invalid {
+        path: shown.clone(),
+        detail,
+        hint: "remove it to start the sweep afresh".into(),
+    };
+    if bytes.len() < 16 || &bytes[..8] != JOURNAL_MAGIC {
+        return Err(bad("not a splash inject journal (bad magic bytes)".into()));
+    }
+    let schema = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
+    if schema != JOURNAL_SCHEMA {
+        return Err(bad(format!(
+            "journal schema {schema}, this splash writes schema {JOURNAL_SCHEMA}"
+        )));
+    }
+    let klen = u32::from_le_bytes(bytes[12..16].try_into().expect("4")) as usize;
+    if bytes.len() < 16 + klen {
+        return Err(bad("truncated journal header".into()));
+    }
+    let key = String::from_utf8(bytes[16..16 + klen].to_vec())
+        .map_err(|_| bad("journal key is not UTF-8".into()))?;
+    let mut rec = Recovered::default();
+    let mut pos = 16 + klen;
+    while pos < bytes.len() {
+        let rest = &bytes[pos..];
+        if rest.len() < 8 {
+            rec.problem = Some(format!("torn frame header at byte {pos}"));
+            break;
+        }
+        let len = u32::from_le_bytes(rest[..4].try_into().expect("4")) as usize;
+        let crc = u32::from_le_bytes(rest[4..8].try_into().expect("4"));
+        if rest.len() - 8 < len {
+            rec.problem = Some(format!(
+                "torn frame at byte {pos} ({} of {len} payload bytes)",
+                rest.len() - 8
+            ));
+            break;
+        }
+        let payload = &rest[8..8 + len];
+        if crc32fast::hash(payload) != crc {
+            rec.problem = Some(format!("corrupt frame at byte {pos} (CRC mismatch)"));
+            break;
+        }
+        match postcard::from_bytes::<InjectionRecord>(payload) {
+            Ok(r) => rec.records.push(r),
+            Err(e) => {
+                rec.problem = Some(format!("undecodable frame at byte {pos}: {e}"));
+                break;
+            }
+        }
+        pos += 8 + len;
+    }
+    rec.dropped_bytes = (bytes.len() - pos) as u64;
+    Ok((key, rec, pos))
+}
+
+impl Journal {
+    /// Open the journal at `path` for the sweep identified by `key`, creating it if absent.
+    /// An existing journal of another key is refused; a torn or corrupt tail is cut off (and
+    /// reported in the returned [`Recovered`]).
+    pub fn open(path: &Path, key: &str) -> Result<(Journal, Recovered), IoError> {
+        let recovered = match std::fs::read(path) {
+            Ok(bytes) => {
+                let (found, rec, good) = parse(path, &bytes)?;
+                if found != key {
+                    return Err(IoError::Invalid {
+                        path: path.display().to_string(),
+                        detail: format!(
+                            "this journal belongs to another sweep (key {found}, this run's key \
+                             {key}: the config or the bed differs)"
+                        ),
+                        hint: "remove it, or rerun with the config and bed it was made with".into(),
+                    });
+                }
+                if rec.dropped_bytes > 0 {
+                    let f = OpenOptions::new()
+                        .write(true)
+                        .open(path)
+                        .map_err(|e| os(path, "open", e))?;
+                    f.set_len(good as u64)
+                        .map_err(|e| os(path, "truncate", e))?;
+                    f.sync_all().map_err(|e| os(path, "sync", e))?;
+                }
+                rec
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let mut f = File::create(path).map_err(|e| os(path, "create", e))?;
+                f.write_all(&header(key))
+                    .and_then(|_| f.sync_all())
+                    .map_err(|e| os(path, "write", e))?;
+                Recovered::default()
+            }
+            Err(e) => return Err(os(path, "read", e)),
+        };
+        let file = OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| os(path, "open", e))?;
+        Ok((
+            Journal {
+                file,
+                path: path.to_path_buf(),
+            },
+            recovered,
+        ))
+    }
+
+    /// Append one record as a frame and flush it to disk.
+    pub fn append(&mut self, r: &InjectionRecord) -> Result<(), IoError> {
+        let payload = postcard::to_stdvec(r).map_err(|e| IoError::Write {
+            path: self.path.display().to_string(),
+            detail: format!("encoding a journal frame: {e}"),
+        })?;
+        let mut frame = Vec::with_capacity(payload.len() + 8);
+        frame.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        frame.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        frame.extend_from_slice(&payload);
+        self.file
+            .write_all(&frame)
+            .and_then(|_| self.file.sync_data())
+            .map_err(|e| os(&self.path, "append to", e))
+    }
+}

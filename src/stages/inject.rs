@@ -1,0 +1,279 @@
+//! `splash inject`: run the sweep of config section `[sweep]` (or shard I/N of it) on a prepared
+//! bed, one injection per rayon task, and write an ejecta file. Every finished injection is
+//! appended to the resume journal `<out>.journal`; a rerun skips what the journal holds, so a
+//! killed run continues where it stopped. Results are sorted canonically before writing, so the
+//! output is bit-identical for any thread count, shard split or number of resumes.
+//! `splash merge` (also here) joins the shards of one sweep into the file an unsharded run writes.
+
+use crate::config::Config;
+use crate::inject::{inject, plan, InjectionRecord, PlannedInjection};
+use crate::io::bed_file::read_bed;
+use crate::io::ejecta_file::{read_ejecta, write_ejecta, EjectaFile};
+use crate::io::h5::{sha256_hex, H5File};
+use crate::io::journal::Journal;
+use anyhow::{anyhow, bail, Context, Result};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Options of the inject stage.
+pub struct InjectOptions<'a> {
+    /// A config to use instead of the one stored in the bed.
+    pub config: Option<&'a Path>,
+    /// (I, N): run only the injections whose canonical index % N == I.
+    pub shard: Option<(u64, u64)>,
+    /// Worker threads (None: rayon's default, one per core).
+    pub threads: Option<usize>,
+    /// Leave the journal in place after the output is written.
+    pub keep_journal: bool,
+}
+
+/// Parse "I/N" with 0 <= I < N.
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (a, b) = s
+        .split_once('/')
+        .ok_or_else(|| format!("--shard {s:?}: expected I/N, e.g. 0/4"))?;
+    let (i, n): (u64, u64) = (
+        a.trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: I is not a number"))?,
+        b.trim()
+            .parse()
+            .map_err(|_| format!("--shard {s:?}: N is not a number"))?,
+    );
+    if n == 0 || i >= n {
+        return Err(format!("--shard {s:?}: need 0 <= I < N"));
+    }
+    Ok((i, n))
+}
+
+/// The journal next to `out`.
+pub fn journal_path(out: &Path) -> PathBuf {
+    let mut s = out.as_os_str().to_owned();
+    s.push(".journal");
+    PathBuf::from(s)
+}
+
+pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
+    super::check_distinct(bed_path, out)?;
+    let bed = read_bed(bed_path)?;
+    let bed_hash = H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
+    let cfg = match opt.config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", bed_path.display()),
+        )?,
+    };
+    let params = cfg.sim_params();
+    let sweep = &cfg.sweep;
+    let config_toml = cfg.to_toml();
+    let all = plan(sweep, cfg.box_.length);
+    let total = all.len() as u64;
+    let mine: Vec<PlannedInjection> = match opt.shard {
+        Some((i, n)) => all.into_iter().filter(|p| p.index % n == i).collect(),
+        None => all,
+    };
+    let shard_text = opt
+        .shard
+        .map_or("all".to_string(), |(i, n)| format!("{i}/{n}"));
+    // The journal key: the whole config (sweep section and the physics), the bed, the shard.
+    let key = sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}").as_bytes());
+    let jpath = journal_path(out);
+    let (journal, recovered) = Journal::open(&jpath, &key)?;
+    if let Some(problem) = &recovered.problem {
+        eprintln!(
+            "inject: journal {}: {problem}; dropped the last {} bytes (that injection is rerun)",
+            jpath.display(),
+            recovered.dropped_bytes
+        );
+    }
+    let wanted: BTreeMap<u64, &PlannedInjection> = mine.iter().map(|p| (p.index, p)).collect();
+    let mut done: BTreeMap<u64, InjectionRecord> = BTreeMap::new();
+    for r in recovered.records {
+        match wanted.get(&r.index) {
+            Some(p) if p.seed == r.seed => {
+                done.insert(r.index, r);
+            }
+            _ => bail!(
+                "{}: holds injection {} which is not part of this sweep/shard; remove the journal",
+                jpath.display(),
+                r.index
+            ),
+        }
+    }
+    let resumed = done.len() as u64;
+    let todo: Vec<&PlannedInjection> = mine
+        .iter()
+        .filter(|p| !done.contains_key(&p.index))
+        .collect();
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opt.threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().context("starting the worker threads")?;
+    let pb = super::progress_bar(
+        Some(mine.len() as u64),
+        "inject [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta}) {msg}",
+    );
+    pb.set_position(resumed);
+    let start = Instant::now();
+    let journal = Mutex::new(journal);
+    let new: Vec<InjectionRecord> = pool.install(|| {
+        todo.par_iter()
+            .map(|p| -> Result<InjectionRecord> {
+                let result = inject(
+                    &params, &bed.state, &cfg, p.speed, p.angle, p.x0, sweep.mode,
+                )
+                .map_err(|e| anyhow!("{}: {e}", bed_path.display()))?;
+                let rec = InjectionRecord {
+                    index: p.index,
+                    cell: p.cell,
+                    k: p.k,
+                    seed: p.seed,
+                    result,
+                };
+                journal
+                    .lock()
+                    .map_err(|_| anyhow!("journal lock poisoned"))?
+                    .append(&rec)?;
+                pb.inc(1);
+                Ok(rec)
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    pb.finish_and_clear();
+    drop(journal);
+    for r in new {
+        done.insert(r.index, r);
+    }
+    let records: Vec<InjectionRecord> = done.into_values().collect();
+    let file = EjectaFile {
+        config_toml,
+        bed_hash,
+        mode: sweep.mode.as_str().to_string(),
+        total,
+        shard: opt.shard,
+        records,
+    };
+    write_ejecta(out, &file)?;
+    if !opt.keep_journal {
+        std::fs::remove_file(&jpath)
+            .with_context(|| format!("removing the journal {}", jpath.display()))?;
+    }
+    summary("inject", &file, resumed, start.elapsed().as_secs_f64(), out);
+    Ok(())
+}
+
+fn summary(stage: &str, f: &EjectaFile, resumed: u64, secs: f64, out: &Path) {
+    let n = f.records.len();
+    let ejecta: u64 = f.records.iter().map(|r| r.result.n_bed_ejecta()).sum();
+    let rebounds = f
+        .records
+        .iter()
+        .filter(|r| r.result.rebound().is_some())
+        .count();
+    let caps = f
+        .records
+        .iter()
+        .filter(|r| r.result.stop == crate::inject::StopReason::TimeCap)
+        .count();
+    let steps: u64 = f.records.iter().map(|r| r.result.steps).sum();
+    eprintln!(
+        "{stage}: {n} injections ({resumed} from the journal, mode {}) in {secs:.1} s: \
+         {ejecta} bed ejecta ({:.2} per injection), {rebounds} rebounds, {caps} stopped at the time \
+         cap, {steps} steps -> {}",
+        f.mode,
+        ejecta as f64 / n.max(1) as f64,
+        out.display()
+    );
+}
+
+/// `splash merge --out OUT SHARD...`: check that the shards come from one sweep (same config,
+/// same bed, same N), are disjoint and complete, and write what an unsharded run writes.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<()> {
+    if shards.is_empty() {
+        bail!("merge: give at least one shard file");
+    }
+    for s in shards {
+        super::check_distinct(s, out)?;
+    }
+    let start = Instant::now();
+    let mut first: Option<(PathBuf, EjectaFile)> = None;
+    let mut seen_shards: BTreeMap<u64, PathBuf> = BTreeMap::new();
+    let mut records: BTreeMap<u64, InjectionRecord> = BTreeMap::new();
+    for path in shards {
+        let f = read_ejecta(path)?;
+        let (i, n) = f.shard.unwrap_or((0, 1));
+        if let Some((p0, f0)) = &first {
+            let what = if f.bed_hash != f0.bed_hash {
+                Some(format!(
+                    "another bed (content {} vs {})",
+                    f.bed_hash, f0.bed_hash
+                ))
+            } else if f.config_toml != f0.config_toml {
+                Some("another config".to_string())
+            } else if f.shard.map_or(1, |s| s.1) != f0.shard.map_or(1, |s| s.1) {
+                Some("another shard count N".to_string())
+            } else {
+                None
+            };
+            if let Some(w) = what {
+                bail!(
+                    "merge: {} is from {w} than {}; merge only shards of one sweep",
+                    path.display(),
+                    p0.display()
+                );
+            }
+        }
+        if let Some(prev) = seen_shards.insert(i, path.clone()) {
+            bail!(
+                "merge: {} and {} are both shard {i}/{n}",
+                prev.display(),
+                path.display()
+            );
+        }
+        for r in &f.records {
+            if r.index % n != i || r.index >= f.total {
+                bail!(
+                    "merge: {}: injection {} does not belong to shard {i}/{n}",
+                    path.display(),
+                    r.index
+                );
+            }
+        }
+        let recs = f.records.clone();
+        if first.is_none() {
+            first = Some((path.clone(), f));
+        }
+        for r in recs {
+            records.insert(r.index, r);
+        }
+    }
+    let (_, f0) = first.expect("at least one shard");
+    let n = f0.shard.map_or(1, |s| s.1);
+    let missing: Vec<u64> = (0..n).filter(|i| !seen_shards.contains_key(i)).collect();
+    if !missing.is_empty() {
+        bail!("merge: shards {missing:?} of {n} are missing");
+    }
+    if records.len() as u64 != f0.total {
+        bail!(
+            "merge: the shards hold {} injections, the sweep has {}; a shard is incomplete",
+            records.len(),
+            f0.total
+        );
+    }
+    let file = EjectaFile {
+        config_toml: f0.config_toml,
+        bed_hash: f0.bed_hash,
+        mode: f0.mode,
+        total: f0.total,
+        shard: None,
+        records: records.into_values().collect(),
+    };
+    write_ejecta(out, &file)?;
+    summary("merge", &file, 0, start.elapsed().as_secs_f64(), out);
+    Ok(())
+}

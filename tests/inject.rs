@@ -1,0 +1,298 @@
+//! The inject and merge stages end to end on a small bed (256 grains, 6 mm box): thread count,
+//! shards, kills and torn or corrupt journals must not change the output; merge refuses shards
+//! of another bed; and one injection's records obey the crossing rule.
+
+use splash::config::{Config, SweepMode};
+use splash::dem::Simulation;
+use splash::inject::inject;
+use splash::io::bed_file::{write_bed, BedFile, BedInfo};
+use splash::io::{read_ejecta, H5File};
+use splash::prep;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+const SWEEP: &str = r#"
+[box]
+length = 0.006
+
+[bed]
+counts = [26, 51, 103, 51, 26]
+
+[sweep]
+speeds = [2.0, 3.0]
+angles = [30.0, 60.0]
+injections_per_cell = 2
+mode = "single-impact"
+max_time = 0.02
+"#;
+
+struct Fixture {
+    dir: PathBuf,
+    cfg: Config,
+    bed: PathBuf,
+    other_bed: PathBuf,
+    config: PathBuf,
+    state: splash::dem::BedState,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let cfg = Config::from_toml(SWEEP, "test").unwrap();
+        let st = prep::generate(&cfg, 1).unwrap();
+        let mut sim = Simulation::new(cfg.sim_params(), st).unwrap();
+        let stop = prep::relax(&mut sim, &cfg, None, |_| {});
+        assert_eq!(stop, prep::RelaxStop::AtRest);
+        let state = sim.state();
+        let write = |name: &str, state: &splash::dem::BedState| {
+            let p = dir.join(name);
+            let bf = BedFile {
+                state: state.clone(),
+                config_toml: cfg.to_toml(),
+                inputs: vec![],
+                info: BedInfo::from_state(state, cfg.sim_params().dt, true),
+            };
+            write_bed(&p, &bf).unwrap();
+            p
+        };
+        let bed = write("bed.h5", &state);
+        let mut other = state.clone();
+        other.grains.vx[0] += 1e-9;
+        let other_bed = write("other.h5", &other);
+        let config = dir.join("sweep.toml");
+        std::fs::write(&config, SWEEP).unwrap();
+        Fixture {
+            dir,
+            cfg,
+            bed,
+            other_bed,
+            config,
+            state,
+        }
+    })
+}
+
+fn splash(args: &[&str]) -> Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "splash {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn run_inject(bed: &Path, out: &Path, extra: &[&str]) -> Output {
+    let f = fixture();
+    let mut a = vec![
+        "inject",
+        "--bed",
+        bed.to_str().unwrap(),
+        "--config",
+        f.config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend_from_slice(extra);
+    splash(&a)
+}
+
+fn content(p: &Path) -> String {
+    H5File::open(p)
+        .unwrap()
+        .attr_str("/", "content_sha256")
+        .unwrap()
+}
+
+/// The uninterrupted single-thread run every other run is compared with.
+fn reference() -> &'static PathBuf {
+    static R: OnceLock<PathBuf> = OnceLock::new();
+    R.get_or_init(|| {
+        let f = fixture();
+        let out = f.dir.join("ref.h5");
+        run_inject(&f.bed, &out, &["--threads", "1"]);
+        out
+    })
+}
+
+#[test]
+fn threads_shards_and_merge_agree() {
+    let f = fixture();
+    let r = reference();
+    let e = read_ejecta(r).unwrap();
+    assert_eq!(e.records.len(), 8);
+    assert_eq!(e.total, 8);
+    assert!(!f.dir.join("ref.h5.journal").exists());
+    let two = f.dir.join("two.h5");
+    run_inject(&f.bed, &two, &["--threads", "2"]);
+    assert_eq!(content(&two), content(r));
+    assert_eq!(read_ejecta(&two).unwrap(), e);
+    let s0 = f.dir.join("s0.h5");
+    let s1 = f.dir.join("s1.h5");
+    run_inject(&f.bed, &s0, &["--shard", "0/2", "--threads", "1"]);
+    run_inject(&f.bed, &s1, &["--shard", "1/2", "--threads", "1"]);
+    let merged = f.dir.join("merged.h5");
+    splash(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        s1.to_str().unwrap(),
+        s0.to_str().unwrap(),
+    ]);
+    assert_eq!(content(&merged), content(r));
+    assert_eq!(read_ejecta(&merged).unwrap(), e);
+    // An incomplete set is refused.
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "merge",
+            "--out",
+            merged.to_str().unwrap(),
+            s0.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+    // A shard of another bed is refused.
+    let o1 = f.dir.join("other_s1.h5");
+    run_inject(&f.other_bed, &o1, &["--shard", "1/2", "--threads", "1"]);
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "merge",
+            "--out",
+            merged.to_str().unwrap(),
+            s0.to_str().unwrap(),
+            o1.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("another bed"), "{err}");
+    // inspect reads it.
+    let o = splash(&["inspect", r.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ejecta"));
+}
+
+#[test]
+fn killed_run_resumes_identically() {
+    let f = fixture();
+    let r = reference();
+    let out = f.dir.join("killed.h5");
+    let j = f.dir.join("killed.h5.journal");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "inject",
+            "--bed",
+            f.bed.to_str().unwrap(),
+            "--config",
+            f.config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        let frames = std::fs::read(&j)
+            .ok()
+            .and_then(|b| splash::io::journal::parse(&j, &b).ok())
+            .map_or(0, |(_, rec, _)| rec.records.len());
+        if frames >= 2 || t0.elapsed().as_secs() > 300 {
+            break;
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let killed_midway = !out.exists();
+    run_inject(&f.bed, &out, &[]);
+    assert_eq!(content(&out), content(r));
+    eprintln!("killed midway: {killed_midway}");
+}
+
+#[test]
+fn torn_and_corrupt_journals_are_recovered() {
+    let f = fixture();
+    let r = reference();
+    let out = f.dir.join("kept.h5");
+    run_inject(&f.bed, &out, &["--keep-journal", "--threads", "2"]);
+    let j = f.dir.join("kept.h5.journal");
+    let bytes = std::fs::read(&j).unwrap();
+    // Torn final frame: cut 5 bytes.
+    std::fs::write(&j, &bytes[..bytes.len() - 5]).unwrap();
+    let o = run_inject(&f.bed, &out, &["--keep-journal"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("torn frame"), "{err}");
+    assert!(err.contains("7 from the journal"), "{err}");
+    assert_eq!(content(&out), content(r));
+    // Corrupt final frame: flip a payload byte.
+    let mut b = std::fs::read(&j).unwrap();
+    let n = b.len();
+    b[n - 3] ^= 0x55;
+    std::fs::write(&j, &b).unwrap();
+    let o = run_inject(&f.bed, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("corrupt frame"), "{err}");
+    assert_eq!(content(&out), content(r));
+    assert!(!j.exists());
+    // A journal of another sweep is refused with a clear message.
+    std::fs::write(&j, &bytes).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "inject",
+            "--bed",
+            f.other_bed.to_str().unwrap(),
+            "--config",
+            f.config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("another sweep"), "{err}");
+}
+
+#[test]
+fn one_injection_obeys_the_crossing_rule() {
+    let f = fixture();
+    let mut cfg = f.cfg.clone();
+    cfg.sweep.max_time = 0.05;
+    let p = cfg.sim_params();
+    let z0 = f.state.z_top() + splash::inject::D_INCIDENT;
+    for mode in [SweepMode::SingleImpact, SweepMode::Study] {
+        let r = inject(&p, &f.state, &cfg, 3.0, 30.0, 0.001, mode).unwrap();
+        eprintln!(
+            "{mode:?}: {} bed ejecta, rebound {:?}, {} steps, {:.4} s, {:?}",
+            r.n_bed_ejecta(),
+            r.rebound().map(|e| (e.speed, e.angle)),
+            r.steps,
+            r.duration,
+            r.stop
+        );
+        assert!(!r.ejecta.is_empty(), "{mode:?}: nothing recorded");
+        let mut grains: Vec<u32> = r.ejecta.iter().map(|e| e.grain).collect();
+        grains.sort();
+        grains.dedup();
+        assert_eq!(grains.len(), r.ejecta.len(), "a grain recorded twice");
+        for e in &r.ejecta {
+            assert!(e.vz > 0.0, "{e:?}");
+            assert!(e.angle > 0.0 && e.angle < 180.0, "{e:?}");
+            assert!(e.t > 0.0);
+            assert!(e.is_rebound == (e.grain as usize == f.state.grains.len()));
+        }
+        assert!(z0 > 0.0);
+    }
+}
