@@ -296,3 +296,27 @@ fn one_injection_obeys_the_crossing_rule() {
         assert!(z0 > 0.0);
     }
 }
+
+/// The stopping rule loses nothing: stopping at a 1000x lower kinetic-energy threshold (so
+/// the run goes on much longer) records exactly the same grains.
+#[test]
+fn stopping_rule_loses_no_ejecta() {
+    let f = fixture();
+    let p = f.cfg.sim_params();
+    let mut base = f.cfg.clone();
+    base.sweep.max_time = 0.2;
+    let mut strict = base.clone();
+    strict.sweep.energy_fraction = 1e-6;
+    for (v, a, x0) in [(3.0, 30.0, 0.002), (4.0, 60.0, 0.004)] {
+        let r = inject(&p, &f.state, &base, v, a, x0, SweepMode::SingleImpact).unwrap();
+        let s = inject(&p, &f.state, &strict, v, a, x0, SweepMode::SingleImpact).unwrap();
+        eprintln!(
+            "{v} m/s {a} deg: default stop after {:.4} s ({:?}), strict after {:.4} s ({:?})",
+            r.duration, r.stop, s.duration, s.stop
+        );
+        assert_eq!(r.stop, splash::inject::StopReason::Settled);
+        assert_eq!(s.stop, splash::inject::StopReason::Settled);
+        assert!(s.steps > r.steps);
+        assert_eq!(r.ejecta, s.ejecta);
+    }
+}

@@ -1,5 +1,6 @@
 //! `splash inspect FILE`: a human summary of any stage file: its kind and provenance, then the
-//! figures of that kind (for a bed: grains, z_b, energy, contacts, floor force over weight).
+//! figures of that kind (for a bed: grains, z_b, energy, contacts, floor force over weight; for
+//! an ejecta file: injections, ejecta per injection, rebounds, stop reasons).
 
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
@@ -23,6 +24,7 @@ pub fn run(path: &Path) -> Result<()> {
     }
     match prov.kind.as_str() {
         "bed" => inspect_bed(path)?,
+        "ejecta" => inspect_ejecta(path)?,
         _ => {
             for g in f.group_names("/")? {
                 let names = f.dataset_names(&format!("/{g}"))?;
@@ -82,5 +84,41 @@ fn inspect_bed(path: &Path) -> Result<()> {
     if let Some(f) = i.floor_force_over_weight {
         println!("  floor / weight  {f:.6}");
     }
+    Ok(())
+}
+
+fn inspect_ejecta(path: &Path) -> Result<()> {
+    use crate::inject::StopReason;
+    let e = crate::io::read_ejecta(path)?;
+    let n = e.records.len();
+    let ejecta: u64 = e.records.iter().map(|r| r.result.n_bed_ejecta()).sum();
+    let rebounds = e
+        .records
+        .iter()
+        .filter(|r| r.result.rebound().is_some())
+        .count();
+    let caps = e
+        .records
+        .iter()
+        .filter(|r| r.result.stop == StopReason::TimeCap)
+        .count();
+    let shard = e.shard.map_or("complete sweep".to_string(), |(i, k)| {
+        format!("shard {i}/{k}")
+    });
+    println!("  mode            {}", e.mode);
+    println!("  injections      {n} of {} ({shard})", e.total);
+    println!(
+        "  bed ejecta      {ejecta} ({:.3} per injection)",
+        ejecta as f64 / n.max(1) as f64
+    );
+    println!("  rebounds        {rebounds} of {n}");
+    println!("  time caps       {caps} of {n} injections stopped at sweep.max_time");
+    let steps: u64 = e.records.iter().map(|r| r.result.steps).sum();
+    let dur: f64 = e.records.iter().map(|r| r.result.duration).sum();
+    println!(
+        "  simulated       {:.3} s in {steps} steps ({:.1} ms per injection)",
+        dur,
+        1e3 * dur / n.max(1) as f64
+    );
     Ok(())
 }
