@@ -112,7 +112,15 @@ impl Journal {
     /// An existing journal of another key is refused; a torn or corrupt tail is cut off (and
     /// reported in the returned [`Recovered`]).
     pub fn open(path: &Path, key: &str) -> Result<(Journal, Recovered), IoError> {
+        let fresh = header(key);
         let recovered = match std::fs::read(path) {
+            // Killed while writing the header of this very sweep: start afresh.
+            Ok(bytes) if bytes.len() < fresh.len() && fresh.starts_with(&bytes) => {
+                std::fs::write(path, &fresh)
+                    .and_then(|_| File::open(path)?.sync_all())
+                    .map_err(|e| os(path, "write", e))?;
+                Recovered::default()
+            }
             Ok(bytes) => {
                 let (found, rec, good) = parse(path, &bytes)?;
                 if found != key {
@@ -138,7 +146,7 @@ impl Journal {
             }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 let mut f = File::create(path).map_err(|e| os(path, "create", e))?;
-                f.write_all(&header(key))
+                f.write_all(&fresh)
                     .and_then(|_| f.sync_all())
                     .map_err(|e| os(path, "write", e))?;
                 Recovered::default()
@@ -172,5 +180,55 @@ impl Journal {
             .write_all(&frame)
             .and_then(|_| self.file.sync_data())
             .map_err(|e| os(&self.path, "append to", e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inject::{InjectionResult, StopReason};
+
+    fn rec(index: u64) -> InjectionRecord {
+        InjectionRecord {
+            index,
+            cell: 0,
+            k: index,
+            seed: 7,
+            result: InjectionResult {
+                speed: 3.0,
+                angle: 30.0,
+                x0: 0.01,
+                ejecta: vec![],
+                duration: 0.1,
+                steps: 10,
+                stop: StopReason::Settled,
+            },
+        }
+    }
+
+    #[test]
+    fn round_trip_torn_tail_and_torn_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("o.h5.journal");
+        let (mut j, r) = Journal::open(&p, "key").unwrap();
+        assert!(r.records.is_empty());
+        j.append(&rec(0)).unwrap();
+        j.append(&rec(1)).unwrap();
+        drop(j);
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 1]).unwrap();
+        let (_, r) = Journal::open(&p, "key").unwrap();
+        assert_eq!(r.records, vec![rec(0)]);
+        assert!(r.problem.unwrap().contains("torn frame"));
+        let e = Journal::open(&p, "other").err().unwrap().to_string();
+        assert!(
+            e.contains("another sweep") && e.contains("o.h5.journal"),
+            "{e}"
+        );
+        std::fs::write(&p, &header("key")[..5]).unwrap();
+        let (_, r) = Journal::open(&p, "key").unwrap();
+        assert!(r.records.is_empty() && r.problem.is_none());
+        std::fs::write(&p, b"garbage garbage garbage").unwrap();
+        assert!(Journal::open(&p, "key").is_err());
     }
 }
