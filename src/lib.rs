@@ -3,6 +3,7 @@
 //! - [`dem`]: the engine (grains, contact law, neighbour list, time step); no files, no CLI.
 //! - [`config`]: the TOML configuration, its defaults (the published study) and validation.
 //! - [`prep`]: bed generation and relaxation, without files.
+//! - [`inject`]: one injection into a prepared bed and the sweep's seeds, without files.
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
 //! - [`stats`]: histograms, distribution families, fits, bootstrap.
 //! - [`plot`]: the study's figures as SVG and PNG, from plain data.
@@ -10,6 +11,7 @@
 
 pub mod config;
 pub mod dem;
+pub mod inject;
 pub mod io;
 pub mod plot;
 pub mod prep;
