@@ -115,6 +115,8 @@ pub struct Simulation {
     moved: f64,
     vxe: Vec<f64>,
     vze: Vec<f64>,
+    /// Scratch: the pairs the force loop visits this step.
+    active_pairs: Vec<u32>,
     /// Displacement of each grain in the current step (m).
     sx: Vec<f64>,
     sz: Vec<f64>,
@@ -146,6 +148,7 @@ impl Simulation {
             nl: NeighborList::new(p.skin),
             vxe: vec![0.0; n],
             vze: vec![0.0; n],
+            active_pairs: Vec::new(),
             sx: vec![0.0; n],
             sz: vec![0.0; n],
             fx: vec![0.0; n],
@@ -387,13 +390,30 @@ impl Simulation {
         let (pa, pb, rsum) = (&pl.a[..np], &pl.b[..np], &pl.rsum[..np]);
         let (hist, ovs) = (&mut pl.hist[..np], &mut pl.ov[..np]);
         let (fds, fts) = (&mut pl.fd[..np], &mut pl.ft[..np]);
-        let mut contacts = 0;
-        let mut sliding = 0;
-        let mut dropped = 0.0;
+        // Pass 1, branch-free: the pairs in contact now or at the last evaluation, in order.
+        // Which pairs touch is data-dependent with no pattern a branch predictor could learn;
+        // compacting them first leaves the force loop with predictable branches only.
+        let act = &mut self.active_pairs;
+        act.clear();
+        act.resize(np, 0);
+        let mut na = 0;
         for k in 0..np {
             let i = pa[k] as usize;
             let j = pb[k] as usize;
-            assert!(i < n && j < n);
+            let dx = min_image(x[j] - x[i], l, hl);
+            let dz = z[j] - z[i];
+            let s = rsum[k];
+            let live = (dx * dx + dz * dz < s * s) | (ovs[k] >= 0.0);
+            act[na] = k as u32;
+            na += live as usize;
+        }
+        let mut contacts = 0;
+        let mut sliding = 0;
+        let mut dropped = 0.0;
+        for &k in &act[..na] {
+            let k = k as usize;
+            let i = pa[k] as usize;
+            let j = pb[k] as usize;
             let dx = min_image(x[j] - x[i], l, hl);
             let dz = z[j] - z[i];
             let r2 = dx * dx + dz * dz;
