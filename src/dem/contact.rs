@@ -138,23 +138,17 @@ impl ContactLaw {
         let delta_t = delta_t_old + shift_t * span;
         let f_trial = -self.kt * delta_t - w * self.eta_t * rate_t;
         let limit = self.mu * f_n.abs();
-        if f_trial.abs() > limit {
-            let f_t = limit.copysign(f_trial);
-            PairForce {
-                f_n,
-                f_t,
-                f_damp,
-                delta_t: -f_t / self.kt,
-                sliding: true,
-            }
-        } else {
-            PairForce {
-                f_n,
-                f_t: f_trial,
-                f_damp,
-                delta_t,
-                sliding: false,
-            }
+        // Written with selects, not branches, so that the force loop can run several
+        // contacts side by side in packed registers with identical results.
+        let sliding = f_trial.abs() > limit;
+        let f_slide = limit.copysign(f_trial);
+        let slid_spring = -f_slide / self.kt;
+        PairForce {
+            f_n,
+            f_t: if sliding { f_slide } else { f_trial },
+            f_damp,
+            delta_t: if sliding { slid_spring } else { delta_t },
+            sliding,
         }
     }
 

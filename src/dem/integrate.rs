@@ -88,6 +88,72 @@ impl Energy {
     }
 }
 
+/// Contacts computed side by side in the force loop.
+const LANES: usize = 4;
+
+/// Scratch of the force loop: compacted pair lists and per-pair forces.
+#[derive(Clone, Debug, Default)]
+struct PairScratch {
+    /// Pairs in contact now or at the last evaluation.
+    live: Vec<u32>,
+    /// Pairs in contact now and at the last evaluation.
+    est: Vec<u32>,
+    /// Pairs whose contact closed or opened in this step.
+    edge: Vec<u32>,
+    /// Force on the pair's first grain (N).
+    fxp: Vec<f64>,
+    fzp: Vec<f64>,
+}
+
+/// What an established contact's force needs: separation (j - i), contact distance, stored
+/// tangential elongation, predicted relative velocity and step displacement (i - j).
+#[derive(Clone, Copy, Debug, Default)]
+struct ContactInput {
+    dx: f64,
+    dz: f64,
+    s: f64,
+    hist: f64,
+    dvx: f64,
+    dvz: f64,
+    dsx: f64,
+    dsz: f64,
+}
+
+/// An established contact's new history and its force on the first grain.
+#[derive(Clone, Copy, Debug, Default)]
+struct ContactOutput {
+    hist: f64,
+    fd: f64,
+    ft: f64,
+    ov: f64,
+    fx: f64,
+    fz: f64,
+    sliding: bool,
+}
+
+/// The force of a contact that was already closed at the last evaluation and still is.
+#[inline(always)]
+fn established_contact(law: &ContactLaw, c: &ContactInput) -> ContactOutput {
+    let r = (c.dx * c.dx + c.dz * c.dz).sqrt();
+    let inv_r = 1.0 / r;
+    let nx = c.dx * inv_r;
+    let nz = c.dz * inv_r;
+    let rate_n = c.dvx * nx + c.dvz * nz;
+    let rate_t = c.dvz * nx - c.dvx * nz;
+    let shift_t = c.dsz * nx - c.dsx * nz;
+    let delta = c.s - r;
+    let pf = law.pair(delta, rate_n, c.hist, rate_t, shift_t, None);
+    ContactOutput {
+        hist: pf.delta_t,
+        fd: pf.f_damp,
+        ft: pf.f_t,
+        ov: delta,
+        fx: pf.f_n * nx - pf.f_t * nz,
+        fz: pf.f_n * nz + pf.f_t * nx,
+        sliding: pf.sliding,
+    }
+}
+
 /// Counters of the last step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepCounts {
@@ -115,8 +181,8 @@ pub struct Simulation {
     moved: f64,
     vxe: Vec<f64>,
     vze: Vec<f64>,
-    /// Scratch: the pairs the force loop visits this step.
-    active_pairs: Vec<u32>,
+    /// Scratch of the force loop.
+    scratch: PairScratch,
     /// Displacement of each grain in the current step (m).
     sx: Vec<f64>,
     sz: Vec<f64>,
@@ -148,7 +214,7 @@ impl Simulation {
             nl: NeighborList::new(p.skin),
             vxe: vec![0.0; n],
             vze: vec![0.0; n],
-            active_pairs: Vec::new(),
+            scratch: PairScratch::default(),
             sx: vec![0.0; n],
             sz: vec![0.0; n],
             fx: vec![0.0; n],
@@ -390,27 +456,114 @@ impl Simulation {
         let (pa, pb, rsum) = (&pl.a[..np], &pl.b[..np], &pl.rsum[..np]);
         let (hist, ovs) = (&mut pl.hist[..np], &mut pl.ov[..np]);
         let (fds, fts) = (&mut pl.fd[..np], &mut pl.ft[..np]);
-        // Pass 1, branch-free: the pairs in contact now or at the last evaluation, in order.
-        // Which pairs touch is data-dependent with no pattern a branch predictor could learn;
-        // compacting them first leaves the force loop with predictable branches only.
-        let act = &mut self.active_pairs;
-        act.clear();
-        act.resize(np, 0);
-        let mut na = 0;
+        // Pass 1, branch-free: which pairs are live (in contact now or at the last evaluation)
+        // and which of those are established (both). Which pairs touch is data-dependent with
+        // no pattern a branch predictor could learn; compacting them first leaves the later
+        // loops with predictable branches only.
+        let sc = &mut self.scratch;
+        sc.live.resize(np, 0);
+        sc.est.resize(np, 0);
+        sc.edge.resize(np, 0);
+        sc.fxp.resize(np, 0.0);
+        sc.fzp.resize(np, 0.0);
+        let (mut nl, mut ne, mut nb) = (0, 0, 0);
         for k in 0..np {
             let i = pa[k] as usize;
             let j = pb[k] as usize;
             let dx = min_image(x[j] - x[i], l, hl);
             let dz = z[j] - z[i];
             let s = rsum[k];
-            let live = (dx * dx + dz * dz < s * s) | (ovs[k] >= 0.0);
-            act[na] = k as u32;
-            na += live as usize;
+            let touch = dx * dx + dz * dz < s * s;
+            let was = ovs[k] >= 0.0;
+            sc.live[nl] = k as u32;
+            nl += (touch | was) as usize;
+            sc.est[ne] = k as u32;
+            ne += (touch & was) as usize;
+            sc.edge[nb] = k as u32;
+            nb += (touch ^ was) as usize;
         }
-        let mut contacts = 0;
         let mut sliding = 0;
         let mut dropped = 0.0;
-        for &k in &act[..na] {
+        // Pass 2: established contacts, LANES at a time (packed arithmetic), then the rest.
+        let (fxp, fzp) = (&mut sc.fxp[..np], &mut sc.fzp[..np]);
+        let est = &sc.est[..ne];
+        let mut chunks = est.chunks_exact(LANES);
+        for ks in &mut chunks {
+            // Structure of arrays across the lanes, so the lane loop compiles to packed code.
+            let mut a = [[0.0f64; LANES]; 8];
+            for (q, &k) in ks.iter().enumerate() {
+                let k = k as usize;
+                let (i, j) = (pa[k] as usize, pb[k] as usize);
+                a[0][q] = min_image(x[j] - x[i], l, hl);
+                a[1][q] = z[j] - z[i];
+                a[2][q] = rsum[k];
+                a[3][q] = hist[k];
+                a[4][q] = vxe[i] - vxe[j];
+                a[5][q] = vze[i] - vze[j];
+                a[6][q] = sx[i] - sx[j];
+                a[7][q] = sz[i] - sz[j];
+            }
+            let mut o = [[0.0f64; LANES]; 7];
+            for q in 0..LANES {
+                let c = established_contact(
+                    &law,
+                    &ContactInput {
+                        dx: a[0][q],
+                        dz: a[1][q],
+                        s: a[2][q],
+                        hist: a[3][q],
+                        dvx: a[4][q],
+                        dvz: a[5][q],
+                        dsx: a[6][q],
+                        dsz: a[7][q],
+                    },
+                );
+                o[0][q] = c.hist;
+                o[1][q] = c.fd;
+                o[2][q] = c.ft;
+                o[3][q] = c.ov;
+                o[4][q] = c.fx;
+                o[5][q] = c.fz;
+                o[6][q] = if c.sliding { 1.0 } else { 0.0 };
+            }
+            for (q, &k) in ks.iter().enumerate() {
+                let k = k as usize;
+                hist[k] = o[0][q];
+                fds[k] = o[1][q];
+                fts[k] = o[2][q];
+                ovs[k] = o[3][q];
+                fxp[k] = o[4][q];
+                fzp[k] = o[5][q];
+                sliding += (o[6][q] != 0.0) as usize;
+            }
+        }
+        for &k in chunks.remainder() {
+            let k = k as usize;
+            let (i, j) = (pa[k] as usize, pb[k] as usize);
+            let o = established_contact(
+                &law,
+                &ContactInput {
+                    dx: min_image(x[j] - x[i], l, hl),
+                    dz: z[j] - z[i],
+                    s: rsum[k],
+                    hist: hist[k],
+                    dvx: vxe[i] - vxe[j],
+                    dvz: vze[i] - vze[j],
+                    dsx: sx[i] - sx[j],
+                    dsz: sz[i] - sz[j],
+                },
+            );
+            hist[k] = o.hist;
+            fds[k] = o.fd;
+            fts[k] = o.ft;
+            ovs[k] = o.ov;
+            fxp[k] = o.fx;
+            fzp[k] = o.fz;
+            sliding += o.sliding as usize;
+        }
+        // Contacts closing or opening in this step.
+        let mut onsets = 0;
+        for &k in &sc.edge[..nb] {
             let k = k as usize;
             let i = pa[k] as usize;
             let j = pb[k] as usize;
@@ -418,59 +571,56 @@ impl Simulation {
             let dz = z[j] - z[i];
             let r2 = dx * dx + dz * dz;
             let s = rsum[k];
-            let ov_prev = ovs[k];
-            if r2 >= s * s {
-                if ov_prev >= 0.0 {
-                    // The contact opened during this step.
-                    let r = r2.sqrt();
-                    let inv_r = 1.0 / r;
-                    let (nx, nz) = (dx * inv_r, dz * inv_r);
-                    let late = end_correction(ov_prev, s - r);
-                    let f = fds[k] * late;
-                    let ft = fts[k] * late;
-                    // The spring's elongation when the contact opened, a fraction
-                    // late + 1/2 into this step: its energy is what is dropped.
-                    let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
-                    let at_open = hist[k] + (late + 0.5) * shift_t;
-                    let fxk = f * nx - ft * nz;
-                    let fzk = f * nz + ft * nx;
-                    fx[i] += fxk;
-                    fz[i] += fzk;
-                    fx[j] -= fxk;
-                    fz[j] -= fzk;
-                    dropped += law.tangential_energy(at_open);
-                    hist[k] = 0.0;
-                    fds[k] = 0.0;
-                    fts[k] = 0.0;
-                    ovs[k] = -1.0;
-                }
-                continue;
-            }
             let r = r2.sqrt();
             let inv_r = 1.0 / r;
             let nx = dx * inv_r;
             let nz = dz * inv_r;
+            if r2 >= s * s {
+                // The contact opened during this step.
+                let late = end_correction(ovs[k], s - r);
+                let f = fds[k] * late;
+                let ft = fts[k] * late;
+                // The spring's elongation when the contact opened, a fraction
+                // late + 1/2 into this step: its energy is what is dropped.
+                let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
+                let at_open = hist[k] + (late + 0.5) * shift_t;
+                fxp[k] = f * nx - ft * nz;
+                fzp[k] = f * nz + ft * nx;
+                dropped += law.tangential_energy(at_open);
+                hist[k] = 0.0;
+                fds[k] = 0.0;
+                fts[k] = 0.0;
+                ovs[k] = -1.0;
+                continue;
+            }
+            // A new contact.
             let dvx = vxe[i] - vxe[j];
             let dvz = vze[i] - vze[j];
             let rate_n = dvx * nx + dvz * nz;
             let rate_t = dvz * nx - dvx * nz;
             let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
             let delta = s - r;
-            let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
+            let onset = Some(onset_fraction(delta, rate_n, dt));
             let pf = law.pair(delta, rate_n, hist[k], rate_t, shift_t, onset);
             hist[k] = pf.delta_t;
             fds[k] = pf.f_damp;
             fts[k] = pf.f_t;
             ovs[k] = delta;
-            let fxk = pf.f_n * nx - pf.f_t * nz;
-            let fzk = pf.f_n * nz + pf.f_t * nx;
-            fx[i] += fxk;
-            fz[i] += fzk;
-            fx[j] -= fxk;
-            fz[j] -= fzk;
-            contacts += 1;
+            fxp[k] = pf.f_n * nx - pf.f_t * nz;
+            fzp[k] = pf.f_n * nz + pf.f_t * nx;
+            onsets += 1;
             sliding += pf.sliding as usize;
         }
+        // Pass 3: forces summed in the canonical pair order.
+        for &k in &sc.live[..nl] {
+            let k = k as usize;
+            let (i, j) = (pa[k] as usize, pb[k] as usize);
+            fx[i] += fxp[k];
+            fz[i] += fzp[k];
+            fx[j] -= fxp[k];
+            fz[j] -= fzp[k];
+        }
+        let contacts = ne + onsets;
         self.dropped_tangential += dropped;
         self.counts.contacts = contacts;
         self.counts.sliding = sliding;
