@@ -111,6 +111,22 @@ enum Cmd {
         /// Number of runs (the median is reported).
         #[arg(long, default_value_t = 3)]
         repeats: u32,
+        /// Instead: run a sample of the sweep (every cell, --per-cell injections each) and
+        /// project the full study's wall time.
+        #[arg(long)]
+        sweep: bool,
+        /// With --sweep: injections per cell in the sample.
+        #[arg(long, default_value_t = 2)]
+        per_cell: u64,
+        /// With --sweep: the sweep and counting mode come from this config (default: the bed's).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// With --sweep: counting mode, overriding the config (study | single-impact).
+        #[arg(long)]
+        mode: Option<String>,
+        /// With --sweep: worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
     },
 }
 
@@ -160,7 +176,26 @@ fn main() -> ExitCode {
             bed,
             steps,
             repeats,
-        } => stages::bench::run(&bed, steps, repeats),
+            sweep,
+            per_cell,
+            config,
+            mode,
+            threads,
+        } => {
+            if sweep {
+                stages::bench::sweep(
+                    &bed,
+                    &stages::bench::SweepBench {
+                        per_cell,
+                        config: config.as_deref(),
+                        mode: mode.as_deref(),
+                        threads,
+                    },
+                )
+            } else {
+                stages::bench::run(&bed, steps, repeats)
+            }
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

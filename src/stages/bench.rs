@@ -1,5 +1,6 @@
 //! `splash bench`: the engine's speed on a bed, one thread, the exact computation (every grain
-//! integrated every step) at the bed config's time step.
+//! integrated every step) at the bed config's time step; and with `--sweep`, the cost of the
+//! injection sweep measured on a sample of every cell and projected to the full study.
 
 use crate::config::Config;
 use crate::dem::Simulation;
@@ -49,5 +50,99 @@ pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
     }
     per.sort_by(f64::total_cmp);
     println!("ns per grain-step: {:.2}", per[per.len() / 2]);
+    Ok(())
+}
+
+/// Options of the sweep benchmark.
+pub struct SweepBench<'a> {
+    pub per_cell: u64,
+    pub config: Option<&'a Path>,
+    pub mode: Option<&'a str>,
+    pub threads: Option<usize>,
+}
+
+/// Run `per_cell` injections of every cell of the sweep, in parallel as `splash inject` does,
+/// and project the full study's wall time (x injections_per_cell / per_cell).
+pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
+    use crate::config::SweepMode;
+    use crate::inject::{inject, plan};
+    use rayon::prelude::*;
+    let bed = read_bed(bed_path)?;
+    let mut cfg = match opt.config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?,
+    };
+    if let Some(m) = opt.mode {
+        cfg.sweep.mode = match m {
+            "study" => SweepMode::Study,
+            "single-impact" => SweepMode::SingleImpact,
+            other => anyhow::bail!("--mode {other}: use `study` or `single-impact`"),
+        };
+    }
+    let full = cfg.sweep.injections_per_cell;
+    let mut sample = cfg.sweep.clone();
+    sample.injections_per_cell = opt.per_cell.max(1);
+    let planned = plan(&sample, cfg.box_.length);
+    let params = cfg.sim_params();
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opt.threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build()?;
+    let threads = pool.current_num_threads();
+    println!(
+        "sweep sample: {} speeds x {} angles x {} injections = {} injections, mode {}, {} threads, dt = {:.4e} s",
+        sample.speeds.len(),
+        sample.angles.len(),
+        sample.injections_per_cell,
+        planned.len(),
+        cfg.sweep.mode.as_str(),
+        threads,
+        params.dt
+    );
+    let pb = super::progress_bar(
+        Some(planned.len() as u64),
+        "bench [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta})",
+    );
+    let t0 = Instant::now();
+    let results: Vec<(f64, u64, f64)> = pool.install(|| {
+        planned
+            .par_iter()
+            .map(|p| -> Result<(f64, u64, f64)> {
+                let t = Instant::now();
+                let r = inject(&params, &bed.state, &cfg, p.speed, p.angle, p.x0, cfg.sweep.mode)
+                    .map_err(anyhow::Error::msg)?;
+                pb.inc(1);
+                Ok((p.speed, r.steps, t.elapsed().as_secs_f64()))
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let mut speeds = sample.speeds.clone();
+    speeds.sort_by(f64::total_cmp);
+    println!("impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)");
+    for v in speeds {
+        let rows: Vec<&(f64, u64, f64)> = results.iter().filter(|r| r.0 == v).collect();
+        let n = rows.len().max(1) as f64;
+        println!(
+            "{v:>18.2}  {:>10}  {:>10.0}  {:>10.2}",
+            rows.len(),
+            rows.iter().map(|r| r.1 as f64).sum::<f64>() / n,
+            rows.iter().map(|r| r.2).sum::<f64>() / n
+        );
+    }
+    let n = results.len() as f64;
+    let steps: u64 = results.iter().map(|r| r.1).sum();
+    println!(
+        "{} injections in {:.1} s: {:.3} injections per second, {:.0} injections per hour, {:.0} steps per injection",
+        results.len(),
+        wall,
+        n / wall,
+        3600.0 * n / wall,
+        steps as f64 / n
+    );
+    let factor = full as f64 / sample.injections_per_cell as f64;
+    println!("projected full study: {:.0} s", wall * factor);
     Ok(())
 }
