@@ -110,8 +110,16 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
             .par_iter()
             .map(|p| -> Result<(f64, u64, f64)> {
                 let t = Instant::now();
-                let r = inject(&params, &bed.state, &cfg, p.speed, p.angle, p.x0, cfg.sweep.mode)
-                    .map_err(anyhow::Error::msg)?;
+                let r = inject(
+                    &params,
+                    &bed.state,
+                    &cfg,
+                    p.speed,
+                    p.angle,
+                    p.x0,
+                    cfg.sweep.mode,
+                )
+                .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
                 Ok((p.speed, r.steps, t.elapsed().as_secs_f64()))
             })
@@ -121,7 +129,9 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let mut speeds = sample.speeds.clone();
     speeds.sort_by(f64::total_cmp);
-    println!("impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)");
+    println!(
+        "impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)"
+    );
     for v in speeds {
         let rows: Vec<&(f64, u64, f64)> = results.iter().filter(|r| r.0 == v).collect();
         let n = rows.len().max(1) as f64;
