@@ -239,6 +239,11 @@ pub struct Sweep {
     /// An injection may stop once the grains' kinetic energy is below this fraction of the
     /// incident grain's.
     pub energy_fraction: f64,
+    /// Free-flight skip (off by default until shown statistically equivalent to the exact
+    /// computation): while the bed is at rest by the `[relax]` criterion and the only moving
+    /// grains fly touching nothing, advance them along their parabolas to just before the first
+    /// comes within reach of the bed, another flying grain, or z0 on its way up.
+    pub free_flight: bool,
 }
 
 impl Default for Sweep {
@@ -251,6 +256,7 @@ impl Default for Sweep {
             mode: SweepMode::Study,
             max_time: 1.0,
             energy_fraction: 1e-3,
+            free_flight: false,
         }
     }
 }

@@ -266,6 +266,15 @@ pub fn inject(
             if settled(&sim, z0, e_inc * cfg.sweep.energy_fraction) {
                 break StopReason::Settled;
             }
+            if cfg.sweep.free_flight {
+                let left = cfg.sweep.max_time - (sim.t - t_start);
+                if let Some((flying, n)) = free_flight_plan(&sim, cfg, z0, &recorded, left) {
+                    sim.skip_free_flight(&flying, n);
+                    for &i in &flying {
+                        z_prev[i] = sim.g.z[i];
+                    }
+                }
+            }
         }
     };
     Ok(InjectionResult {
@@ -277,6 +286,88 @@ pub fn inject(
         steps: sim.steps - s_start,
         stop,
     })
+}
+
+/// The free-flight skip (`sweep.free_flight`, off by default): when the grains in contact are
+/// at rest by the `[relax]` speed criterion and some grains fly touching nothing, the flying
+/// grains' parabolas are followed exactly up to a margin before the first event that stepping
+/// would have to resolve: a flying grain's bottom coming within d_max + skin of the bed's top, two
+/// flying grains coming within their contact distance plus the skin, an unrecorded grain
+/// reaching z0 on its way up, or the time cap. Returns the flying grains and the number of steps
+/// to skip, or None when nothing is worth skipping.
+fn free_flight_plan(
+    sim: &Simulation,
+    cfg: &Config,
+    z0: f64,
+    recorded: &[bool],
+    time_left: f64,
+) -> Option<(Vec<usize>, u64)> {
+    let g = &sim.g;
+    let grav = sim.p.gravity;
+    let dt = sim.p.dt;
+    if grav <= 0.0 {
+        return None;
+    }
+    let coord = sim.coordination();
+    let live = |i: usize| !sim.removed[i];
+    let flying: Vec<usize> = (0..g.len()).filter(|&i| live(i) && coord[i] == 0).collect();
+    if flying.is_empty() {
+        return None;
+    }
+    let mut z_bed = f64::NEG_INFINITY;
+    let mut d_max: f64 = 0.0;
+    for i in (0..g.len()).filter(|&i| live(i)) {
+        d_max = d_max.max(g.d[i]);
+        if coord[i] > 0 {
+            if (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt() >= cfg.relax.max_speed {
+                return None;
+            }
+            z_bed = z_bed.max(g.z[i] + 0.5 * g.d[i]);
+        }
+    }
+    let margin = d_max + sim.p.skin;
+    let mut tau = time_left;
+    for &i in &flying {
+        let (z, vz, r) = (g.z[i], g.vz[i], 0.5 * g.d[i]);
+        let h = z - r - z_bed - margin;
+        if h <= 0.0 {
+            return None;
+        }
+        tau = tau.min((vz + (vz * vz + 2.0 * grav * h).sqrt()) / grav);
+        if !recorded[i] && z < z0 && vz > 0.0 {
+            let disc = vz * vz - 2.0 * grav * (z0 - z);
+            if disc >= 0.0 {
+                tau = tau.min((vz - disc.sqrt()) / grav);
+            }
+        }
+    }
+    // Pairs of flying grains: relative motion is uniform (gravity cancels).
+    let l = sim.p.box_l;
+    for (a, &i) in flying.iter().enumerate() {
+        for &j in &flying[a + 1..] {
+            let reach = 0.5 * (g.d[i] + g.d[j]) + sim.p.skin;
+            let (ux, uz) = (g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]);
+            for shift in [-l, 0.0, l] {
+                let px = g.x[j] - g.x[i] + shift;
+                let pz = g.z[j] - g.z[i];
+                // |p + u t|^2 = reach^2: earliest t >= 0.
+                let aa = ux * ux + uz * uz;
+                let bb = 2.0 * (px * ux + pz * uz);
+                let cc = px * px + pz * pz - reach * reach;
+                if cc <= 0.0 {
+                    return None;
+                }
+                let disc = bb * bb - 4.0 * aa * cc;
+                if aa > 0.0 && disc >= 0.0 && bb < 0.0 {
+                    tau = tau.min((-bb - disc.sqrt()) / (2.0 * aa));
+                }
+            }
+        }
+    }
+    let n = (tau / dt).floor() as u64;
+    // Leave a few checks' worth of steps to resolve the event by stepping.
+    let n = n.saturating_sub(2 * CHECK_EVERY);
+    (n >= 10 * CHECK_EVERY).then_some((flying, n))
 }
 
 /// The stopping rule of the module doc.

@@ -367,6 +367,28 @@ impl Simulation {
         self.rebuild();
     }
 
+    /// Advance the grains `flying`, which touch nothing, along their free-flight parabolas by
+    /// `n` steps' worth of time (exactly, not stepwise), leaving every other grain as it is; the
+    /// step count is not advanced (those steps were not integrated). The caller guarantees that
+    /// nothing would have touched them meanwhile.
+    pub fn skip_free_flight(&mut self, flying: &[usize], n: u64) {
+        let tau = n as f64 * self.p.dt;
+        let g = self.p.gravity;
+        let l = self.p.box_l;
+        for &i in flying {
+            let gr = &mut self.g;
+            gr.x[i] = (gr.x[i] + gr.vx[i] * tau).rem_euclid(l);
+            gr.z[i] += gr.vz[i] * tau - 0.5 * g * tau * tau;
+            gr.vz[i] -= g * tau;
+            gr.ax[i] = 0.0;
+            gr.az[i] = -g;
+            gr.ax_prev[i] = 0.0;
+            gr.az_prev[i] = -g;
+        }
+        self.t += tau;
+        self.rebuild();
+    }
+
     /// Advance `n` steps.
     pub fn run(&mut self, n: u64) {
         for _ in 0..n {
