@@ -267,6 +267,116 @@ impl Sweep {
     }
 }
 
+/// The impact-angle weight function of MODEL.md §7.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WeightKind {
+    /// f(theta_i) = (1/A) exp(-theta_i/B), the same at every impact speed.
+    Exponential,
+    /// A joint table of weights per (impact speed, impact angle).
+    Table,
+}
+
+/// A joint weight table: `weights[i][j]` is the weight of (speeds[i], angles[j]).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WeightTable {
+    /// Impact speeds of the rows (m/s).
+    pub speeds: Vec<f64>,
+    /// Impact angles of the columns (deg).
+    pub angles: Vec<f64>,
+    /// One row per speed, one weight per angle (any non-negative scale).
+    pub weights: Vec<Vec<f64>>,
+}
+
+impl WeightTable {
+    /// The weight of the cell (speed, angle), if the table has it (values matched to 1e-9).
+    pub fn lookup(&self, speed: f64, angle: f64) -> Option<f64> {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+        let i = self.speeds.iter().position(|&s| close(s, speed))?;
+        let j = self.angles.iter().position(|&a| close(a, angle))?;
+        self.weights.get(i)?.get(j).copied()
+    }
+}
+
+/// Section `[weighting]`: how the impact-angle cells of one speed are superposed (MODEL.md §7),
+/// and the histogram bins of the weighted distributions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weighting {
+    /// "exponential" (parameters a, b) or "table" (section [weighting.table]).
+    pub kind: WeightKind,
+    /// A of the exponential impact-angle distribution (deg).
+    pub a: f64,
+    /// B of the exponential impact-angle distribution (deg).
+    pub b: f64,
+    /// true: every injection of a cell carries the cell's weight / injections in the cell, so a
+    /// cell with more ejecta per impact counts more (the physical superposition); false: each
+    /// cell's distribution is normalised to 1 before weighting.
+    pub per_injection: bool,
+    /// Width of the ejection-angle bins (deg), on [0, angle_max].
+    pub angle_bin_width: f64,
+    /// Upper end of the ejection-angle histogram (deg).
+    pub angle_max: f64,
+    /// Width of the v* bins (dimensionless), on [0, vstar_max].
+    pub vstar_bin_width: f64,
+    /// Upper end of the v* histogram (dimensionless).
+    pub vstar_max: f64,
+    /// The joint table (kind = "table").
+    pub table: WeightTable,
+}
+
+impl Default for Weighting {
+    fn default() -> Self {
+        Weighting {
+            kind: WeightKind::Exponential,
+            a: 7.4,
+            b: 36.3,
+            per_injection: true,
+            angle_bin_width: 5.0,
+            angle_max: 180.0,
+            vstar_bin_width: 0.1,
+            vstar_max: 5.0,
+            table: WeightTable::default(),
+        }
+    }
+}
+
+impl Weighting {
+    /// The (unnormalised) weight of the cell (impact speed, impact angle).
+    pub fn raw_weight(&self, speed: f64, angle: f64) -> Option<f64> {
+        match self.kind {
+            WeightKind::Exponential => Some((-angle / self.b).exp() / self.a),
+            WeightKind::Table => self.table.lookup(speed, angle),
+        }
+    }
+}
+
+/// Section `[fit]`: the range of the ejection-angle fit and the bootstrap.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitSection {
+    /// Lower end of the ejection-angle fit (deg); the published fit uses theta_e >= 35.
+    pub angle_min: f64,
+    /// Upper end of the ejection-angle fit (deg).
+    pub angle_max: f64,
+    /// Bootstrap resamples (whole injections drawn with replacement).
+    pub bootstrap_resamples: usize,
+    /// Seed of the bootstrap.
+    pub seed: u64,
+}
+
+impl Default for FitSection {
+    fn default() -> Self {
+        FitSection {
+            angle_min: 35.0,
+            angle_max: 180.0,
+            bootstrap_resamples: 200,
+            seed: 1,
+        }
+    }
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -279,6 +389,8 @@ pub struct Config {
     pub integration: Integration,
     pub relax: Relax,
     pub sweep: Sweep,
+    pub weighting: Weighting,
+    pub fit: FitSection,
 }
 
 fn check(path: &str, field: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
@@ -477,6 +589,99 @@ impl Config {
             sw.energy_fraction > 0.0 && sw.energy_fraction < 1.0,
             "must be in (0, 1)",
         )?;
+        let w = &self.weighting;
+        let inv = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
+            path: p.into(),
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        };
+        check(p, "weighting.a", w.a, w.a > 0.0, pos)?;
+        check(p, "weighting.b", w.b, w.b > 0.0, pos)?;
+        check(
+            p,
+            "weighting.angle_max",
+            w.angle_max,
+            w.angle_max > 0.0 && w.angle_max <= 180.0,
+            "must be in (0, 180] degrees",
+        )?;
+        check(
+            p,
+            "weighting.angle_bin_width",
+            w.angle_bin_width,
+            w.angle_bin_width > 0.0 && w.angle_bin_width <= w.angle_max / 2.0,
+            "must be > 0 and at most weighting.angle_max / 2",
+        )?;
+        check(
+            p,
+            "weighting.vstar_max",
+            w.vstar_max,
+            w.vstar_max > 0.0,
+            pos,
+        )?;
+        check(
+            p,
+            "weighting.vstar_bin_width",
+            w.vstar_bin_width,
+            w.vstar_bin_width > 0.0 && w.vstar_bin_width <= w.vstar_max / 2.0,
+            "must be > 0 and at most weighting.vstar_max / 2",
+        )?;
+        if w.kind == WeightKind::Table {
+            let t = &w.table;
+            if t.speeds.is_empty() || t.angles.is_empty() {
+                return Err(inv(
+                    "weighting.table",
+                    "empty".into(),
+                    "kind = \"table\" needs weighting.table.speeds, .angles and .weights",
+                ));
+            }
+            if t.weights.len() != t.speeds.len()
+                || t.weights.iter().any(|r| r.len() != t.angles.len())
+            {
+                return Err(inv(
+                    "weighting.table.weights",
+                    format!("{} rows", t.weights.len()),
+                    &format!(
+                        "needs one row per speed ({}) of one weight per angle ({})",
+                        t.speeds.len(),
+                        t.angles.len()
+                    ),
+                ));
+            }
+            for (i, r) in t.weights.iter().enumerate() {
+                for (j, &v) in r.iter().enumerate() {
+                    check(
+                        p,
+                        &format!("weighting.table.weights[{i}][{j}]"),
+                        v,
+                        v >= 0.0,
+                        nonneg,
+                    )?;
+                }
+            }
+        }
+        let f = &self.fit;
+        check(
+            p,
+            "fit.angle_min",
+            f.angle_min,
+            f.angle_min >= 0.0 && f.angle_min < f.angle_max,
+            "must be >= 0 and below fit.angle_max",
+        )?;
+        check(
+            p,
+            "fit.angle_max",
+            f.angle_max,
+            f.angle_max <= 180.0,
+            "must be at most 180 degrees",
+        )?;
+        if f.bootstrap_resamples < 2 {
+            return Err(inv(
+                "fit.bootstrap_resamples",
+                f.bootstrap_resamples.to_string(),
+                "must be >= 2",
+            ));
+        }
         Ok(())
     }
 
