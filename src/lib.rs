@@ -7,6 +7,7 @@
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
 //! - [`stats`]: histograms, distribution families, fits, bootstrap.
 //! - [`plot`]: the study's figures as SVG and PNG, from plain data.
+//! - [`weighting`]: the superposition of impact-angle cells (MODEL.md §7), without files.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
 pub mod config;
@@ -17,3 +18,4 @@ pub mod plot;
 pub mod prep;
 pub mod stages;
 pub mod stats;
+pub mod weighting;

@@ -90,6 +90,46 @@ enum Cmd {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+    /// Superpose the impact-angle cells of each speed with the weights of [weighting].
+    Weight {
+        /// The ejecta file (from `splash inject` or `splash merge`).
+        #[arg(long)]
+        ejecta: PathBuf,
+        /// Use this config instead of the one stored in the ejecta file.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output weighted file, e.g. weighted.h5.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Fit the weighted distributions (exponential, log-normal, others ranked by AIC) with
+    /// bootstrap intervals over whole injections; write fits.h5 and Table 1.
+    Fit {
+        /// The weighted file (from `splash weight`).
+        #[arg(long)]
+        weighted: PathBuf,
+        /// Output fits file, e.g. fits.h5.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write Table 1 as CSV here, and as Markdown beside it (same name, .md).
+        #[arg(long)]
+        table: Option<PathBuf>,
+    },
+    /// Draw the study's figures (PNG and SVG).
+    Plot {
+        /// The fits file (from `splash fit`).
+        #[arg(long)]
+        fits: PathBuf,
+        /// The weighted file (from `splash weight`).
+        #[arg(long)]
+        weighted: PathBuf,
+        /// The ejecta file (from `splash inject`).
+        #[arg(long)]
+        ejecta: PathBuf,
+        /// Folder for the figures.
+        #[arg(long)]
+        out_dir: PathBuf,
+    },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
         /// The file to summarise.
@@ -154,6 +194,22 @@ fn main() -> ExitCode {
             },
         ),
         Cmd::Merge { out, shards } => stages::inject::merge(&out, &shards),
+        Cmd::Weight {
+            ejecta,
+            config,
+            out,
+        } => stages::weight::run(&ejecta, config.as_deref(), &out),
+        Cmd::Fit {
+            weighted,
+            out,
+            table,
+        } => stages::fit::run(&weighted, &out, table.as_deref()),
+        Cmd::Plot {
+            fits,
+            weighted,
+            ejecta,
+            out_dir,
+        } => stages::plot::run(&fits, &weighted, &ejecta, &out_dir),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Bench {

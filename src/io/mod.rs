@@ -8,11 +8,14 @@
 //! - [`bed_file`]: the prepared bed (`kind = "bed"`): [`write_bed`] / [`read_bed`].
 //! - [`ejecta_file`]: an injection sweep's results (`kind = "ejecta"`): [`write_ejecta`] /
 //!   [`read_ejecta`].
+//! - [`analysis_file`]: the weighted distributions (`kind = "weighted"`) and the fits
+//!   (`kind = "fits"`).
 //! - [`journal`]: the resume log of `splash inject` (not HDF5: length, CRC, postcard frames).
 //!
 //! Every error is an [`IoError`] whose message names the file, says what was wrong and what to
 //! do about it.
 
+pub mod analysis_file;
 pub mod bed_file;
 pub mod ejecta_file;
 pub mod h5;

@@ -3,10 +3,13 @@
 //! progress display and config loading live here.
 
 pub mod bench;
+pub mod fit;
 pub mod generate;
 pub mod inject;
 pub mod inspect;
+pub mod plot;
 pub mod relax;
+pub mod weight;
 
 use crate::config::Config;
 use anyhow::Result;

@@ -1,0 +1,459 @@
+//! The analysis files: the weighted distributions (`kind = "weighted"`, written by
+//! `splash weight`) and the fits (`kind = "fits"`, written by `splash fit`).
+//!
+//! Weighted layout (every dataset 1-D with `units`):
+//! - `/cells/*`, one row per (speed, impact angle) cell: `speed_index`, `speed` (m/s), `angle`
+//!   (deg), `weight` (normalised over the angles of the speed), `n_injections`;
+//! - `/injections/*`, one row per impact: `speed_index`, `cell` (index of the angle within the
+//!   speed), `ejecta_row` (row in the ejecta file's `/injections`), `n_ejecta`;
+//! - `/samples/*`, one row per ejectum: `impact` (row in `/injections`), `angle` (deg), `speed`
+//!   (m/s), `is_rebound`, `weight` and `v_star` (both for the population "all"). These carry
+//!   the injection of every ejectum, so `splash fit` bootstraps whole injections from this file
+//!   alone, recomputing weights from the cells drawn;
+//! - `/speed_K/{all,rebound,bed}/`: `angle_edges` (deg), `angle_counts` (weighted),
+//!   `angle_sum_w2`, `angle_density` (1/deg), `vstar_edges`, `vstar_counts`, `vstar_sum_w2`,
+//!   `vstar_density`, `mean_speed` (m/s, the weighted ⟨vₑ⟩ that v* divides by); group
+//!   attributes `speed`, `angle_normalisation`, `vstar_normalisation`, `n_ejecta`,
+//!   `effective_entries`. Root attributes `weight_kind`, `per_injection`.
+//!
+//! Fits layout: `/speed_K/POP/FIT/` per speed, population and fit (e.g. `angle_exp_ls`,
+//! `vstar_lognormal_ml`) with attributes `family`, `method`, `variable`, `range_lo`,
+//! `range_hi`, `normalisation`, `weighting`, `n_used`, `n_effective`, the goodness-of-fit
+//! values present (`chi2`, `dof`, `chi2_per_dof`, `log_likelihood`, `aic`, `ks_distance`),
+//! `aic_rank` for the ranked speed families, `bootstrap_resamples`; one length-1 dataset per
+//! parameter (value, with `units`) with attributes `std_error`, `bootstrap_std_error`,
+//! `ci_low`, `ci_high` (95% percentile interval, NaN where not bootstrapped), `derived`.
+//! `/table1/*` repeats the study's Table 1 (also written as CSV and Markdown).
+
+use super::h5::{Attr, FileKind, H5File, H5Writer};
+use super::table::Table;
+use super::IoError;
+use crate::weighting::{Eject, Impact};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Version of the weighted layout.
+pub const WEIGHTED_FORMAT_VERSION: u64 = 1;
+/// Version of the fits layout.
+pub const FITS_FORMAT_VERSION: u64 = 1;
+
+/// A stored histogram: edges, weighted counts, Σw², and the density.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct StoredHist {
+    pub edges: Vec<f64>,
+    pub counts: Vec<f64>,
+    pub sum_w2: Vec<f64>,
+    pub density: Vec<f64>,
+}
+
+/// The distributions of one population at one speed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PopulationHists {
+    /// "all", "rebound" or "bed".
+    pub population: String,
+    pub angle: StoredHist,
+    pub vstar: StoredHist,
+    /// Weighted mean ejection speed (m/s).
+    pub mean_speed: f64,
+    /// Number of ejecta.
+    pub n_ejecta: u64,
+    /// Kish effective entries of the angle histogram.
+    pub effective_entries: f64,
+}
+
+/// Everything about one impact speed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightedSpeed {
+    pub speed: f64,
+    /// Impact angles of the cells (deg).
+    pub angles: Vec<f64>,
+    /// Normalised cell weights.
+    pub cell_weights: Vec<f64>,
+    /// The impacts with their ejecta.
+    pub impacts: Vec<Impact>,
+    /// Row of each impact in the ejecta file.
+    pub ejecta_rows: Vec<u64>,
+    pub populations: Vec<PopulationHists>,
+}
+
+/// A weighted file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightedFile {
+    pub config_toml: String,
+    /// (name, content hash) of the ejecta file.
+    pub inputs: Vec<(String, String)>,
+    pub weight_kind: String,
+    pub per_injection: bool,
+    pub speeds: Vec<WeightedSpeed>,
+}
+
+fn hist_datasets(w: &mut H5Writer, g: &str, name: &str, units: &str, dunits: &str, h: &StoredHist) {
+    w.dataset(&format!("{g}/{name}_edges"), units, h.edges.clone())
+        .dataset(&format!("{g}/{name}_counts"), "1", h.counts.clone())
+        .dataset(&format!("{g}/{name}_sum_w2"), "1", h.sum_w2.clone())
+        .dataset(&format!("{g}/{name}_density"), dunits, h.density.clone());
+}
+
+/// Write a weighted file atomically; returns its content hash.
+pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> {
+    let mut w = H5Writer::new(
+        FileKind::Weighted,
+        WEIGHTED_FORMAT_VERSION,
+        &f.config_toml,
+        &f.inputs,
+    );
+    w.root_attr("weight_kind", f.weight_kind.as_str())
+        .root_attr("per_injection", f.per_injection);
+    let mut cells = (vec![], vec![], vec![], vec![], vec![]);
+    let mut inj = (vec![], vec![], vec![], vec![]);
+    let mut smp = (vec![], vec![], vec![], vec![], vec![], vec![]);
+    for (k, s) in f.speeds.iter().enumerate() {
+        for (j, (&a, &cw)) in s.angles.iter().zip(&s.cell_weights).enumerate() {
+            cells.0.push(k as u64);
+            cells.1.push(s.speed);
+            cells.2.push(a);
+            cells.3.push(cw);
+            cells
+                .4
+                .push(s.impacts.iter().filter(|i| i.cell == j).count() as u64);
+        }
+        let all = s.populations.iter().find(|p| p.population == "all");
+        let mean = all.map_or(f64::NAN, |p| p.mean_speed);
+        let n_cell: Vec<usize> = (0..s.angles.len())
+            .map(|j| s.impacts.iter().filter(|i| i.cell == j).count())
+            .collect();
+        let m_cell: Vec<usize> = (0..s.angles.len())
+            .map(|j| {
+                s.impacts
+                    .iter()
+                    .filter(|i| i.cell == j)
+                    .map(|i| i.ejecta.len())
+                    .sum()
+            })
+            .collect();
+        for (i, imp) in s.impacts.iter().enumerate() {
+            let row = inj.0.len() as u64;
+            inj.0.push(k as u64);
+            inj.1.push(imp.cell as u64);
+            inj.2
+                .push(s.ejecta_rows.get(i).copied().unwrap_or(u64::MAX));
+            inj.3.push(imp.ejecta.len() as u64);
+            let n = if f.per_injection {
+                n_cell[imp.cell]
+            } else {
+                m_cell[imp.cell]
+            };
+            let wt = s.cell_weights[imp.cell] / n.max(1) as f64;
+            for e in &imp.ejecta {
+                smp.0.push(row);
+                smp.1.push(e.angle);
+                smp.2.push(e.speed);
+                smp.3.push(e.is_rebound);
+                smp.4.push(wt);
+                smp.5.push(e.speed / mean);
+            }
+        }
+        let g = format!("/speed_{k}");
+        w.group_attr(&g, "speed", s.speed);
+        for p in &s.populations {
+            let pg = format!("{g}/{}", p.population);
+            hist_datasets(&mut w, &pg, "angle", "deg", "1/deg", &p.angle);
+            hist_datasets(&mut w, &pg, "vstar", "1", "1", &p.vstar);
+            w.dataset(&format!("{pg}/mean_speed"), "m/s", vec![p.mean_speed])
+                .group_attr(&pg, "speed", s.speed)
+                .group_attr(
+                    &pg,
+                    "angle_normalisation",
+                    crate::weighting::ANGLE_NORMALISATION,
+                )
+                .group_attr(
+                    &pg,
+                    "vstar_normalisation",
+                    crate::weighting::VSTAR_NORMALISATION,
+                )
+                .group_attr(&pg, "n_ejecta", p.n_ejecta)
+                .group_attr(&pg, "effective_entries", p.effective_entries);
+        }
+    }
+    let mut t = Table::new();
+    t.push("speed_index", "1", cells.0)
+        .push("speed", "m/s", cells.1)
+        .push("angle", "deg", cells.2)
+        .push("weight", "1", cells.3)
+        .push("n_injections", "1", cells.4);
+    w.table("/cells", &t);
+    let mut t = Table::new();
+    t.push("speed_index", "1", inj.0)
+        .push("cell", "1", inj.1)
+        .push("ejecta_row", "1", inj.2)
+        .push("n_ejecta", "1", inj.3);
+    w.table("/injections", &t);
+    let mut t = Table::new();
+    t.push("impact", "1", smp.0)
+        .push("angle", "deg", smp.1)
+        .push("speed", "m/s", smp.2)
+        .push("is_rebound", "1", super::Column::from_bools(&smp.3))
+        .push("weight", "1", smp.4)
+        .push("v_star", "1", smp.5);
+    w.table("/samples", &t);
+    w.write(path)
+}
+
+fn read_hist(f: &H5File, g: &str, name: &str) -> Result<StoredHist, IoError> {
+    Ok(StoredHist {
+        edges: f.read_f64(&format!("{g}/{name}_edges"))?,
+        counts: f.read_f64(&format!("{g}/{name}_counts"))?,
+        sum_w2: f.read_f64(&format!("{g}/{name}_sum_w2"))?,
+        density: f.read_f64(&format!("{g}/{name}_density"))?,
+    })
+}
+
+/// Read and check a weighted file.
+pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
+    let hint = "regenerate it with `splash weight`";
+    let f = H5File::open(path).map_err(|e| e.with_hint(hint))?;
+    f.expect_kind(FileKind::Weighted, WEIGHTED_FORMAT_VERSION)?;
+    f.check_content_hash().map_err(|e| e.with_hint(hint))?;
+    let prov = f.provenance()?;
+    let need = |g: &str, n: &str| f.invalid(format!("{g}/{n} missing or of the wrong type"));
+    let cells = f.read_table("/cells")?;
+    let inj = f.read_table("/injections")?;
+    let smp = f.read_table("/samples")?;
+    let c_si = cells
+        .u64("speed_index")
+        .ok_or_else(|| need("/cells", "speed_index"))?;
+    let c_sp = cells.f64("speed").ok_or_else(|| need("/cells", "speed"))?;
+    let c_an = cells.f64("angle").ok_or_else(|| need("/cells", "angle"))?;
+    let c_w = cells
+        .f64("weight")
+        .ok_or_else(|| need("/cells", "weight"))?;
+    let i_si = inj
+        .u64("speed_index")
+        .ok_or_else(|| need("/injections", "speed_index"))?;
+    let i_cell = inj.u64("cell").ok_or_else(|| need("/injections", "cell"))?;
+    let i_row = inj
+        .u64("ejecta_row")
+        .ok_or_else(|| need("/injections", "ejecta_row"))?;
+    let s_imp = smp
+        .u64("impact")
+        .ok_or_else(|| need("/samples", "impact"))?;
+    let s_an = smp.f64("angle").ok_or_else(|| need("/samples", "angle"))?;
+    let s_sp = smp.f64("speed").ok_or_else(|| need("/samples", "speed"))?;
+    let s_reb = smp
+        .bools("is_rebound")
+        .ok_or_else(|| need("/samples", "is_rebound"))?;
+    let n_speeds = c_si.iter().map(|&k| k as usize + 1).max().unwrap_or(0);
+    let mut speeds: Vec<WeightedSpeed> = (0..n_speeds)
+        .map(|k| WeightedSpeed {
+            speed: f
+                .attr_f64(&format!("/speed_{k}"), "speed")
+                .unwrap_or(f64::NAN),
+            angles: vec![],
+            cell_weights: vec![],
+            impacts: vec![],
+            ejecta_rows: vec![],
+            populations: vec![],
+        })
+        .collect();
+    for r in 0..cells.rows() {
+        let s = &mut speeds[c_si[r] as usize];
+        s.speed = c_sp[r];
+        s.angles.push(c_an[r]);
+        s.cell_weights.push(c_w[r]);
+    }
+    let mut where_: Vec<(usize, usize)> = Vec::with_capacity(inj.rows());
+    for r in 0..inj.rows() {
+        let k = i_si[r] as usize;
+        if k >= n_speeds || i_cell[r] as usize >= speeds[k].angles.len() {
+            return Err(f.invalid(format!("/injections row {r}: speed or cell out of range")));
+        }
+        let s = &mut speeds[k];
+        where_.push((k, s.impacts.len()));
+        s.impacts.push(Impact {
+            cell: i_cell[r] as usize,
+            ejecta: vec![],
+        });
+        s.ejecta_rows.push(i_row[r]);
+    }
+    for r in 0..smp.rows() {
+        let &(k, i) = where_
+            .get(s_imp[r] as usize)
+            .ok_or_else(|| f.invalid(format!("/samples/impact[{r}] out of range")))?;
+        speeds[k].impacts[i].ejecta.push(Eject {
+            angle: s_an[r],
+            speed: s_sp[r],
+            is_rebound: s_reb[r],
+        });
+    }
+    for (k, s) in speeds.iter_mut().enumerate() {
+        let g = format!("/speed_{k}");
+        for pop in f.group_names(&g)? {
+            let pg = format!("{g}/{pop}");
+            s.populations.push(PopulationHists {
+                angle: read_hist(&f, &pg, "angle")?,
+                vstar: read_hist(&f, &pg, "vstar")?,
+                mean_speed: f
+                    .read_f64(&format!("{pg}/mean_speed"))?
+                    .first()
+                    .copied()
+                    .unwrap_or(f64::NAN),
+                n_ejecta: f.attr_u64(&pg, "n_ejecta")?,
+                effective_entries: f.attr_f64(&pg, "effective_entries")?,
+                population: pop,
+            });
+        }
+    }
+    Ok(WeightedFile {
+        config_toml: prov.config,
+        inputs: prov.inputs,
+        weight_kind: f.attr_str("/", "weight_kind")?,
+        per_injection: f.attr_bool("/", "per_injection")?,
+        speeds,
+    })
+}
+
+/// One fitted parameter as stored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredParam {
+    pub name: String,
+    pub units: String,
+    pub value: f64,
+    pub std_error: f64,
+    pub bootstrap_std_error: f64,
+    pub ci_low: f64,
+    pub ci_high: f64,
+    pub derived: bool,
+}
+
+/// One fit as stored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredFit {
+    pub speed_index: usize,
+    pub speed: f64,
+    /// "all", "rebound", "bed".
+    pub population: String,
+    /// e.g. "angle_exp_ls".
+    pub name: String,
+    /// Every group attribute (family, method, variable, range, goodness of fit, ...).
+    pub attrs: BTreeMap<String, Attr>,
+    pub params: Vec<StoredParam>,
+}
+
+impl StoredFit {
+    /// A string attribute ("" if absent).
+    pub fn attr_str(&self, name: &str) -> String {
+        match self.attrs.get(name) {
+            Some(Attr::Str(s)) => s.clone(),
+            _ => String::new(),
+        }
+    }
+    /// A numeric attribute (NaN if absent).
+    pub fn attr_f64(&self, name: &str) -> f64 {
+        match self.attrs.get(name) {
+            Some(Attr::F64(v)) => *v,
+            Some(Attr::U64(v)) => *v as f64,
+            Some(Attr::I64(v)) => *v as f64,
+            _ => f64::NAN,
+        }
+    }
+    /// A parameter by name.
+    pub fn param(&self, name: &str) -> Option<&StoredParam> {
+        self.params.iter().find(|p| p.name == name)
+    }
+    /// A parameter's value (NaN if absent).
+    pub fn value(&self, name: &str) -> f64 {
+        self.param(name).map_or(f64::NAN, |p| p.value)
+    }
+}
+
+/// A fits file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitsFile {
+    pub config_toml: String,
+    pub inputs: Vec<(String, String)>,
+    pub fits: Vec<StoredFit>,
+    /// Table 1 (also written as CSV / Markdown).
+    pub table1: Table,
+}
+
+/// Write a fits file atomically; returns its content hash.
+pub fn write_fits(path: &Path, f: &FitsFile) -> Result<String, IoError> {
+    let mut w = H5Writer::new(
+        FileKind::Fits,
+        FITS_FORMAT_VERSION,
+        &f.config_toml,
+        &f.inputs,
+    );
+    for fit in &f.fits {
+        let g = format!("/speed_{}/{}/{}", fit.speed_index, fit.population, fit.name);
+        w.group_attr(&format!("/speed_{}", fit.speed_index), "speed", fit.speed);
+        for (k, v) in &fit.attrs {
+            w.group_attr(&g, k, v.clone());
+        }
+        for p in &fit.params {
+            let d = format!("{g}/{}", p.name);
+            w.dataset(&d, &p.units, vec![p.value])
+                .dataset_attr(&d, "std_error", p.std_error)
+                .dataset_attr(&d, "bootstrap_std_error", p.bootstrap_std_error)
+                .dataset_attr(&d, "ci_low", p.ci_low)
+                .dataset_attr(&d, "ci_high", p.ci_high)
+                .dataset_attr(&d, "derived", p.derived);
+        }
+    }
+    w.table("/table1", &f.table1);
+    w.write(path)
+}
+
+/// Read and check a fits file.
+pub fn read_fits(path: &Path) -> Result<FitsFile, IoError> {
+    let hint = "regenerate it with `splash fit`";
+    let f = H5File::open(path).map_err(|e| e.with_hint(hint))?;
+    f.expect_kind(FileKind::Fits, FITS_FORMAT_VERSION)?;
+    f.check_content_hash().map_err(|e| e.with_hint(hint))?;
+    let prov = f.provenance()?;
+    let mut fits = Vec::new();
+    for sg in f.group_names("/")? {
+        let Some(k) = sg
+            .strip_prefix("speed_")
+            .and_then(|k| k.parse::<usize>().ok())
+        else {
+            continue;
+        };
+        let speed = f.attr_f64(&format!("/{sg}"), "speed")?;
+        for pop in f.group_names(&format!("/{sg}"))? {
+            for name in f.group_names(&format!("/{sg}/{pop}"))? {
+                let g = format!("/{sg}/{pop}/{name}");
+                let mut params = Vec::new();
+                for pn in f.dataset_names(&g)? {
+                    let d = format!("{g}/{pn}");
+                    let num = |a: &str| f.attr_f64(&d, a).unwrap_or(f64::NAN);
+                    params.push(StoredParam {
+                        value: f.read_f64(&d)?.first().copied().unwrap_or(f64::NAN),
+                        units: f.units(&d)?,
+                        std_error: num("std_error"),
+                        bootstrap_std_error: num("bootstrap_std_error"),
+                        ci_low: num("ci_low"),
+                        ci_high: num("ci_high"),
+                        derived: f.attr_bool(&d, "derived").unwrap_or(false),
+                        name: pn,
+                    });
+                }
+                fits.push(StoredFit {
+                    speed_index: k,
+                    speed,
+                    population: pop.clone(),
+                    attrs: f.attrs(&g)?,
+                    name,
+                    params,
+                });
+            }
+        }
+    }
+    fits.sort_by_key(|x| x.speed_index);
+    Ok(FitsFile {
+        config_toml: prov.config,
+        inputs: prov.inputs,
+        fits,
+        table1: f.read_table("/table1")?,
+    })
+}

@@ -1,0 +1,508 @@
+//! `splash fit`: fit the weighted distributions of a weighted file (MODEL.md §8) and write a
+//! fits file and the study's Table 1 (CSV and Markdown).
+//!
+//! Per impact speed and population (all ejecta, rebound only, bed only):
+//! - ejection angle: (1/A) exp(−θ/B) on [fit.angle_min, fit.angle_max] by least squares on the
+//!   probability-per-degree histogram (the published method; `angle_exp_ls`) and by maximum
+//!   likelihood of the truncated exponential (`angle_exp_ml`; its A normalises the curve on the
+//!   fit range, so only B compares with the LS fit);
+//! - v*: alpha × log-normal(mu, sigma) by least squares on the per-unit-v* histogram
+//!   (`vstar_lognormal_ls`); log-normal, gamma, Maxwell and Lévy by maximum likelihood, ranked
+//!   by AIC, smallest first (`vstar_*_ml`, attribute `aic_rank`, 1 = best);
+//! - uncertainties: the fits' standard errors, and bootstrap standard errors and 95% percentile
+//!   intervals from `[fit] bootstrap_resamples` resamples of whole injections (an impact's
+//!   ejecta are not independent), weights recomputed for the cells drawn, v* renormalised by
+//!   each resample's own mean speed.
+//!
+//! The weighted file carries every ejectum with its injection, so this stage needs no other
+//! input. Table 1 has one row per speed (fits to all ejecta, the rebound included, as the
+//! study did; B and sigma of the bed-only and rebound-only fits beside them) and a last row
+//! with the wind-tunnel reference fits.
+
+use crate::config::Config;
+use crate::io::analysis_file::{read_weighted, write_fits, FitsFile, StoredFit, StoredParam};
+use crate::io::h5::{Attr, H5File};
+use crate::io::table::Table;
+use crate::stats::bootstrap_groups;
+use crate::stats::lsq::{fit_ls_exponential, fit_ls_lognormal};
+use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
+use crate::stats::{rank_speed_fits, FitResult, LsOptions};
+use crate::weighting::{distributions, weigh, Distributions, Impact, Population};
+use anyhow::Result;
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Wind-tunnel reference fits (Kang et al. 2008): A, B (deg); alpha, mu, sigma.
+pub const WIND_TUNNEL: [f64; 5] = [8.2, 40.6, 0.129, -0.084_469_156_448_542_04, 0.668];
+
+/// The parameters tracked by the bootstrap, in order.
+const BOOT: [&str; 8] = [
+    "ls:A", "ls:B", "ml:B", "ls:alpha", "ls:mu", "ls:sigma", "ml:mu", "ml:sigma",
+];
+
+struct Core {
+    angle_ls: Option<FitResult>,
+    angle_ml: Option<FitResult>,
+    vstar_ls: Option<FitResult>,
+    vstar_ml: Option<FitResult>,
+}
+
+fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
+    let angle_ls = fit_ls_exponential(&d.angle, &LsOptions::with_range(amin, amax))
+        .ok()
+        .map(|f| f.result);
+    let angle_ml = fit_truncated_exponential(&d.angles, Some(&d.weights), amin, amax)
+        .ok()
+        .map(|f| f.result);
+    let vstar_ls = fit_ls_lognormal(&d.vstar, &LsOptions::default())
+        .ok()
+        .map(|f| f.result);
+    let vstar_ml = fit_lognormal(&d.vstars, Some(&d.weights))
+        .ok()
+        .map(|f| f.result);
+    Core {
+        angle_ls,
+        angle_ml,
+        vstar_ls,
+        vstar_ml,
+    }
+}
+
+fn core_values(c: &Core) -> Vec<f64> {
+    let v = |r: &Option<FitResult>, n: &str| r.as_ref().map_or(f64::NAN, |r| r.value(n));
+    vec![
+        v(&c.angle_ls, "A"),
+        v(&c.angle_ls, "B"),
+        v(&c.angle_ml, "B"),
+        v(&c.vstar_ls, "alpha"),
+        v(&c.vstar_ls, "mu"),
+        v(&c.vstar_ls, "sigma"),
+        v(&c.vstar_ml, "mu"),
+        v(&c.vstar_ml, "sigma"),
+    ]
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let i = pos.floor() as usize;
+    let f = pos - i as f64;
+    if i + 1 < sorted.len() {
+        sorted[i] * (1.0 - f) + sorted[i + 1] * f
+    } else {
+        sorted[i]
+    }
+}
+
+/// Bootstrap summary of one parameter: (std error, ci low, ci high).
+type Boot = (f64, f64, f64);
+
+/// Resample whole injections; every replicate refits the core fits. Returns one summary per
+/// entry of `BOOT` (NaN where fewer than 2 replicates were finite).
+fn bootstrap(
+    cfg: &Config,
+    impacts: &[Impact],
+    cw: &[f64],
+    pop: Population,
+    speed_index: usize,
+) -> Vec<Boot> {
+    let reps: RefCell<Vec<Vec<f64>>> = RefCell::new(Vec::new());
+    let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
+    let seed = cfg.fit.seed ^ ((speed_index as u64) << 8) ^ (pop as u64);
+    let _ = bootstrap_groups(
+        impacts,
+        |draw: &[&Impact]| {
+            let s = weigh(draw, cw, cfg.weighting.per_injection, pop);
+            let d = distributions(&cfg.weighting, &s);
+            let v = core_values(&core_fits(&d, amin, amax));
+            let first = v[0];
+            reps.borrow_mut().push(v);
+            if first.is_finite() {
+                first
+            } else {
+                0.0
+            }
+        },
+        cfg.fit.bootstrap_resamples,
+        seed,
+    );
+    let reps = reps.into_inner();
+    // The first call of the statistic is the estimate on the original groups.
+    let reps = &reps[1.min(reps.len())..];
+    (0..BOOT.len())
+        .map(|k| {
+            let mut v: Vec<f64> = reps
+                .iter()
+                .map(|r| r[k])
+                .filter(|x| x.is_finite())
+                .collect();
+            if v.len() < 2 {
+                return (f64::NAN, f64::NAN, f64::NAN);
+            }
+            v.sort_by(f64::total_cmp);
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+            (var.sqrt(), quantile(&v, 0.025), quantile(&v, 0.975))
+        })
+        .collect()
+}
+
+fn units_of(variable: &str, param: &str) -> &'static str {
+    match (variable, param) {
+        ("angle", "A") | ("angle", "B") => "deg",
+        _ => "1",
+    }
+}
+
+fn stored_fit(
+    r: &FitResult,
+    name: &str,
+    variable: &str,
+    (k, speed, pop): (usize, f64, Population),
+    boot: &BTreeMap<&str, Boot>,
+    boot_prefix: &str,
+    n_boot: usize,
+) -> StoredFit {
+    let mut attrs: BTreeMap<String, Attr> = BTreeMap::new();
+    let mut put = |n: &str, v: Attr| {
+        attrs.insert(n.to_string(), v);
+    };
+    put("family", r.family.as_str().into());
+    put("method", r.method.as_str().into());
+    put(
+        "variable",
+        if variable == "angle" {
+            "ejection angle theta_e (deg)"
+        } else {
+            "v* = v_e / <v_e> (dimensionless)"
+        }
+        .into(),
+    );
+    put("range_lo", r.range.0.into());
+    put("range_hi", r.range.1.into());
+    put(
+        "normalisation",
+        r.normalisation
+            .clone()
+            .map(|n| {
+                if variable == "angle" {
+                    format!("{n}: probability per degree")
+                } else {
+                    format!("{n}: probability per unit v*")
+                }
+            })
+            .unwrap_or_else(|| "none (maximum likelihood on the weighted sample)".into())
+            .into(),
+    );
+    put("weighting", r.weighting.as_str().into());
+    put("n_used", (r.n_used as u64).into());
+    put("n_effective", r.n_effective.into());
+    let g = &r.gof;
+    for (n, v) in [
+        ("chi2", g.chi2),
+        ("chi2_per_dof", g.chi2_per_dof),
+        ("log_likelihood", g.log_likelihood),
+        ("aic", g.aic),
+        ("ks_distance", g.ks_distance),
+    ] {
+        if let Some(v) = v {
+            put(n, v.into());
+        }
+    }
+    if let Some(d) = g.dof {
+        put("dof", (d as u64).into());
+    }
+    put("bootstrap_resamples", (n_boot as u64).into());
+    put(
+        "bootstrap",
+        "whole injections resampled with replacement; 95% percentile interval".into(),
+    );
+    let params = r
+        .params
+        .iter()
+        .map(|p| {
+            let b = boot
+                .get(format!("{boot_prefix}:{}", p.name).as_str())
+                .copied()
+                .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+            StoredParam {
+                name: p.name.clone(),
+                units: units_of(variable, &p.name).into(),
+                value: p.value,
+                std_error: p.std_error,
+                bootstrap_std_error: b.0,
+                ci_low: b.1,
+                ci_high: b.2,
+                derived: p.derived,
+            }
+        })
+        .collect();
+    StoredFit {
+        speed_index: k,
+        speed,
+        population: pop.as_str().into(),
+        name: name.into(),
+        attrs,
+        params,
+    }
+}
+
+/// The Table 1 path's Markdown sibling: `table1.csv` -> `table1.md`.
+pub fn markdown_path(csv: &Path) -> PathBuf {
+    csv.with_extension("md")
+}
+
+pub fn run(weighted: &Path, out: &Path, table: Option<&Path>) -> Result<()> {
+    super::check_distinct(weighted, out)?;
+    let wf = read_weighted(weighted)?;
+    let hash = H5File::open(weighted)?.attr_str("/", "content_sha256")?;
+    let cfg = Config::from_toml(
+        &wf.config_toml,
+        &format!("{} (stored config)", weighted.display()),
+    )?;
+    let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
+    let n_boot = cfg.fit.bootstrap_resamples;
+    let pb = super::progress_bar(
+        Some((wf.speeds.len() * 3) as u64),
+        "fit {bar:30} {pos}/{len} speed x population, ETA {eta}",
+    );
+    let mut fits = Vec::new();
+    // Table 1 rows: per speed, population -> BOOT name -> (value, se, ci low, ci high).
+    let mut rows: Vec<Row> = vec![];
+    for (k, s) in wf.speeds.iter().enumerate() {
+        let refs: Vec<&Impact> = s.impacts.iter().collect();
+        let mut row = BTreeMap::new();
+        for pop in Population::ALL {
+            let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
+            let d = distributions(&cfg.weighting, &smp);
+            let core = core_fits(&d, amin, amax);
+            let b = bootstrap(&cfg, &s.impacts, &s.cell_weights, pop, k);
+            let boot: BTreeMap<&str, Boot> = BOOT.iter().copied().zip(b.iter().copied()).collect();
+            let key = (k, s.speed, pop);
+            let mut prow = BTreeMap::new();
+            for (name, var, prefix, r) in [
+                ("angle_exp_ls", "angle", "ls", &core.angle_ls),
+                ("angle_exp_ml", "angle", "ml", &core.angle_ml),
+                ("vstar_lognormal_ls", "vstar", "ls", &core.vstar_ls),
+            ] {
+                match r {
+                    Some(r) => {
+                        for p in &r.params {
+                            let bk = format!("{prefix}:{}", p.name);
+                            if let Some(&(se_b, lo, hi)) = boot.get(bk.as_str()) {
+                                let _ = se_b;
+                                let nm: &str = BOOT.iter().find(|x| **x == bk).copied().unwrap();
+                                prow.insert(nm, (p.value, p.std_error, lo, hi));
+                            }
+                        }
+                        fits.push(stored_fit(r, name, var, key, &boot, prefix, n_boot));
+                    }
+                    None => eprintln!(
+                        "splash fit: v_i = {} m/s, {}: the {name} fit failed (too few ejecta?)",
+                        s.speed,
+                        pop.as_str()
+                    ),
+                }
+            }
+            match rank_speed_fits(&d.vstars, Some(&d.weights)) {
+                Ok(ranked) => {
+                    for (i, r) in ranked.iter().enumerate() {
+                        let name = format!("vstar_{}_ml", r.family.to_lowercase().replace('-', ""));
+                        let mut f = stored_fit(r, &name, "vstar", key, &boot, "ml", n_boot);
+                        if r.family != "log-normal" {
+                            for p in &mut f.params {
+                                (p.bootstrap_std_error, p.ci_low, p.ci_high) =
+                                    (f64::NAN, f64::NAN, f64::NAN);
+                            }
+                        }
+                        f.attrs.insert("aic_rank".into(), ((i + 1) as u64).into());
+                        f.attrs.insert(
+                            "ranking".into(),
+                            "AIC = 2k - 2 ln L of the weighted ML fits, 1 = best".into(),
+                        );
+                        fits.push(f);
+                    }
+                }
+                Err(e) => eprintln!(
+                    "splash fit: v_i = {} m/s, {}: speed families: {e}",
+                    s.speed,
+                    pop.as_str()
+                ),
+            }
+            row.insert(pop.as_str(), prow);
+            pb.inc(1);
+        }
+        rows.push((s.speed, row));
+    }
+    pb.finish_and_clear();
+    let table1 = table1(&rows);
+    let f = FitsFile {
+        config_toml: wf.config_toml.clone(),
+        inputs: vec![(super::file_label(weighted), hash)],
+        fits,
+        table1: table1.clone(),
+    };
+    write_fits(out, &f)?;
+    println!(
+        "splash fit: {} fits of {} speeds -> {}",
+        f.fits.len(),
+        wf.speeds.len(),
+        out.display()
+    );
+    let (csv, md) = table_text(&table1);
+    print!("{md}");
+    if let Some(p) = table {
+        crate::io::h5::write_atomic(p, csv.as_bytes())?;
+        let mp = markdown_path(p);
+        crate::io::h5::write_atomic(&mp, md.as_bytes())?;
+        println!(
+            "splash fit: Table 1 -> {} and {}",
+            p.display(),
+            mp.display()
+        );
+    }
+    Ok(())
+}
+
+type Row<'a> = (
+    f64,
+    BTreeMap<&'a str, BTreeMap<&'a str, (f64, f64, f64, f64)>>,
+);
+
+/// Column (population, parameter) of Table 1, in order.
+const COLUMNS: [(&str, &str, &str); 9] = [
+    ("all", "ls:A", "A"),
+    ("all", "ls:B", "B"),
+    ("all", "ls:alpha", "alpha"),
+    ("all", "ls:mu", "mu"),
+    ("all", "ls:sigma", "sigma"),
+    ("bed", "ls:B", "B_bed"),
+    ("bed", "ls:sigma", "sigma_bed"),
+    ("rebound", "ls:B", "B_rebound"),
+    ("rebound", "ls:sigma", "sigma_rebound"),
+];
+
+fn table1(rows: &[Row]) -> Table {
+    let mut t = Table::new();
+    let mut speed: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    speed.push(f64::NAN);
+    t.push("speed", "m/s", speed);
+    for (pop, key, name) in COLUMNS {
+        let units = if name.starts_with('A') || name.starts_with('B') {
+            "deg"
+        } else {
+            "1"
+        };
+        let mut cols: [Vec<f64>; 4] = Default::default();
+        for r in rows {
+            let v = r.1.get(pop).and_then(|m| m.get(key)).copied().unwrap_or((
+                f64::NAN,
+                f64::NAN,
+                f64::NAN,
+                f64::NAN,
+            ));
+            cols[0].push(v.0);
+            cols[1].push(v.1);
+            cols[2].push(v.2);
+            cols[3].push(v.3);
+        }
+        let refv = match name {
+            "A" => WIND_TUNNEL[0],
+            "B" => WIND_TUNNEL[1],
+            "alpha" => WIND_TUNNEL[2],
+            "mu" => WIND_TUNNEL[3],
+            "sigma" => WIND_TUNNEL[4],
+            _ => f64::NAN,
+        };
+        cols[0].push(refv);
+        for c in cols.iter_mut().skip(1) {
+            c.push(f64::NAN);
+        }
+        let [v, se, lo, hi] = cols;
+        t.push(name, units, v)
+            .push(&format!("{name}_se"), units, se)
+            .push(&format!("{name}_ci_low"), units, lo)
+            .push(&format!("{name}_ci_high"), units, hi);
+    }
+    t
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        String::new()
+    }
+}
+
+/// (CSV, Markdown) of Table 1.
+pub fn table_text(t: &Table) -> (String, String) {
+    let mut csv = String::new();
+    let names: Vec<&str> = t.columns.iter().map(|c| c.name.as_str()).collect();
+    csv.push_str("source,");
+    csv.push_str(&names.join(","));
+    csv.push('\n');
+    let col = |n: &str| t.f64(n).unwrap_or(&[]).to_vec();
+    let n = t.rows();
+    for i in 0..n {
+        let src = if i + 1 == n {
+            "wind tunnel (Kang et al. 2008)"
+        } else {
+            "simulation"
+        };
+        let cells: Vec<String> = names.iter().map(|c| num(col(c)[i])).collect();
+        let _ = writeln!(csv, "{src},{}", cells.join(","));
+    }
+    let mut md = String::new();
+    md.push_str(
+        "Table 1: fits to the weighted distributions, all ejecta (rebound included) by least \
+         squares on the histograms (angle: probability per degree on theta_e in the fit range; \
+         v*: probability per unit v*). Value ± standard error [bootstrap 95% interval over \
+         whole injections].\n\n",
+    );
+    let heads = [
+        "v_i (m/s)",
+        "A (deg)",
+        "B (deg)",
+        "alpha",
+        "mu",
+        "sigma",
+        "B bed (deg)",
+        "sigma bed",
+        "B rebound (deg)",
+        "sigma rebound",
+    ];
+    let _ = writeln!(md, "| {} |", heads.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(heads.len()));
+    for i in 0..n {
+        let mut cells = vec![if i + 1 == n {
+            "wind tunnel".to_string()
+        } else {
+            format!("{}", col("speed")[i])
+        }];
+        for (_, _, name) in COLUMNS {
+            let v = col(name)[i];
+            let se = col(&format!("{name}_se"))[i];
+            let lo = col(&format!("{name}_ci_low"))[i];
+            let hi = col(&format!("{name}_ci_high"))[i];
+            let mut c = if v.is_finite() {
+                format!("{v:.3}")
+            } else {
+                "–".into()
+            };
+            if se.is_finite() {
+                let _ = write!(c, " ± {se:.3}");
+            }
+            if lo.is_finite() && hi.is_finite() {
+                let _ = write!(c, " [{lo:.3}, {hi:.3}]");
+            }
+            cells.push(c);
+        }
+        let _ = writeln!(md, "| {} |", cells.join(" | "));
+    }
+    (csv, md)
+}

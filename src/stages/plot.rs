@@ -1,0 +1,258 @@
+//! `splash plot`: the study's figures as PNG and SVG from a fits file, its weighted file and the
+//! ejecta file: Fig 2 (ejection-angle distributions with the exponential fits, log y, one panel
+//! per speed), Fig 3 (v* distribution per speed with the log-normal LS fit, the ML fits of the
+//! other families and the wind-tunnel log-normal), Fig 4 (ejection angle against speed, (a)
+//! rebound, (b) bed ejecta, per speed) and the splash function (bed ejecta per impact and the
+//! rebound's restitution against impact angle, per speed, mean ± standard error).
+//! All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
+
+use crate::io::analysis_file::{read_fits, read_weighted, StoredFit};
+use crate::io::read_ejecta;
+use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit};
+use crate::plot::write_figure;
+use crate::stages::fit::WIND_TUNNEL;
+use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+fn speed_tag(v: f64) -> String {
+    format!("{v}").replace('.', "p")
+}
+
+fn find<'a>(fits: &'a [StoredFit], k: usize, pop: &str, name: &str) -> Option<&'a StoredFit> {
+    fits.iter()
+        .find(|f| f.speed_index == k && f.population == pop && f.name == name)
+}
+
+fn curve<D: ContinuousDistribution>(label: String, d: &D, hi: f64) -> Curve {
+    let n = 200;
+    Curve {
+        label,
+        points: (1..=n)
+            .map(|i| {
+                let x = hi * i as f64 / n as f64;
+                (x, d.pdf(x))
+            })
+            .filter(|p| p.1.is_finite())
+            .collect(),
+    }
+}
+
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (m, 0.0);
+    }
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+pub fn run(fits: &Path, weighted: &Path, ejecta: &Path, out_dir: &Path) -> Result<()> {
+    let ff = read_fits(fits)?;
+    let wf = read_weighted(weighted)?;
+    let ej = read_ejecta(ejecta)?;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create the folder {}", out_dir.display()))?;
+    let mut written = Vec::new();
+    let mut put = |stem: &str, fig: &crate::plot::Figure| -> Result<()> {
+        let p = out_dir.join(stem);
+        write_figure(&p, fig).with_context(|| format!("writing {}", p.display()))?;
+        written.push(stem.to_string());
+        Ok(())
+    };
+
+    // Fig 2.
+    let hists: Vec<AngleHistogram> = wf
+        .speeds
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| {
+            let all = s.populations.iter().find(|p| p.population == "all")?;
+            let fit = find(&ff.fits, k, "all", "angle_exp_ls").map(|f| ExpFit {
+                a: f.value("A"),
+                b: f.value("B"),
+                range: (f.attr_f64("range_lo"), f.attr_f64("range_hi")),
+            });
+            Some(AngleHistogram {
+                speed: s.speed,
+                edges: all.angle.edges.clone(),
+                density: all.angle.density.clone(),
+                fit,
+            })
+        })
+        .collect();
+    // The published A depends on the wind tunnel's histogram normalisation: draw its shape
+    // (B = 40.6 deg), scaled to the simulated probability above 35 deg (mean over speeds).
+    let frac: Vec<f64> = hists
+        .iter()
+        .map(|h| {
+            h.edges
+                .windows(2)
+                .zip(&h.density)
+                .filter(|(e, _)| 0.5 * (e[0] + e[1]) >= 35.0)
+                .map(|(e, d)| d * (e[1] - e[0]))
+                .sum::<f64>()
+        })
+        .collect();
+    let p35 = frac.iter().sum::<f64>() / frac.len().max(1) as f64;
+    let b = WIND_TUNNEL[1];
+    let wt = ExpFit {
+        a: b * ((-35.0 / b).exp() - (-180.0 / b).exp()) / p35.max(1e-12),
+        b,
+        range: (35.0, 180.0),
+    };
+    let reference = Curve {
+        label: "wind tunnel shape, B = 40.6 deg".into(),
+        points: wt.points(60),
+    };
+    put(
+        "fig2_ejection_angle",
+        &figures::ejection_angle_panels(&hists, Some(&reference)),
+    )?;
+    put(
+        "fig2_ejection_angle_all_speeds",
+        &figures::ejection_angle_distribution(&hists, Some(&reference)),
+    )?;
+
+    // Fig 3.
+    for (k, s) in wf.speeds.iter().enumerate() {
+        let Some(all) = s.populations.iter().find(|p| p.population == "all") else {
+            continue;
+        };
+        let hi = *all.vstar.edges.last().unwrap_or(&5.0);
+        let mut curves = Vec::new();
+        if let Some(f) = find(&ff.fits, k, "all", "vstar_lognormal_ls") {
+            if let Ok(d) = LogNormal::new(f.value("alpha"), f.value("mu"), f.value("sigma")) {
+                curves.push(curve(
+                    format!("log-normal (LS): μ = {:.3}, σ = {:.3}", d.mu, d.sigma),
+                    &d,
+                    hi,
+                ));
+            }
+        }
+        let rank = |f: &StoredFit| f.attr_f64("aic_rank");
+        if let Some(f) = find(&ff.fits, k, "all", "vstar_gamma_ml") {
+            if let Ok(d) = Gamma::new(f.value("k"), f.value("theta")) {
+                let l = format!("gamma (ML, AIC rank {})", rank(f));
+                curves.push(curve(l, &d, hi));
+            }
+        }
+        if let Some(f) = find(&ff.fits, k, "all", "vstar_maxwell_ml") {
+            if let Ok(d) = Maxwell::new(f.value("a")) {
+                let l = format!("Maxwell (ML, AIC rank {})", rank(f));
+                curves.push(curve(l, &d, hi));
+            }
+        }
+        if let Some(f) = find(&ff.fits, k, "all", "vstar_levy_ml") {
+            if let Ok(d) = Levy::new(f.value("mu"), f.value("c")) {
+                let l = format!("Lévy (ML, AIC rank {})", rank(f));
+                curves.push(curve(l, &d, hi));
+            }
+        }
+        // The published alpha depends on the wind tunnel's binning: draw the shape, area 1.
+        if let Ok(d) = LogNormal::new(1.0, WIND_TUNNEL[3], WIND_TUNNEL[4]) {
+            curves.push(curve(
+                "wind tunnel shape: μ = ln 0.919, σ = 0.668".into(),
+                &d,
+                hi,
+            ));
+        }
+        let title = format!("Ejection speed, vᵢ = {} m/s", s.speed);
+        for (log, suffix) in [(false, ""), (true, "_log")] {
+            put(
+                &format!("fig3_vstar_v{}{suffix}", speed_tag(s.speed)),
+                &figures::speed_distribution(
+                    &title,
+                    &all.vstar.edges,
+                    &all.vstar.density,
+                    &curves,
+                    log,
+                ),
+            )?;
+        }
+    }
+
+    // Fig 4 and the splash function, from the ejecta file.
+    let mut speeds: Vec<f64> = Vec::new();
+    for r in &ej.records {
+        if !speeds.contains(&r.result.speed) {
+            speeds.push(r.result.speed);
+        }
+    }
+    speeds.sort_by(f64::total_cmp);
+    let mut ejecta_lines = Vec::new();
+    let mut rest_lines = Vec::new();
+    for &v in &speeds {
+        let recs: Vec<_> = ej.records.iter().filter(|r| r.result.speed == v).collect();
+        let pts = |reb: bool| -> Vec<(f64, f64)> {
+            recs.iter()
+                .flat_map(|r| r.result.ejecta.iter())
+                .filter(|e| e.is_rebound == reb)
+                .map(|e| (e.speed, e.angle))
+                .collect()
+        };
+        put(
+            &format!("fig4_angle_speed_v{}", speed_tag(v)),
+            &figures::angle_speed_scatter(&pts(true), &pts(false)),
+        )?;
+        let mut angles: Vec<f64> = Vec::new();
+        for r in &recs {
+            if !angles.contains(&r.result.angle) {
+                angles.push(r.result.angle);
+            }
+        }
+        angles.sort_by(f64::total_cmp);
+        let label = format!("vᵢ = {v} m/s");
+        let (mut e_line, mut r_line) = (
+            ErrorLine {
+                label: label.clone(),
+                x: vec![],
+                y: vec![],
+                err: vec![],
+            },
+            ErrorLine {
+                label,
+                x: vec![],
+                y: vec![],
+                err: vec![],
+            },
+        );
+        for &a in &angles {
+            let cell: Vec<_> = recs.iter().filter(|r| r.result.angle == a).collect();
+            let n: Vec<f64> = cell
+                .iter()
+                .map(|r| r.result.n_bed_ejecta() as f64)
+                .collect();
+            let (m, se) = mean_se(&n);
+            e_line.x.push(a);
+            e_line.y.push(m);
+            e_line.err.push(se);
+            let e: Vec<f64> = cell
+                .iter()
+                .filter_map(|r| r.result.rebound().map(|x| x.speed / v))
+                .collect();
+            if !e.is_empty() {
+                let (m, se) = mean_se(&e);
+                r_line.x.push(a);
+                r_line.y.push(m);
+                r_line.err.push(se);
+            }
+        }
+        ejecta_lines.push(e_line);
+        rest_lines.push(r_line);
+    }
+    put(
+        "splash_function",
+        &figures::splash_function(&ejecta_lines, &rest_lines),
+    )?;
+    println!(
+        "splash plot: {} figures (PNG + SVG) -> {}",
+        written.len(),
+        out_dir.display()
+    );
+    Ok(())
+}

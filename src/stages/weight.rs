@@ -1,0 +1,148 @@
+//! `splash weight`: superpose the impact-angle cells of every impact speed of an ejecta file
+//! with the weights of config section `[weighting]` (MODEL.md §7) and write the weighted
+//! distributions — ejection angle and v* = vₑ/⟨vₑ⟩ for all ejecta, the rebound only and bed
+//! ejecta only — with the per-ejectum samples and their injections (for the bootstrap of
+//! `splash fit`) to a weighted file. The config is the one given or the one stored in the
+//! ejecta file.
+
+use crate::config::{Config, WeightKind};
+use crate::io::analysis_file::{
+    write_weighted, PopulationHists, StoredHist, WeightedFile, WeightedSpeed,
+};
+use crate::io::h5::H5File;
+use crate::io::read_ejecta;
+use crate::stats::Histogram;
+use crate::weighting::{cell_weights, distributions, weigh, Eject, Impact, Population, NORM};
+use anyhow::{anyhow, Result};
+use std::path::Path;
+
+fn stored(h: &Histogram) -> StoredHist {
+    StoredHist {
+        edges: h.edges().to_vec(),
+        counts: h.counts().to_vec(),
+        sum_w2: h.sum_w2().to_vec(),
+        density: h.normalised(NORM),
+    }
+}
+
+/// The populations' distributions of one speed.
+pub fn population_hists(cfg: &Config, s: &WeightedSpeed) -> Vec<PopulationHists> {
+    let refs: Vec<&Impact> = s.impacts.iter().collect();
+    Population::ALL
+        .iter()
+        .map(|&pop| {
+            let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
+            let d = distributions(&cfg.weighting, &smp);
+            PopulationHists {
+                population: pop.as_str().into(),
+                angle: stored(&d.angle),
+                vstar: stored(&d.vstar),
+                mean_speed: d.mean_speed,
+                n_ejecta: smp.len() as u64,
+                effective_entries: d.angle.effective_entries(),
+            }
+        })
+        .collect()
+}
+
+pub fn run(ejecta: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
+    super::check_distinct(ejecta, out)?;
+    let e = read_ejecta(ejecta)?;
+    let hash = H5File::open(ejecta)?.attr_str("/", "content_sha256")?;
+    let cfg = match config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(
+            &e.config_toml,
+            &format!("{} (stored config)", ejecta.display()),
+        )?,
+    };
+    if e.shard.is_some() {
+        eprintln!(
+            "splash weight: warning: {} is one shard of a sweep; merge the shards first for \
+             the whole study",
+            ejecta.display()
+        );
+    }
+    let mut speeds: Vec<f64> = Vec::new();
+    for r in &e.records {
+        if !speeds.contains(&r.result.speed) {
+            speeds.push(r.result.speed);
+        }
+    }
+    speeds.sort_by(f64::total_cmp);
+    let mut out_speeds = Vec::new();
+    for &v in &speeds {
+        let recs: Vec<(usize, &crate::inject::InjectionRecord)> = e
+            .records
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.result.speed == v)
+            .collect();
+        let mut angles: Vec<f64> = Vec::new();
+        for (_, r) in &recs {
+            if !angles.contains(&r.result.angle) {
+                angles.push(r.result.angle);
+            }
+        }
+        angles.sort_by(f64::total_cmp);
+        let cw = cell_weights(&cfg.weighting, v, &angles)
+            .map_err(|m| anyhow!("{}: {m}", ejecta.display()))?;
+        let impacts: Vec<Impact> = recs
+            .iter()
+            .map(|(_, r)| Impact {
+                cell: angles
+                    .iter()
+                    .position(|&a| a == r.result.angle)
+                    .unwrap_or(0),
+                ejecta: r
+                    .result
+                    .ejecta
+                    .iter()
+                    .map(|x| Eject {
+                        angle: x.angle,
+                        speed: x.speed,
+                        is_rebound: x.is_rebound,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let mut s = WeightedSpeed {
+            speed: v,
+            angles,
+            cell_weights: cw,
+            impacts,
+            ejecta_rows: recs.iter().map(|(i, _)| *i as u64).collect(),
+            populations: vec![],
+        };
+        s.populations = population_hists(&cfg, &s);
+        out_speeds.push(s);
+    }
+    let f = WeightedFile {
+        config_toml: cfg.to_toml(),
+        inputs: vec![(super::file_label(ejecta), hash)],
+        weight_kind: match cfg.weighting.kind {
+            WeightKind::Exponential => format!(
+                "exponential f(theta_i) = (1/{}) exp(-theta_i/{}), normalised over the angles",
+                cfg.weighting.a, cfg.weighting.b
+            ),
+            WeightKind::Table => "joint table [weighting.table], normalised per speed".into(),
+        },
+        per_injection: cfg.weighting.per_injection,
+        speeds: out_speeds,
+    };
+    write_weighted(out, &f)?;
+    let n: usize = f.speeds.iter().map(|s| s.impacts.len()).sum();
+    println!(
+        "splash weight: {} speeds, {n} injections -> {}",
+        f.speeds.len(),
+        out.display()
+    );
+    for s in &f.speeds {
+        let all = &s.populations[0];
+        println!(
+            "  v_i = {} m/s: {} ejecta, <v_e> = {:.4} m/s",
+            s.speed, all.n_ejecta, all.mean_speed
+        );
+    }
+    Ok(())
+}

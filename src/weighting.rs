@@ -1,0 +1,314 @@
+//! The superposition of impact-angle cells (MODEL.md §7), without files: the normalised weight
+//! of each cell of one impact speed, the weight of every ejectum under either normalisation,
+//! and the weighted histograms of ejection angle and of v* = vₑ / ⟨vₑ⟩ for one population
+//! (all ejecta, the rebound only, bed ejecta only).
+//!
+//! Weights: cell j of a speed gets wⱼ = f(θⱼ) / Σₖ f(θₖ) over the angles present. With
+//! `per_injection` (the default) every ejectum of an injection in cell j weighs wⱼ / Nⱼ, Nⱼ the
+//! number of injections of the cell (empty injections count), so the superposition is one of
+//! ejecta *per impact*; otherwise it weighs wⱼ / Mⱼ, Mⱼ the cell's ejecta of the population, so
+//! each cell's distribution is normalised before weighting. The same function computes the
+//! weights of a bootstrap resample from the injections drawn, so resampled cell counts are
+//! honoured. ⟨vₑ⟩ is the weighted mean ejection speed of the population itself.
+
+use crate::config::Weighting;
+use crate::stats::{Histogram, Normalisation};
+
+/// Which ejecta a distribution is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Population {
+    /// Every recorded grain, the rebound included (as the study did).
+    All,
+    /// The incident grain's rebound only.
+    Rebound,
+    /// Grains splashed out of the bed only.
+    Bed,
+}
+
+impl Population {
+    /// All three, in file order.
+    pub const ALL: [Population; 3] = [Population::All, Population::Rebound, Population::Bed];
+    /// "all", "rebound", "bed".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Population::All => "all",
+            Population::Rebound => "rebound",
+            Population::Bed => "bed",
+        }
+    }
+    /// Whether an ejectum belongs to the population.
+    pub fn holds(self, is_rebound: bool) -> bool {
+        match self {
+            Population::All => true,
+            Population::Rebound => is_rebound,
+            Population::Bed => !is_rebound,
+        }
+    }
+}
+
+/// One ejectum as the weighting sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eject {
+    /// Ejection angle (deg).
+    pub angle: f64,
+    /// Ejection speed (m/s).
+    pub speed: f64,
+    /// The incident grain's rebound?
+    pub is_rebound: bool,
+}
+
+/// One injection (impact) of one speed: its cell and its ejecta. Injections are the groups of
+/// the bootstrap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Impact {
+    /// Index of the impact-angle cell within the speed (0-based, into the cell weights).
+    pub cell: usize,
+    /// Its ejecta.
+    pub ejecta: Vec<Eject>,
+}
+
+/// The normalised weights of the angle cells of one speed (sum 1), or an error naming the cell.
+pub fn cell_weights(w: &Weighting, speed: f64, angles: &[f64]) -> Result<Vec<f64>, String> {
+    let raw: Vec<f64> = angles
+        .iter()
+        .map(|&a| {
+            w.raw_weight(speed, a).ok_or_else(|| {
+                format!("weighting.table has no weight for impact speed {speed} m/s, angle {a} deg")
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let sum: f64 = raw.iter().sum();
+    if sum.is_nan() || sum <= 0.0 {
+        return Err(format!(
+            "weighting: the weights of speed {speed} m/s add up to {sum}; need a positive total"
+        ));
+    }
+    Ok(raw.iter().map(|v| v / sum).collect())
+}
+
+/// The weighted ejecta of `pop` among `impacts`: (angle, speed, weight) for every ejectum.
+pub fn weigh(
+    impacts: &[&Impact],
+    cell_w: &[f64],
+    per_injection: bool,
+    pop: Population,
+) -> Vec<(f64, f64, f64)> {
+    let mut n = vec![0usize; cell_w.len()];
+    for i in impacts {
+        n[i.cell] += if per_injection {
+            1
+        } else {
+            i.ejecta.iter().filter(|e| pop.holds(e.is_rebound)).count()
+        };
+    }
+    let mut out = Vec::new();
+    for i in impacts {
+        let w = cell_w[i.cell] / n[i.cell].max(1) as f64;
+        for e in i.ejecta.iter().filter(|e| pop.holds(e.is_rebound)) {
+            out.push((e.angle, e.speed, w));
+        }
+    }
+    out
+}
+
+/// Weighted mean of the speeds (NaN without weight).
+pub fn mean_speed(s: &[(f64, f64, f64)]) -> f64 {
+    let (sw, swv) = s
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(_, v, w)| (a + w, b + w * v));
+    if sw > 0.0 {
+        swv / sw
+    } else {
+        f64::NAN
+    }
+}
+
+/// The weighted distributions of one population at one speed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distributions {
+    /// Ejection-angle histogram (deg), weighted counts.
+    pub angle: Histogram,
+    /// v* histogram, weighted counts.
+    pub vstar: Histogram,
+    /// Weighted mean ejection speed ⟨vₑ⟩ (m/s).
+    pub mean_speed: f64,
+    /// Angles (deg) of the ejecta.
+    pub angles: Vec<f64>,
+    /// v* of the ejecta.
+    pub vstars: Vec<f64>,
+    /// Weights of the ejecta.
+    pub weights: Vec<f64>,
+}
+
+/// Histograms of angle and v* on the bins of `w` for the weighted sample `s`.
+pub fn distributions(w: &Weighting, s: &[(f64, f64, f64)]) -> Distributions {
+    let na = (w.angle_max / w.angle_bin_width).round().max(1.0) as usize;
+    let nv = (w.vstar_max / w.vstar_bin_width).round().max(1.0) as usize;
+    let mut angle = Histogram::uniform(0.0, w.angle_max, na).expect("validated bins");
+    let mut vstar = Histogram::uniform(0.0, w.vstar_max, nv).expect("validated bins");
+    let mean = mean_speed(s);
+    let angles: Vec<f64> = s.iter().map(|x| x.0).collect();
+    let vstars: Vec<f64> = s.iter().map(|x| x.1 / mean).collect();
+    let weights: Vec<f64> = s.iter().map(|x| x.2).collect();
+    for i in 0..s.len() {
+        angle.fill_weighted(angles[i], weights[i]);
+        vstar.fill_weighted(vstars[i], weights[i]);
+    }
+    Distributions {
+        angle,
+        vstar,
+        mean_speed: mean,
+        angles,
+        vstars,
+        weights,
+    }
+}
+
+/// The stored name of the angle histogram's density normalisation.
+pub const ANGLE_NORMALISATION: &str = "probability per degree (density over [0, angle_max])";
+/// The stored name of the v* histogram's density normalisation.
+pub const VSTAR_NORMALISATION: &str = "probability per unit v* (density over [0, vstar_max])";
+/// The normalisation the histograms are fitted and drawn in.
+pub const NORM: Normalisation = Normalisation::Density;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{WeightKind, WeightTable};
+
+    fn impacts() -> Vec<Impact> {
+        let mut v = Vec::new();
+        let mut x = 0.37f64;
+        for k in 0..30 {
+            let cell = k % 3;
+            let n = (k * 7) % 5;
+            let ejecta = (0..n)
+                .map(|j| {
+                    x = (x * 97.13 + 0.29).fract();
+                    Eject {
+                        angle: 10.0 + 150.0 * x,
+                        speed: 0.1 + x + 0.1 * cell as f64,
+                        is_rebound: j == 0,
+                    }
+                })
+                .collect();
+            v.push(Impact { cell, ejecta });
+        }
+        v
+    }
+
+    #[test]
+    fn single_cell_equals_that_cells_histogram() {
+        let w = Weighting::default();
+        let all = impacts();
+        let one: Vec<&Impact> = all.iter().filter(|i| i.cell == 1).collect();
+        let cw = cell_weights(&w, 2.0, &[40.0]).unwrap();
+        let re: Vec<Impact> = one
+            .iter()
+            .map(|i| Impact {
+                cell: 0,
+                ejecta: i.ejecta.clone(),
+            })
+            .collect();
+        let refs: Vec<&Impact> = re.iter().collect();
+        let d = distributions(&w, &weigh(&refs, &cw, true, Population::All));
+        let raw: Vec<(f64, f64, f64)> = one
+            .iter()
+            .flat_map(|i| i.ejecta.iter().map(|e| (e.angle, e.speed, 1.0)))
+            .collect();
+        let r = distributions(&w, &raw);
+        for (a, b) in d
+            .angle
+            .normalised(NORM)
+            .iter()
+            .zip(r.angle.normalised(NORM))
+        {
+            assert!((a - b).abs() < 1e-12);
+        }
+        for (a, b) in d
+            .vstar
+            .normalised(NORM)
+            .iter()
+            .zip(r.vstar.normalised(NORM))
+        {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn uniform_weights_equal_the_pooled_histogram() {
+        // Equal weights and equal injections per cell: per-injection weighting is pooling.
+        let w = Weighting {
+            kind: WeightKind::Table,
+            table: WeightTable {
+                speeds: vec![2.0],
+                angles: vec![10.0, 20.0, 30.0],
+                weights: vec![vec![3.0, 3.0, 3.0]],
+            },
+            ..Weighting::default()
+        };
+        let all = impacts();
+        let refs: Vec<&Impact> = all.iter().collect();
+        let cw = cell_weights(&w, 2.0, &[10.0, 20.0, 30.0]).unwrap();
+        let d = distributions(&w, &weigh(&refs, &cw, true, Population::Bed));
+        let raw: Vec<(f64, f64, f64)> = all
+            .iter()
+            .flat_map(|i| i.ejecta.iter().filter(|e| !e.is_rebound))
+            .map(|e| (e.angle, e.speed, 1.0))
+            .collect();
+        let r = distributions(&w, &raw);
+        assert!((d.mean_speed - r.mean_speed).abs() < 1e-12);
+        for (a, b) in d
+            .angle
+            .normalised(NORM)
+            .iter()
+            .zip(r.angle.normalised(NORM))
+        {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn independent_joint_table_equals_the_product_form() {
+        let angles = [10.0, 20.0, 30.0];
+        let speeds = [1.5, 2.0];
+        let expo = Weighting::default();
+        let g = [0.3, 2.5];
+        let table = Weighting {
+            kind: WeightKind::Table,
+            table: WeightTable {
+                speeds: speeds.to_vec(),
+                angles: angles.to_vec(),
+                weights: g
+                    .iter()
+                    .map(|gs| {
+                        angles
+                            .iter()
+                            .map(|&a| gs * (-a / 36.3f64).exp() / 7.4)
+                            .collect()
+                    })
+                    .collect(),
+            },
+            ..Weighting::default()
+        };
+        let all = impacts();
+        let refs: Vec<&Impact> = all.iter().collect();
+        for &s in &speeds {
+            let a = cell_weights(&expo, s, &angles).unwrap();
+            let b = cell_weights(&table, s, &angles).unwrap();
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-14);
+            }
+            for per in [true, false] {
+                let da = distributions(&expo, &weigh(&refs, &a, per, Population::All));
+                let db = distributions(&table, &weigh(&refs, &b, per, Population::All));
+                for (x, y) in da.angle.counts().iter().zip(db.angle.counts()) {
+                    assert!((x - y).abs() < 1e-12);
+                }
+            }
+        }
+        assert!(cell_weights(&table, 3.0, &angles)
+            .unwrap_err()
+            .contains("weighting.table"));
+    }
+}

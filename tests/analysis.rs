@@ -1,0 +1,190 @@
+//! End to end on synthetic ejecta: an ejecta file built from random draws with known
+//! exponential ejection angles (B = 30 deg) and log-normal speeds (sigma = 0.5) goes through
+//! `splash weight`, `splash fit` and `splash plot`; the fitted B and sigma are near the truth,
+//! Table 1 (CSV and Markdown) has one row per speed plus the wind-tunnel row, and every
+//! figure exists as PNG and SVG. Then `splash inspect` summarises the new files.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use splash::config::Config;
+use splash::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+use splash::io::analysis_file::{read_fits, read_weighted};
+use splash::io::{write_ejecta, EjectaFile};
+use splash::stats::{ContinuousDistribution, LogNormal};
+use std::path::Path;
+use std::process::Command;
+
+fn splash(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "splash {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let ln = LogNormal::density(0.0, 0.5).unwrap();
+    let mut records = Vec::new();
+    let mut cfg = Config::default();
+    cfg.sweep.speeds = speeds.to_vec();
+    cfg.sweep.angles = angles.to_vec();
+    cfg.sweep.injections_per_cell = per_cell;
+    cfg.fit.bootstrap_resamples = 40;
+    let mut index = 0;
+    for &v in speeds {
+        for (c, &a) in angles.iter().enumerate() {
+            for k in 0..per_cell {
+                let n = rng.random_range(2..9);
+                let ejecta = (0..n)
+                    .map(|j| {
+                        // Exponential angle, B = 30 deg, folded into [0, 180).
+                        let th = (-30.0 * (1.0 - rng.random::<f64>()).ln()) % 180.0;
+                        let sp = 0.1 * v * ln.sample(&mut rng);
+                        let r = th.to_radians();
+                        Ejectum {
+                            grain: j as u32,
+                            d: 2.4e-4,
+                            m: 1.8e-8,
+                            is_rebound: j == 0,
+                            vx: sp * r.cos(),
+                            vz: sp * r.sin(),
+                            speed: sp,
+                            angle: th,
+                            t: 1e-3,
+                            x: 0.0,
+                            after_rebound: false,
+                        }
+                    })
+                    .collect();
+                records.push(InjectionRecord {
+                    index,
+                    cell: c as u64,
+                    k,
+                    seed: index,
+                    result: InjectionResult {
+                        speed: v,
+                        angle: a,
+                        x0: 0.01,
+                        ejecta,
+                        duration: 0.01,
+                        steps: 100,
+                        stop: StopReason::Settled,
+                    },
+                });
+                index += 1;
+            }
+        }
+    }
+    EjectaFile {
+        config_toml: cfg.to_toml(),
+        bed_hash: "synthetic".into(),
+        mode: "study".into(),
+        total: index,
+        shard: None,
+        records,
+    }
+}
+
+#[test]
+fn weight_fit_plot_on_synthetic_ejecta() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ej = d.join("ejecta.h5");
+    let speeds = [2.0, 4.0];
+    write_ejecta(&ej, &synthetic(&speeds, &[10.0, 30.0, 60.0], 150)).unwrap();
+    let w = d.join("weighted.h5");
+    let f = d.join("fits.h5");
+    let t = d.join("table1.csv");
+    let figs = d.join("figures");
+    splash(&["weight", "--ejecta", s(&ej), "--out", s(&w)]);
+    splash(&["fit", "--weighted", s(&w), "--out", s(&f), "--table", s(&t)]);
+    splash(&[
+        "plot",
+        "--fits",
+        s(&f),
+        "--weighted",
+        s(&w),
+        "--ejecta",
+        s(&ej),
+        "--out-dir",
+        s(&figs),
+    ]);
+    let wf = read_weighted(&w).unwrap();
+    assert_eq!(wf.speeds.len(), 2);
+    let all = &wf.speeds[0].populations[0];
+    assert_eq!(all.population, "all");
+    let dens: f64 = all
+        .angle
+        .density
+        .iter()
+        .zip(all.angle.edges.windows(2))
+        .map(|(p, e)| p * (e[1] - e[0]))
+        .sum();
+    assert!(
+        (dens - 1.0).abs() < 1e-9,
+        "angle density integrates to {dens}"
+    );
+
+    let ff = read_fits(&f).unwrap();
+    for k in 0..2 {
+        let get = |pop: &str, name: &str| {
+            ff.fits
+                .iter()
+                .find(|x| x.speed_index == k && x.population == pop && x.name == name)
+                .unwrap_or_else(|| panic!("no fit {pop}/{name} at speed {k}"))
+        };
+        let b = get("all", "angle_exp_ls").param("B").unwrap().clone();
+        assert!((b.value - 30.0).abs() < 4.0, "B = {b:?}");
+        assert!(b.ci_low < b.value && b.value < b.ci_high, "{b:?}");
+        let bml = get("all", "angle_exp_ml").value("B");
+        assert!((bml - 30.0).abs() < 3.0, "ML B = {bml}");
+        let sg = get("all", "vstar_lognormal_ls").value("sigma");
+        assert!((sg - 0.5).abs() < 0.06, "sigma = {sg}");
+        let sml = get("all", "vstar_lognormal_ml")
+            .param("sigma")
+            .unwrap()
+            .clone();
+        assert!((sml.value - 0.5).abs() < 0.04, "ML sigma = {sml:?}");
+        assert!(sml.ci_low.is_finite() && sml.ci_high > sml.ci_low);
+        // Log-normal data: the log-normal ranks first by AIC.
+        assert_eq!(get("all", "vstar_lognormal_ml").attr_f64("aic_rank"), 1.0);
+        assert!(get("bed", "angle_exp_ls").value("B").is_finite());
+    }
+    let csv = std::fs::read_to_string(&t).unwrap();
+    assert_eq!(csv.lines().count(), 1 + speeds.len() + 1, "{csv}");
+    assert!(csv.lines().last().unwrap().starts_with("wind tunnel"));
+    let md = std::fs::read_to_string(d.join("table1.md")).unwrap();
+    assert!(
+        md.contains("| wind tunnel |") && md.contains("| 2 |"),
+        "{md}"
+    );
+    for stem in [
+        "fig2_ejection_angle",
+        "fig3_vstar_v2",
+        "fig3_vstar_v4_log",
+        "fig4_angle_speed_v2",
+        "splash_function",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = figs.join(format!("{stem}.{ext}"));
+            let n = std::fs::metadata(&p)
+                .unwrap_or_else(|_| panic!("{} missing", p.display()))
+                .len();
+            assert!(n > 5000, "{} is only {n} bytes", p.display());
+        }
+    }
+    let out = splash(&["inspect", s(&w)]);
+    assert!(out.contains("weighted"), "{out}");
+    let out = splash(&["inspect", s(&f)]);
+    assert!(out.contains("fits"), "{out}");
+}
