@@ -129,6 +129,33 @@ enum Cmd {
         /// Folder for the figures.
         #[arg(long)]
         out_dir: PathBuf,
+        /// Also draw Fig 1 from this trajectory file (from `splash trajectory`).
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+    },
+    /// Run one injection and record snapshots of it (for Fig 1 of `splash plot`).
+    Trajectory {
+        /// The prepared bed.
+        #[arg(long)]
+        bed: PathBuf,
+        /// Impact speed (m/s).
+        #[arg(long)]
+        speed: f64,
+        /// Impact angle below the horizontal (deg).
+        #[arg(long)]
+        angle: f64,
+        /// Launch position x0 (m); default: that of the sweep's injection k = 0 of this cell.
+        #[arg(long)]
+        x0: Option<f64>,
+        /// Number of snapshots.
+        #[arg(long, default_value_t = 6)]
+        frames: usize,
+        /// Time window from launch (s); default: 1.25 x the time of the last ejectum.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Output trajectory file, e.g. traj.h5.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
@@ -209,7 +236,27 @@ fn main() -> ExitCode {
             weighted,
             ejecta,
             out_dir,
-        } => stages::plot::run(&fits, &weighted, &ejecta, &out_dir),
+            trajectory,
+        } => stages::plot::run(&fits, &weighted, &ejecta, &out_dir, trajectory.as_deref()),
+        Cmd::Trajectory {
+            bed,
+            speed,
+            angle,
+            x0,
+            frames,
+            duration,
+            out,
+        } => stages::trajectory::run(
+            &bed,
+            &out,
+            &stages::trajectory::TrajectoryOptions {
+                speed,
+                angle,
+                x0,
+                frames,
+                duration,
+            },
+        ),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Bench {

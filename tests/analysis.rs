@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use splash::config::Config;
 use splash::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
 use splash::io::analysis_file::{read_fits, read_weighted};
+use splash::io::trajectory_file::{write_trajectory, Trajectory};
 use splash::io::{write_ejecta, EjectaFile};
 use splash::stats::{ContinuousDistribution, LogNormal};
 use std::path::Path;
@@ -97,8 +98,13 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
 
 #[test]
 fn weight_fit_plot_on_synthetic_ejecta() {
+    // SPLASH_KEEP_DIR=folder keeps the files for a look.
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
+    let keep = std::env::var_os("SPLASH_KEEP_DIR").map(std::path::PathBuf::from);
+    if let Some(k) = &keep {
+        std::fs::create_dir_all(k).unwrap();
+    }
+    let d = keep.as_deref().unwrap_or(dir.path());
     let ej = d.join("ejecta.h5");
     let speeds = [2.0, 4.0];
     write_ejecta(&ej, &synthetic(&speeds, &[10.0, 30.0, 60.0], 150)).unwrap();
@@ -108,8 +114,50 @@ fn weight_fit_plot_on_synthetic_ejecta() {
     let figs = d.join("figures");
     splash(&["weight", "--ejecta", s(&ej), "--out", s(&w)]);
     splash(&["fit", "--weighted", s(&w), "--out", s(&f), "--table", s(&t)]);
+    // A synthetic trajectory for Fig 1: a bed row, an incident grain, one ejected grain.
+    let n = 30;
+    let mut tr = Trajectory {
+        config_toml: String::new(),
+        inputs: vec![],
+        speed: 2.0,
+        angle: 30.0,
+        x0: 0.01,
+        z0: 1.0e-3,
+        box_length: 0.025,
+        d: vec![2.4e-4; n],
+        role: (0..n)
+            .map(|i| {
+                if i == 0 {
+                    1
+                } else if i == 1 {
+                    2
+                } else {
+                    0
+                }
+            })
+            .collect(),
+        t: vec![0.0, 1e-3, 2e-3],
+        x: vec![],
+        z: vec![],
+    };
+    for f in 0..3 {
+        for i in 0..n {
+            let fi = f as f64;
+            let (x, z) = match i {
+                0 => (0.01 + 3e-4 * fi, 1.0e-3 - 2e-4 * fi),
+                1 => (0.0102 - 2e-4 * fi, 6e-4 + 4e-4 * fi),
+                _ => (0.0085 + 1.2e-4 * i as f64, 6e-4),
+            };
+            tr.x.push(x);
+            tr.z.push(z);
+        }
+    }
+    let traj = d.join("traj.h5");
+    write_trajectory(&traj, &tr).unwrap();
     splash(&[
         "plot",
+        "--trajectory",
+        s(&traj),
         "--fits",
         s(&f),
         "--weighted",
@@ -174,6 +222,7 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         "fig3_vstar_v4_log",
         "fig4_angle_speed_v2",
         "splash_function",
+        "fig1_collision",
     ] {
         for ext in ["png", "svg"] {
             let p = figs.join(format!("{stem}.{ext}"));

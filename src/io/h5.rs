@@ -46,6 +46,7 @@ pub enum FileKind {
     Ejecta,
     Weighted,
     Fits,
+    Trajectory,
 }
 
 impl FileKind {
@@ -55,6 +56,7 @@ impl FileKind {
             FileKind::Ejecta => "ejecta",
             FileKind::Weighted => "weighted",
             FileKind::Fits => "fits",
+            FileKind::Trajectory => "trajectory",
         }
     }
 }

@@ -10,6 +10,7 @@
 //!   [`read_ejecta`].
 //! - [`analysis_file`]: the weighted distributions (`kind = "weighted"`) and the fits
 //!   (`kind = "fits"`).
+//! - [`trajectory_file`]: snapshots of one injection (`kind = "trajectory"`), for Fig 1.
 //! - [`journal`]: the resume log of `splash inject` (not HDF5: length, CRC, postcard frames).
 //!
 //! Every error is an [`IoError`] whose message names the file, says what was wrong and what to
@@ -21,6 +22,7 @@ pub mod ejecta_file;
 pub mod h5;
 pub mod journal;
 pub mod table;
+pub mod trajectory_file;
 
 pub use bed_file::{read_bed, write_bed, BedFile, BedInfo, BED_FORMAT_VERSION};
 pub use ejecta_file::{read_ejecta, write_ejecta, EjectaFile, EJECTA_FORMAT_VERSION};

@@ -1,6 +1,8 @@
 //! `splash inspect FILE`: a human summary of any stage file: its kind and provenance, then the
 //! figures of that kind (for a bed: grains, z_b, energy, contacts, floor force over weight; for
-//! an ejecta file: injections, ejecta per injection, rebounds, stop reasons).
+//! an ejecta file: injections, ejecta per injection, rebounds, stop reasons; for a weighted file:
+//! the weighting and, per speed, injections, ejecta per population and mean ejection speed; for
+//! a fits file: per speed the main fits with uncertainties, the AIC ranking, and Table 1).
 
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
@@ -25,6 +27,8 @@ pub fn run(path: &Path) -> Result<()> {
     match prov.kind.as_str() {
         "bed" => inspect_bed(path)?,
         "ejecta" => inspect_ejecta(path)?,
+        "weighted" => inspect_weighted(path)?,
+        "fits" => inspect_fits(path)?,
         _ => {
             for g in f.group_names("/")? {
                 let names = f.dataset_names(&format!("/{g}"))?;
@@ -120,5 +124,78 @@ fn inspect_ejecta(path: &Path) -> Result<()> {
         dur,
         1e3 * dur / n.max(1) as f64
     );
+    Ok(())
+}
+
+fn inspect_weighted(path: &Path) -> Result<()> {
+    let w = crate::io::analysis_file::read_weighted(path)?;
+    println!("  weighting       {}", w.weight_kind);
+    println!(
+        "  normalisation   {}",
+        if w.per_injection {
+            "per injection (cells with more ejecta per impact count more)"
+        } else {
+            "each cell's distribution normalised before weighting"
+        }
+    );
+    for s in &w.speeds {
+        println!(
+            "  v_i = {} m/s    {} injections in {} angle cells",
+            s.speed,
+            s.impacts.len(),
+            s.angles.len()
+        );
+        for p in &s.populations {
+            println!(
+                "    {:<8} {:>7} ejecta, effective {:>9.1}, <v_e> = {:.4} m/s",
+                p.population, p.n_ejecta, p.effective_entries, p.mean_speed
+            );
+        }
+    }
+    Ok(())
+}
+
+fn inspect_fits(path: &Path) -> Result<()> {
+    let f = crate::io::analysis_file::read_fits(path)?;
+    let mut speeds: Vec<(usize, f64)> = f.fits.iter().map(|x| (x.speed_index, x.speed)).collect();
+    speeds.dedup();
+    let show = |x: &crate::io::analysis_file::StoredParam| {
+        format!(
+            "{} = {:.4} ± {:.4} [{:.4}, {:.4}]",
+            x.name, x.value, x.std_error, x.ci_low, x.ci_high
+        )
+    };
+    for (k, v) in speeds {
+        println!("  v_i = {v} m/s");
+        for pop in ["all", "bed", "rebound"] {
+            let here: Vec<_> = f
+                .fits
+                .iter()
+                .filter(|x| x.speed_index == k && x.population == pop)
+                .collect();
+            for name in ["angle_exp_ls", "angle_exp_ml", "vstar_lognormal_ls"] {
+                if let Some(x) = here.iter().find(|x| x.name == name) {
+                    let ps: Vec<String> =
+                        x.params.iter().filter(|p| !p.derived).map(show).collect();
+                    println!("    {pop:<8} {name:<20} {}", ps.join(", "));
+                }
+            }
+            let mut ranked: Vec<_> = here
+                .iter()
+                .filter(|x| x.attrs.contains_key("aic_rank"))
+                .collect();
+            ranked.sort_by(|a, b| a.attr_f64("aic_rank").total_cmp(&b.attr_f64("aic_rank")));
+            let r: Vec<String> = ranked
+                .iter()
+                .map(|x| format!("{} (AIC {:.1})", x.attr_str("family"), x.attr_f64("aic")))
+                .collect();
+            if !r.is_empty() {
+                println!("    {pop:<8} v* families by AIC: {}", r.join(" < "));
+            }
+        }
+    }
+    let (_, md) = super::fit::table_text(&f.table1);
+    println!();
+    print!("{md}");
     Ok(())
 }

@@ -9,6 +9,7 @@ pub mod inject;
 pub mod inspect;
 pub mod plot;
 pub mod relax;
+pub mod trajectory;
 pub mod weight;
 
 use crate::config::Config;

@@ -4,12 +4,13 @@
 //! other families and the wind-tunnel log-normal), Fig 4 (ejection angle against speed, (a)
 //! rebound, (b) bed ejecta, per speed) and the splash function (bed ejecta per impact and the
 //! rebound's restitution against impact angle, per speed, mean ± standard error).
-//! All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
+//! With `--trajectory` also Fig 1, snapshots of one collision. All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
 
 use crate::io::analysis_file::{read_fits, read_weighted, StoredFit};
 use crate::io::read_ejecta;
+use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit};
-use crate::plot::write_figure;
+use crate::plot::{write_figure, Disk, GrainRole};
 use crate::stages::fit::WIND_TUNNEL;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
@@ -51,7 +52,54 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     (m, (var / n).sqrt())
 }
 
-pub fn run(fits: &Path, weighted: &Path, ejecta: &Path, out_dir: &Path) -> Result<()> {
+/// Fig 1 from a trajectory file: every frame, 3 per row, in a window of ±3 mm around the
+/// launch point and the recording height z0 (dashed). Grains are wrapped periodically into the
+/// window's x range.
+pub fn fig1(tr: &Trajectory) -> crate::plot::Figure {
+    let half = 3.0e-3;
+    let (xc, l) = (tr.x0, tr.box_length);
+    let x_range = (xc - half, xc + half);
+    let z_range = (tr.z0 - 3.0e-3, tr.z0 + 2.0e-3);
+    let n = tr.d.len();
+    let frames =
+        tr.t.iter()
+            .enumerate()
+            .map(|(f, &t)| {
+                let grains = (0..n)
+                    .filter_map(|i| {
+                        let mut x = tr.x[f * n + i];
+                        x -= l * ((x - (xc - 0.5 * l)) / l).floor();
+                        let z = tr.z[f * n + i];
+                        let r = tr.d[i];
+                        let inside = x + r > x_range.0
+                            && x - r < x_range.1
+                            && z + r > z_range.0
+                            && z - r < z_range.1;
+                        inside.then_some(Disk {
+                            x,
+                            z,
+                            d: tr.d[i],
+                            role: match tr.role[i] {
+                                1 => GrainRole::Incident,
+                                2 => GrainRole::Ejected,
+                                _ => GrainRole::Bed,
+                            },
+                        })
+                    })
+                    .collect();
+                figures::frame_at(t, grains, Some(tr.z0))
+            })
+            .collect();
+    figures::collision_snapshots(frames, x_range, z_range, 3)
+}
+
+pub fn run(
+    fits: &Path,
+    weighted: &Path,
+    ejecta: &Path,
+    out_dir: &Path,
+    trajectory: Option<&Path>,
+) -> Result<()> {
     let ff = read_fits(fits)?;
     let wf = read_weighted(weighted)?;
     let ej = read_ejecta(ejecta)?;
@@ -64,6 +112,11 @@ pub fn run(fits: &Path, weighted: &Path, ejecta: &Path, out_dir: &Path) -> Resul
         written.push(stem.to_string());
         Ok(())
     };
+
+    if let Some(p) = trajectory {
+        let tr = read_trajectory(p)?;
+        put("fig1_collision", &fig1(&tr))?;
+    }
 
     // Fig 2.
     let hists: Vec<AngleHistogram> = wf
