@@ -2,7 +2,8 @@
 //! exponential ejection angles (B = 30 deg) and log-normal speeds (sigma = 0.5) goes through
 //! `splash weight`, `splash fit` and `splash plot`; the fitted B and sigma are near the truth,
 //! Table 1 (CSV and Markdown) has one row per speed plus the wind-tunnel row, and every
-//! figure exists as PNG and SVG. Then `splash inspect` summarises the new files.
+//! figure exists as PNG and SVG (Fig 1 from a synthetic trajectory), h5py reads the weighted
+//! and fits files, and `splash inspect` summarises them.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -232,8 +233,43 @@ fn weight_fit_plot_on_synthetic_ejecta() {
             assert!(n > 5000, "{} is only {n} bytes", p.display());
         }
     }
+    h5py_check(&w, &f, speeds.len());
     let out = splash(&["inspect", s(&w)]);
     assert!(out.contains("weighted"), "{out}");
     let out = splash(&["inspect", s(&f)]);
     assert!(out.contains("fits"), "{out}");
+}
+
+/// h5py reads the weighted and fits files (tests/py/check_analysis.py). Uses `$SPLASH_PYTHON`
+/// or `python3`; skipped with a message without Python or h5py, except when `CI=true`.
+fn h5py_check(w: &Path, f: &Path, n: usize) {
+    let skip = |why: &str| {
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("h5py check: {why} (CI=true, so this is a failure)");
+        }
+        eprintln!("h5py check: SKIPPED: {why}");
+    };
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    match Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+    {
+        Err(e) => return skip(&format!("cannot run `{python}`: {e}")),
+        Ok(o) if !o.status.success() => return skip(&format!("`{python}` has no h5py/numpy")),
+        Ok(_) => {}
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_analysis.py");
+    let o = Command::new(&python)
+        .arg(&script)
+        .arg(w)
+        .arg(f)
+        .arg(n.to_string())
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("OK"),
+        "h5py: {out} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
