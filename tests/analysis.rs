@@ -234,6 +234,40 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         }
     }
     h5py_check(&w, &f, speeds.len());
+
+    // One clear line for a wrong input file and for a weight table that misses a cell.
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(["fit", "--weighted", s(&ej), "--out", s(&d.join("x.h5"))])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("weighted") && err.lines().count() == 1,
+        "{err}"
+    );
+    let bad = d.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[weighting]\nkind = \"table\"\n[weighting.table]\nspeeds = [2.0]\nangles = [10.0]\nweights = [[1.0]]\n",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "weight",
+            "--ejecta",
+            s(&ej),
+            "--config",
+            s(&bad),
+            "--out",
+            s(&d.join("x.h5")),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("weighting.table") && err.lines().count() == 1,
+        "{err}"
+    );
     let out = splash(&["inspect", s(&w)]);
     assert!(out.contains("weighted"), "{out}");
     let out = splash(&["inspect", s(&f)]);
