@@ -90,6 +90,73 @@ enum Cmd {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+    /// Superpose the impact-angle cells of each speed with the weights of [weighting].
+    Weight {
+        /// The ejecta file (from `splash inject` or `splash merge`).
+        #[arg(long)]
+        ejecta: PathBuf,
+        /// Use this config instead of the one stored in the ejecta file.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output weighted file, e.g. weighted.h5.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Fit the weighted distributions (exponential, log-normal, others ranked by AIC) with
+    /// bootstrap intervals over whole injections; write fits.h5 and Table 1.
+    Fit {
+        /// The weighted file (from `splash weight`).
+        #[arg(long)]
+        weighted: PathBuf,
+        /// Output fits file, e.g. fits.h5.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write Table 1 as CSV here, and as Markdown beside it (same name, .md).
+        #[arg(long)]
+        table: Option<PathBuf>,
+    },
+    /// Draw the study's figures (PNG and SVG).
+    Plot {
+        /// The fits file (from `splash fit`).
+        #[arg(long)]
+        fits: PathBuf,
+        /// The weighted file (from `splash weight`).
+        #[arg(long)]
+        weighted: PathBuf,
+        /// The ejecta file (from `splash inject`).
+        #[arg(long)]
+        ejecta: PathBuf,
+        /// Folder for the figures.
+        #[arg(long)]
+        out_dir: PathBuf,
+        /// Also draw Fig 1 from this trajectory file (from `splash trajectory`).
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+    },
+    /// Run one injection and record snapshots of it (for Fig 1 of `splash plot`).
+    Trajectory {
+        /// The prepared bed.
+        #[arg(long)]
+        bed: PathBuf,
+        /// Impact speed (m/s).
+        #[arg(long)]
+        speed: f64,
+        /// Impact angle below the horizontal (deg).
+        #[arg(long)]
+        angle: f64,
+        /// Launch position x0 (m); default: that of the sweep's injection k = 0 of this cell.
+        #[arg(long)]
+        x0: Option<f64>,
+        /// Number of snapshots.
+        #[arg(long, default_value_t = 6)]
+        frames: usize,
+        /// Time window from launch (s); default: 1.25 x the time of the last ejectum.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Output trajectory file, e.g. traj.h5.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
         /// The file to summarise.
@@ -170,6 +237,42 @@ fn main() -> ExitCode {
             },
         ),
         Cmd::Merge { out, shards } => stages::inject::merge(&out, &shards),
+        Cmd::Weight {
+            ejecta,
+            config,
+            out,
+        } => stages::weight::run(&ejecta, config.as_deref(), &out),
+        Cmd::Fit {
+            weighted,
+            out,
+            table,
+        } => stages::fit::run(&weighted, &out, table.as_deref()),
+        Cmd::Plot {
+            fits,
+            weighted,
+            ejecta,
+            out_dir,
+            trajectory,
+        } => stages::plot::run(&fits, &weighted, &ejecta, &out_dir, trajectory.as_deref()),
+        Cmd::Trajectory {
+            bed,
+            speed,
+            angle,
+            x0,
+            frames,
+            duration,
+            out,
+        } => stages::trajectory::run(
+            &bed,
+            &out,
+            &stages::trajectory::TrajectoryOptions {
+                speed,
+                angle,
+                x0,
+                frames,
+                duration,
+            },
+        ),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Bench {
