@@ -267,6 +267,16 @@ impl Sweep {
     }
 }
 
+/// Section `[run]`: what `splash run` uses beyond the physics. No stage output depends on it.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSection {
+    /// A prepared bed to use instead of generating and relaxing one; a relative path is taken
+    /// from the config file's folder.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bed: Option<String>,
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -279,7 +289,20 @@ pub struct Config {
     pub integration: Integration,
     pub relax: Relax,
     pub sweep: Sweep,
+    pub run: RunSection,
 }
+
+/// The section names of [`Config`], in file order.
+pub const SECTIONS: [&str; 8] = [
+    "material",
+    "contact",
+    "box",
+    "bed",
+    "integration",
+    "relax",
+    "sweep",
+    "run",
+];
 
 fn check(path: &str, field: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
     if ok && value.is_finite() {
@@ -323,6 +346,24 @@ impl Config {
     /// The canonical TOML text of the whole config (defaults filled in).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("config serialises")
+    }
+
+    /// The canonical TOML text of one section (defaults filled in, comments and key order of the
+    /// file dropped), e.g. `section_toml("sweep")`; `None` for a name that is not a section.
+    /// Provenance compares these, so a stage reruns only when a section it depends on changed.
+    pub fn section_toml(&self, name: &str) -> Option<String> {
+        let value: toml::Table = toml::from_str(&self.to_toml()).ok()?;
+        let mut one = toml::Table::new();
+        one.insert(
+            name.to_string(),
+            value
+                .get(name)
+                .cloned()
+                .unwrap_or_else(|| toml::Value::Table(toml::Table::new())),
+        );
+        SECTIONS
+            .contains(&name)
+            .then(|| toml::to_string(&one).expect("a section serialises"))
     }
 
     /// Check every field; the first offence is reported with its name and allowed range.
@@ -554,10 +595,26 @@ mod tests {
     #[test]
     fn paper_toml_is_the_defaults() {
         let text = include_str!("../data/paper.toml");
-        assert_eq!(
-            Config::from_toml(text, "paper.toml").unwrap(),
-            Config::default()
+        let mut c = Config::from_toml(text, "paper.toml").unwrap();
+        assert_eq!(c.run.bed.as_deref(), Some("beds/paper_seed1.h5"));
+        c.run = RunSection::default();
+        assert_eq!(c, Config::default());
+    }
+
+    #[test]
+    fn sections_are_canonical() {
+        let a = Config::from_toml("[sweep]\nseed = 2 # x\n", "a").unwrap();
+        let b = Config::from_toml("[sweep]\n\nseed =   2\n", "b").unwrap();
+        for name in SECTIONS {
+            assert_eq!(a.section_toml(name), b.section_toml(name), "{name}");
+        }
+        assert_ne!(
+            a.section_toml("sweep"),
+            Config::default().section_toml("sweep")
         );
+        assert_eq!(a.section_toml("box"), Config::default().section_toml("box"));
+        assert!(a.section_toml("nope").is_none());
+        assert!(a.section_toml("sweep").unwrap().starts_with("[sweep]"));
     }
 
     #[test]

@@ -90,6 +90,27 @@ enum Cmd {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+    /// Every stage in order (generate -> relax, or the config's prepared bed -> inject -> weight
+    /// -> fit -> plot), skipping each stage whose output is up to date.
+    ///
+    /// A stage is up to date when its output exists and records the same config sections, the
+    /// same input content hashes and the current format version; otherwise it is redone, and so
+    /// is everything downstream. An interrupted run resumes where it stopped (inject's journal).
+    /// With no arguments: data/paper.toml and its prepared bed data/beds/paper_seed1.h5.
+    Run {
+        /// Config file (TOML). Its [run] bed names a prepared bed to use instead of generating one.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Folder of all outputs.
+        #[arg(long, default_value = "results")]
+        out_dir: PathBuf,
+        /// Stop after this stage.
+        #[arg(long, value_enum, default_value = "plot")]
+        until: stages::run::Stage,
+        /// Worker threads of inject (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
         /// The file to summarise.
@@ -154,6 +175,17 @@ fn main() -> ExitCode {
             },
         ),
         Cmd::Merge { out, shards } => stages::inject::merge(&out, &shards),
+        Cmd::Run {
+            config,
+            out_dir,
+            until,
+            threads,
+        } => stages::run::run(&stages::run::RunOptions {
+            config: config.as_deref(),
+            out_dir: &out_dir,
+            until,
+            threads,
+        }),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Bench {

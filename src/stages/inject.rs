@@ -56,6 +56,13 @@ pub fn journal_path(out: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// The journal key of a sweep: the whole config (sweep section and the physics), the bed's
+/// content hash, the shard. A journal with another key belongs to another sweep.
+pub fn journal_key(config_toml: &str, bed_hash: &str, shard: Option<(u64, u64)>) -> String {
+    let shard_text = shard.map_or("all".to_string(), |(i, n)| format!("{i}/{n}"));
+    sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}").as_bytes())
+}
+
 pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
     super::check_distinct(bed_path, out)?;
     let bed = read_bed(bed_path)?;
@@ -76,11 +83,7 @@ pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
         Some((i, n)) => all.into_iter().filter(|p| p.index % n == i).collect(),
         None => all,
     };
-    let shard_text = opt
-        .shard
-        .map_or("all".to_string(), |(i, n)| format!("{i}/{n}"));
-    // The journal key: the whole config (sweep section and the physics), the bed, the shard.
-    let key = sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}").as_bytes());
+    let key = journal_key(&config_toml, &bed_hash, opt.shard);
     let jpath = journal_path(out);
     let (journal, recovered) = Journal::open(&jpath, &key)?;
     if let Some(problem) = &recovered.problem {

@@ -7,6 +7,7 @@ pub mod generate;
 pub mod inject;
 pub mod inspect;
 pub mod relax;
+pub mod run;
 
 use crate::config::Config;
 use anyhow::Result;

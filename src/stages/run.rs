@@ -1,0 +1,491 @@
+//! `splash run`: every stage in order — generate → relax (or the prepared bed named by
+//! `[run] bed`) → inject → weight → fit → plot — each skipped when its output exists and its
+//! recorded provenance still matches.
+//!
+//! "Up to date" means: the output file is there, of the right kind and format version; the
+//! config sections the stage depends on, read back from the file's stored `config` text, equal
+//! the current config's ([`Config::section_toml`]); and the content hashes of its inputs, read
+//! from its `inputs` attribute, equal the inputs' current content hashes. A stage whose inputs
+//! changed is redone; its new output changes the inputs of the next stage, which is then redone
+//! too. An interrupted inject resumes from its journal. `weight`, `fit` and `plot` are run as
+//! subcommands of this same binary (`splash weight|fit|plot ...`); a build without them stops
+//! after inject with a notice.
+
+use crate::config::{Config, SECTIONS};
+use crate::io::h5::{FileKind, H5File};
+use crate::io::journal::Journal;
+use crate::io::{BED_FORMAT_VERSION, EJECTA_FORMAT_VERSION};
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// The stages of `splash run`, in order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Stage {
+    Generate,
+    Relax,
+    Inject,
+    Weight,
+    Fit,
+    Plot,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Generate => "generate",
+            Stage::Relax => "relax",
+            Stage::Inject => "inject",
+            Stage::Weight => "weight",
+            Stage::Fit => "fit",
+            Stage::Plot => "plot",
+        }
+    }
+}
+
+/// The config sections a bed depends on (generate); relax adds `[relax]`.
+const BED_SECTIONS: [&str; 5] = ["material", "contact", "box", "bed", "integration"];
+/// The sections an ejecta file depends on (besides its bed).
+const INJECT_SECTIONS: [&str; 6] = ["material", "contact", "box", "bed", "integration", "sweep"];
+/// The sections a prepared bed must share with the sweep's config.
+const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integration"];
+
+/// Options of `splash run`.
+pub struct RunOptions<'a> {
+    /// The config file (default `data/paper.toml`).
+    pub config: Option<&'a Path>,
+    /// Folder of every output (created if needed).
+    pub out_dir: &'a Path,
+    /// Stop after this stage.
+    pub until: Stage,
+    /// Worker threads of inject.
+    pub threads: Option<usize>,
+}
+
+/// Where `splash run` puts each output inside the output folder.
+pub struct Outputs {
+    pub bed_raw: PathBuf,
+    pub bed: PathBuf,
+    pub ejecta: PathBuf,
+    pub weighted: PathBuf,
+    pub fits: PathBuf,
+    pub table: PathBuf,
+    pub figures: PathBuf,
+}
+
+impl Outputs {
+    pub fn new(dir: &Path) -> Outputs {
+        Outputs {
+            bed_raw: dir.join("bed_raw.h5"),
+            bed: dir.join("bed.h5"),
+            ejecta: dir.join("ejecta.h5"),
+            weighted: dir.join("weighted.h5"),
+            fits: dir.join("fits.h5"),
+            table: dir.join("table1.csv"),
+            figures: dir.join("figures"),
+        }
+    }
+}
+
+/// Why a stage must run, or `None` when its output is up to date.
+type Stale = Option<String>;
+
+/// The stored content hash of a splash file.
+fn content_hash(path: &Path) -> Result<String> {
+    Ok(H5File::open(path)?.attr_str("/", "content_sha256")?)
+}
+
+/// Compare an output's provenance with what it would be now.
+fn stale(
+    path: &Path,
+    kind: FileKind,
+    format_version: Option<u64>,
+    cfg: &Config,
+    sections: &[&str],
+    inputs: &[&str],
+) -> Stale {
+    if !path.exists() {
+        return Some("no output yet".into());
+    }
+    let f = match H5File::open(path) {
+        Ok(f) => f,
+        Err(e) => return Some(format!("output unreadable ({e})")),
+    };
+    let p = match f.provenance() {
+        Ok(p) => p,
+        Err(e) => return Some(format!("output has no provenance ({e})")),
+    };
+    if p.kind != kind.as_str() {
+        return Some(format!(
+            "output is a {} file, not {}",
+            p.kind,
+            kind.as_str()
+        ));
+    }
+    if let Some(v) = format_version {
+        if p.format_version != v {
+            return Some(format!("format version {} -> {v}", p.format_version));
+        }
+    }
+    let stored = match Config::from_toml(&p.config, "stored config") {
+        Ok(c) => c,
+        Err(e) => return Some(format!("stored config unusable ({e})")),
+    };
+    for s in sections {
+        if stored.section_toml(s) != cfg.section_toml(s) {
+            return Some(format!("config section [{s}] changed"));
+        }
+    }
+    let mut have: Vec<&str> = p.inputs.iter().map(|(_, h)| h.as_str()).collect();
+    let mut want: Vec<&str> = inputs.to_vec();
+    have.sort_unstable();
+    want.sort_unstable();
+    if have != want {
+        return Some("an input changed".into());
+    }
+    None
+}
+
+/// Print the stage's verdict; true when it must run.
+fn announce(stage: Stage, why: &Stale) -> bool {
+    match why {
+        None => {
+            eprintln!("run: {:<8} up to date", stage.name());
+            false
+        }
+        Some(w) => {
+            eprintln!("run: {:<8} running ({w})", stage.name());
+            true
+        }
+    }
+}
+
+/// The analysis stages are subcommands of this binary; true when this build has `name`.
+fn has_subcommand(exe: &Path, name: &str) -> bool {
+    Command::new(exe)
+        .args(["help", name])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+}
+
+fn run_subcommand(exe: &Path, args: &[&std::ffi::OsStr]) -> Result<()> {
+    let status = Command::new(exe)
+        .args(args)
+        .status()
+        .with_context(|| format!("starting {}", exe.display()))?;
+    if !status.success() {
+        bail!(
+            "`splash {}` failed ({status})",
+            args.iter()
+                .map(|a| a.to_string_lossy())
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    Ok(())
+}
+
+/// `splash run`.
+pub fn run(opt: &RunOptions) -> Result<()> {
+    let start = Instant::now();
+    let default_config = Path::new("data/paper.toml");
+    let config_path = opt.config.unwrap_or(default_config);
+    if opt.config.is_none() && !config_path.exists() {
+        bail!(
+            "no --config given and data/paper.toml is not in this folder; run from the \
+             repository's folder or pass --config"
+        );
+    }
+    let cfg = Config::load(config_path)?;
+    std::fs::create_dir_all(opt.out_dir)
+        .with_context(|| format!("creating the output folder {}", opt.out_dir.display()))?;
+    let out = Outputs::new(opt.out_dir);
+    let mut timings: Vec<(Stage, f64)> = Vec::new();
+    let timed = |stage: Stage, t: Instant, timings: &mut Vec<(Stage, f64)>| {
+        timings.push((stage, t.elapsed().as_secs_f64()));
+    };
+
+    // The bed: the prepared one the config names, or generate + relax.
+    let shipped = cfg.run.bed.as_ref().map(|b| {
+        let b = Path::new(b);
+        if b.is_absolute() {
+            b.to_path_buf()
+        } else {
+            config_path.parent().unwrap_or(Path::new(".")).join(b)
+        }
+    });
+    let bed_path = match &shipped {
+        Some(b) => {
+            let f = H5File::open(b).map_err(|e| {
+                anyhow::anyhow!(
+                    "{e} (the bed named by [run] bed in {})",
+                    config_path.display()
+                )
+            })?;
+            f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
+            let stored = Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
+            for s in SHARED_BED_SECTIONS {
+                if stored.section_toml(s) != cfg.section_toml(s) {
+                    bail!(
+                        "the prepared bed {} was made with another [{s}] section than {}; \
+                         remove `bed` from its [run] section to generate and relax a bed",
+                        b.display(),
+                        config_path.display()
+                    );
+                }
+            }
+            eprintln!(
+                "run: generate, relax: skipped, using the prepared bed {} (content {})",
+                b.display(),
+                &f.attr_str("/", "content_sha256")?[..12]
+            );
+            b.clone()
+        }
+        None => {
+            let why = stale(
+                &out.bed_raw,
+                FileKind::Bed,
+                Some(BED_FORMAT_VERSION),
+                &cfg,
+                &BED_SECTIONS,
+                &[],
+            );
+            if announce(Stage::Generate, &why) {
+                let t = Instant::now();
+                super::generate::run(&cfg, None, &out.bed_raw)?;
+                timed(Stage::Generate, t, &mut timings);
+            }
+            if opt.until >= Stage::Relax {
+                let raw_hash = content_hash(&out.bed_raw)?;
+                let mut sections = BED_SECTIONS.to_vec();
+                sections.push("relax");
+                let why = stale(
+                    &out.bed,
+                    FileKind::Bed,
+                    Some(BED_FORMAT_VERSION),
+                    &cfg,
+                    &sections,
+                    &[&raw_hash],
+                );
+                if announce(Stage::Relax, &why) {
+                    let t = Instant::now();
+                    super::relax::run(
+                        &out.bed_raw,
+                        &out.bed,
+                        &super::relax::RelaxOptions {
+                            config: Some(config_path),
+                            checkpoint: None,
+                            checkpoint_every: u64::MAX,
+                            max_steps: None,
+                        },
+                    )?;
+                    timed(Stage::Relax, t, &mut timings);
+                }
+            }
+            out.bed.clone()
+        }
+    };
+
+    let mut produced: Vec<(&str, PathBuf)> = Vec::new();
+    if shipped.is_none() {
+        produced.push(("unrelaxed bed", out.bed_raw.clone()));
+    }
+    let finish = |produced: &[(&str, PathBuf)], timings: &[(Stage, f64)], note: Option<&str>| {
+        if let Some(n) = note {
+            eprintln!("run: {n}");
+        }
+        println!("outputs:");
+        for (what, p) in produced {
+            println!("  {what:<14} {}", p.display());
+        }
+        let ran: Vec<String> = timings
+            .iter()
+            .map(|(s, t)| format!("{} {t:.1} s", s.name()))
+            .collect();
+        eprintln!(
+            "run: done in {:.1} s ({})",
+            start.elapsed().as_secs_f64(),
+            if ran.is_empty() {
+                "everything was up to date".to_string()
+            } else {
+                ran.join(", ")
+            }
+        );
+    };
+    if opt.until < Stage::Inject {
+        if opt.until >= Stage::Relax {
+            produced.push(("bed", bed_path.clone()));
+        }
+        finish(
+            &produced,
+            &timings,
+            Some(&format!("stopped after {}", opt.until.name())),
+        );
+        return Ok(());
+    }
+    produced.push(("bed", bed_path.clone()));
+
+    // Inject, resuming from its journal.
+    let bed_hash = content_hash(&bed_path)?;
+    let why = stale(
+        &out.ejecta,
+        FileKind::Ejecta,
+        Some(EJECTA_FORMAT_VERSION),
+        &cfg,
+        &INJECT_SECTIONS,
+        &[&bed_hash],
+    );
+    if announce(Stage::Inject, &why) {
+        let t = Instant::now();
+        let jpath = super::inject::journal_path(&out.ejecta);
+        if jpath.exists() {
+            let key = super::inject::journal_key(&cfg.to_toml(), &bed_hash, None);
+            if Journal::open(&jpath, &key).is_err() {
+                eprintln!(
+                    "run: inject: removing {}, the journal of another sweep or bed",
+                    jpath.display()
+                );
+                std::fs::remove_file(&jpath)
+                    .with_context(|| format!("removing {}", jpath.display()))?;
+            }
+        }
+        super::inject::run(
+            &bed_path,
+            &out.ejecta,
+            &super::inject::InjectOptions {
+                config: Some(config_path),
+                shard: None,
+                threads: opt.threads,
+                keep_journal: false,
+            },
+        )?;
+        timed(Stage::Inject, t, &mut timings);
+    }
+    produced.push(("ejecta", out.ejecta.clone()));
+    if opt.until < Stage::Weight {
+        finish(
+            &produced,
+            &timings,
+            Some("stopped after inject (--until inject)"),
+        );
+        return Ok(());
+    }
+
+    // The analysis stages, as subcommands of this binary.
+    let exe = std::env::current_exe().context("locating the splash binary")?;
+    for stage in [Stage::Weight, Stage::Fit, Stage::Plot] {
+        if !has_subcommand(&exe, stage.name()) {
+            finish(
+                &produced,
+                &timings,
+                Some(&format!(
+                    "stopped after inject: this build of splash has no `{}` stage yet",
+                    stage.name()
+                )),
+            );
+            return Ok(());
+        }
+    }
+    let all_but_run: Vec<&str> = SECTIONS.iter().copied().filter(|s| *s != "run").collect();
+    let ejecta_hash = content_hash(&out.ejecta)?;
+    let why = stale(
+        &out.weighted,
+        FileKind::Weighted,
+        None,
+        &cfg,
+        &all_but_run,
+        &[&ejecta_hash],
+    );
+    if announce(Stage::Weight, &why) {
+        let t = Instant::now();
+        run_subcommand(
+            &exe,
+            &[
+                "weight".as_ref(),
+                "--ejecta".as_ref(),
+                out.ejecta.as_os_str(),
+                "--out".as_ref(),
+                out.weighted.as_os_str(),
+                "--config".as_ref(),
+                config_path.as_os_str(),
+            ],
+        )?;
+        timed(Stage::Weight, t, &mut timings);
+    }
+    produced.push(("weighted", out.weighted.clone()));
+    if opt.until >= Stage::Fit {
+        let weighted_hash = content_hash(&out.weighted)?;
+        let mut why = stale(
+            &out.fits,
+            FileKind::Fits,
+            None,
+            &cfg,
+            &all_but_run,
+            &[&weighted_hash],
+        );
+        if why.is_none() && !out.table.exists() {
+            why = Some("no table yet".into());
+        }
+        if announce(Stage::Fit, &why) {
+            let t = Instant::now();
+            run_subcommand(
+                &exe,
+                &[
+                    "fit".as_ref(),
+                    "--weighted".as_ref(),
+                    out.weighted.as_os_str(),
+                    "--out".as_ref(),
+                    out.fits.as_os_str(),
+                    "--table".as_ref(),
+                    out.table.as_os_str(),
+                ],
+            )?;
+            timed(Stage::Fit, t, &mut timings);
+        }
+        produced.push(("fits", out.fits.clone()));
+        produced.push(("table 1", out.table.clone()));
+        produced.push(("table 1 (md)", out.table.with_extension("md")));
+    }
+    if opt.until >= Stage::Plot {
+        // Figures carry no provenance: a stamp file records the hashes they were drawn from.
+        let stamp = out.figures.join(".splash-run-stamp");
+        let want = format!(
+            "fits={}\nweighted={}\nejecta={}\n",
+            content_hash(&out.fits)?,
+            content_hash(&out.weighted)?,
+            ejecta_hash
+        );
+        let why = match std::fs::read_to_string(&stamp) {
+            Ok(s) if s == want => None,
+            Ok(_) => Some("an input changed".to_string()),
+            Err(_) => Some("no figures yet".to_string()),
+        };
+        if announce(Stage::Plot, &why) {
+            let t = Instant::now();
+            run_subcommand(
+                &exe,
+                &[
+                    "plot".as_ref(),
+                    "--fits".as_ref(),
+                    out.fits.as_os_str(),
+                    "--weighted".as_ref(),
+                    out.weighted.as_os_str(),
+                    "--ejecta".as_ref(),
+                    out.ejecta.as_os_str(),
+                    "--out-dir".as_ref(),
+                    out.figures.as_os_str(),
+                ],
+            )?;
+            std::fs::write(&stamp, want).with_context(|| format!("writing {}", stamp.display()))?;
+            timed(Stage::Plot, t, &mut timings);
+        }
+        produced.push(("figures", out.figures.clone()));
+        if let Ok(t) = std::fs::read_to_string(out.table.with_extension("md")) {
+            println!("{t}");
+        }
+    }
+    finish(&produced, &timings, None);
+    Ok(())
+}

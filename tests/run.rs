@@ -1,0 +1,200 @@
+//! `splash run` end to end on a tiny config (257 grains, 2 speeds x 2 angles x 1 injection,
+//! single-impact, `--until inject`): every stage runs; a second run finds every stage up to date
+//! and changes nothing; a changed [sweep] reruns inject only; a run killed during inject and rerun
+//! gives the same ejecta as an uninterrupted run; and the Makefile path (`make -j2`, two shards)
+//! gives the same ejecta as `splash run`.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant, SystemTime};
+
+const TINY: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 26]\n\
+[sweep]\nspeeds = [2.0, 3.0]\nangles = [10.0, 30.0]\ninjections_per_cell = 1\n\
+mode = \"single-impact\"\n";
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn run(cfg: &Path, out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(["run", "--config", s(cfg), "--out-dir", s(out)])
+        .args(["--until", "inject", "--threads", "1"])
+        .output()
+        .expect("run splash")
+}
+
+fn ok_run(cfg: &Path, out: &Path) -> String {
+    let o = run(cfg, out);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "splash run failed: {err}");
+    String::from_utf8_lossy(&o.stdout).to_string() + &err
+}
+
+fn content(p: &Path) -> String {
+    splash::io::H5File::open(p)
+        .unwrap()
+        .attr_str("/", "content_sha256")
+        .unwrap()
+}
+
+fn mtime(p: &Path) -> SystemTime {
+    fs::metadata(p).unwrap().modified().unwrap()
+}
+
+fn tiny(dir: &Path) -> PathBuf {
+    let cfg = dir.join("tiny.toml");
+    fs::write(&cfg, TINY).unwrap();
+    cfg
+}
+
+/// One uninterrupted run, shared by the tests: (its folder, the ejecta's content hash).
+fn reference() -> &'static (tempfile::TempDir, String) {
+    static R: OnceLock<(tempfile::TempDir, String)> = OnceLock::new();
+    R.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = tiny(dir.path());
+        let out = dir.path().join("out");
+        let msg = ok_run(&cfg, &out);
+        for st in ["generate", "relax", "inject"] {
+            assert!(msg.contains(&format!("run: {st:<8} running")), "{msg}");
+        }
+        let h = content(&out.join("ejecta.h5"));
+        (dir, h)
+    })
+}
+
+#[test]
+fn second_run_is_up_to_date_and_a_sweep_change_reruns_inject_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tiny(dir.path());
+    let out = dir.path().join("out");
+    let msg = ok_run(&cfg, &out);
+    for st in ["generate", "relax", "inject"] {
+        assert!(msg.contains(&format!("run: {st:<8} running")), "{msg}");
+    }
+    for f in ["bed_raw.h5", "bed.h5", "ejecta.h5"] {
+        assert!(
+            msg.contains(s(&out.join(f))),
+            "output {f} not listed: {msg}"
+        );
+    }
+    let files: Vec<PathBuf> = ["bed_raw.h5", "bed.h5", "ejecta.h5"]
+        .iter()
+        .map(|f| out.join(f))
+        .collect();
+    let before: Vec<(SystemTime, String)> = files.iter().map(|f| (mtime(f), content(f))).collect();
+    assert_eq!(before[2].1, reference().1, "run is not deterministic");
+
+    let msg = ok_run(&cfg, &out);
+    for st in ["generate", "relax", "inject"] {
+        assert!(msg.contains(&format!("run: {st:<8} up to date")), "{msg}");
+    }
+    let after: Vec<(SystemTime, String)> = files.iter().map(|f| (mtime(f), content(f))).collect();
+    assert_eq!(before, after, "an up-to-date run changed a file");
+
+    // Same values, other spelling: still up to date (sections compare canonically).
+    fs::write(&cfg, TINY.replace("[2.0, 3.0]", "[ 2.0 , 3.0 ] # m/s")).unwrap();
+    let msg = ok_run(&cfg, &out);
+    assert!(msg.contains("run: inject   up to date"), "{msg}");
+
+    fs::write(&cfg, format!("{TINY}seed = 7\n")).unwrap();
+    let msg = ok_run(&cfg, &out);
+    assert!(msg.contains("run: generate up to date"), "{msg}");
+    assert!(msg.contains("run: relax    up to date"), "{msg}");
+    assert!(
+        msg.contains("run: inject   running (config section [sweep] changed)"),
+        "{msg}"
+    );
+    assert_eq!(mtime(&files[1]), before[1].0, "the bed was rewritten");
+    assert_ne!(content(&files[2]), before[2].1, "the ejecta did not change");
+}
+
+#[test]
+fn run_killed_during_inject_resumes_to_identical_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tiny(dir.path());
+    let out = dir.path().join("out");
+    let journal = out.join("ejecta.h5.journal");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(["run", "--config", s(&cfg), "--out-dir", s(&out)])
+        .args(["--until", "inject", "--threads", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once the journal holds at least one injection (it grew past its header).
+    let t0 = Instant::now();
+    let mut header_len = None;
+    loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "inject never started"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "run ended before the kill"
+        );
+        if let Ok(m) = fs::metadata(&journal) {
+            match header_len {
+                None => header_len = Some(m.len()),
+                Some(h) if m.len() > h => break,
+                _ => {}
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(!out.join("ejecta.h5").exists(), "killed too late");
+
+    let msg = ok_run(&cfg, &out);
+    assert!(msg.contains("run: relax    up to date"), "{msg}");
+    assert!(
+        !msg.contains("(0 from the journal"),
+        "did not resume: {msg}"
+    );
+    assert_eq!(content(&out.join("ejecta.h5")), reference().1);
+    let (rdir, _) = reference();
+    assert_eq!(
+        content(&out.join("bed.h5")),
+        content(&rdir.path().join("out/bed.h5"))
+    );
+}
+
+#[test]
+fn makefile_with_two_shards_equals_splash_run() {
+    if Command::new("make").arg("--version").output().is_err() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "make is missing under CI=true"
+        );
+        eprintln!("skipped: make is not installed");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tiny(dir.path());
+    let out = dir.path().join("mk");
+    let pipeline = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline");
+    let make = |target: &str| {
+        let o = Command::new("make")
+            .arg("-C")
+            .arg(&pipeline)
+            .args(["-j2", target, "BED=", "SHARDS=2"])
+            .arg(format!("CONFIG={}", s(&cfg)))
+            .arg(format!("OUT={}", s(&out)))
+            .arg(format!("SPLASH={}", env!("CARGO_BIN_EXE_splash")))
+            .output()
+            .unwrap();
+        let text =
+            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "make failed: {text}");
+        text
+    };
+    make("ejecta");
+    assert_eq!(content(&out.join("ejecta.h5")), reference().1);
+    let again = make("ejecta");
+    assert!(again.contains("Nothing to be done"), "{again}");
+}
