@@ -13,10 +13,11 @@ fn shipped_bed_is_at_rest_and_carried_by_the_floor() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
     let bed = read_bed(&path).unwrap();
     let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
-    assert_eq!(
-        cfg,
-        Config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/paper.toml")).unwrap()
-    );
+    // The paper's config apart from its [run] section (which names this very bed).
+    let mut paper =
+        Config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/paper.toml")).unwrap();
+    paper.run = Default::default();
+    assert_eq!(cfg, paper);
     assert!(bed.info.at_rest);
     assert_eq!(bed.state.grains.len(), 2048);
     let mut sim = Simulation::new(cfg.sim_params(), bed.state.clone()).unwrap();
