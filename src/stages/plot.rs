@@ -53,11 +53,20 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 }
 
 /// Fig 1 from a trajectory file: every frame, 3 per row, in a window of ±3 mm around the
-/// launch point and the recording height z0 (dashed). Grains are wrapped periodically into the
+/// launch point and the ejected grains, and the recording height z0 (dashed). Grains are wrapped periodically into the
 /// window's x range.
 pub fn fig1(tr: &Trajectory) -> crate::plot::Figure {
     let half = 3.0e-3;
-    let (xc, l) = (tr.x0, tr.box_length);
+    let (l, n) = (tr.box_length, tr.d.len());
+    // Centre between the launch point and the ejected grains of the last frame.
+    let last = tr.t.len().saturating_sub(1) * n;
+    let wrap = |x: f64| x - l * ((x - (tr.x0 - 0.5 * l)) / l).floor();
+    let mut xs: Vec<f64> = (0..n)
+        .filter(|&i| tr.role[i] == 2)
+        .filter_map(|i| tr.x.get(last + i).map(|&x| wrap(x)))
+        .collect();
+    xs.push(tr.x0);
+    let xc = xs.iter().sum::<f64>() / xs.len() as f64;
     let x_range = (xc - half, xc + half);
     let z_range = (tr.z0 - 3.0e-3, tr.z0 + 2.0e-3);
     let n = tr.d.len();
