@@ -41,9 +41,11 @@ echo "compare-pipelines: splash run: ejecta $want"
 
 make -C "$root/pipeline" -j2 ejecta BED= SHARDS=2 CONFIG="$cfg" OUT="$work/make" SPLASH="$SPLASH"
 check "make -j2" "$work/make/ejecta.h5"
-if ! make -C "$root/pipeline" -j2 ejecta BED= SHARDS=2 CONFIG="$cfg" OUT="$work/make" SPLASH="$SPLASH" \
-    | grep -q "Nothing to be done"; then
-    echo "compare-pipelines: a second make did something" >&2
+# Capture first: `make | grep -q` under pipefail fails when grep closes the pipe early.
+again="$(make -C "$root/pipeline" -j2 ejecta BED= SHARDS=2 CONFIG="$cfg" OUT="$work/make" SPLASH="$SPLASH")"
+if ! grep -q "Nothing to be done" <<<"$again"; then
+    echo "compare-pipelines: a second make did something:" >&2
+    echo "$again" >&2
     exit 1
 fi
 
