@@ -80,6 +80,10 @@ enum Cmd {
         /// Keep the journal after the output is written.
         #[arg(long)]
         keep_journal: bool,
+        /// Inject even if the bed was made with other [material], [contact], [box] or
+        /// [integration] values than --config.
+        #[arg(long)]
+        allow_bed_mismatch: bool,
     },
     /// Join the shard files of one sweep into the file an unsharded `inject` writes.
     Merge {
@@ -247,6 +251,7 @@ fn main() -> ExitCode {
             shard,
             threads,
             keep_journal,
+            allow_bed_mismatch,
         } => stages::inject::run(
             &bed,
             &out,
@@ -255,6 +260,7 @@ fn main() -> ExitCode {
                 shard,
                 threads,
                 keep_journal,
+                allow_bed_mismatch,
             },
         ),
         Cmd::Merge { out, shards } => stages::inject::merge(&out, &shards),

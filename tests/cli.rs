@@ -224,3 +224,54 @@ fn bad_input_gives_one_clear_line() {
         &existing,
     );
 }
+
+#[test]
+fn inject_refuses_a_bed_of_another_model_unless_told() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
+    let sweep = "[sweep]\nspeeds = [2.0]\nangles = [30.0]\ninjections_per_cell = 1\n\
+                 mode = \"single-impact\"\nmax_time = 2e-4\n";
+    let other = d.join("other.toml");
+    fs::write(&other, format!("[contact]\nkn = 2.0e4\n{sweep}")).unwrap();
+    let existing = d.join("ejecta.h5");
+    fs::write(&existing, b"precious").unwrap();
+    refused(
+        &[
+            "inject",
+            "--bed",
+            s(&shipped),
+            "--config",
+            s(&other),
+            "--out",
+            s(&existing),
+        ],
+        "another [contact] section",
+        &existing,
+    );
+    let out = d.join("forced.h5");
+    ok(&[
+        "inject",
+        "--bed",
+        s(&shipped),
+        "--config",
+        s(&other),
+        "--out",
+        s(&out),
+        "--allow-bed-mismatch",
+    ]);
+    assert!(out.exists());
+    // A config of the same model with its own sweep is accepted as it is.
+    let same = d.join("same.toml");
+    fs::write(&same, sweep).unwrap();
+    let out2 = d.join("same.h5");
+    ok(&[
+        "inject",
+        "--bed",
+        s(&shipped),
+        "--config",
+        s(&same),
+        "--out",
+        s(&out2),
+    ]);
+}

@@ -28,7 +28,14 @@ pub struct InjectOptions<'a> {
     pub threads: Option<usize>,
     /// Leave the journal in place after the output is written.
     pub keep_journal: bool,
+    /// Inject even if the bed was made with other material, contact, box or integration
+    /// parameters than the config.
+    pub allow_bed_mismatch: bool,
 }
+
+/// The config sections that make a bed what it is: an injection into a bed made with other
+/// values would mix two models.
+pub const BED_PHYSICS: [&str; 4] = ["material", "contact", "box", "integration"];
 
 /// Parse "I/N" with 0 <= I < N.
 pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
@@ -74,6 +81,22 @@ pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
             &format!("{} (stored config)", bed_path.display()),
         )?,
     };
+    if opt.config.is_some() && !opt.allow_bed_mismatch {
+        let made = Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", bed_path.display()),
+        )?;
+        for name in BED_PHYSICS {
+            if made.section_toml(name) != cfg.section_toml(name) {
+                bail!(
+                    "{}: the bed was made with another [{name}] section than the config; \
+                     injecting into it would mix two models. Use a bed made with this config, or \
+                     pass --allow-bed-mismatch to inject anyway",
+                    bed_path.display()
+                );
+            }
+        }
+    }
     let params = cfg.sim_params();
     let sweep = &cfg.sweep;
     let config_toml = cfg.to_toml();

@@ -359,6 +359,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                 shard: None,
                 threads: opt.threads,
                 keep_journal: false,
+                allow_bed_mismatch: false,
             },
         )?;
         timed(Stage::Inject, t, &mut timings);
