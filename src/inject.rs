@@ -170,6 +170,128 @@ pub struct InjectionRecord {
     pub result: InjectionResult,
 }
 
+/// A value and its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    pub mean: f64,
+    pub se: f64,
+}
+
+impl Estimate {
+    /// Mean and standard error of the mean of independent values (NaN when empty; the error is
+    /// NaN for a single value).
+    pub fn of(values: &[f64]) -> Estimate {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+        Estimate {
+            mean,
+            se: (var / n).sqrt(),
+        }
+    }
+
+    /// A ratio of sums over clusters, sum(y_k) / sum(n_k), with the standard error of the
+    /// ratio estimator: the ejecta of one injection are not independent of each other.
+    pub fn ratio(y: &[f64], n: &[f64]) -> Estimate {
+        let k = y.len() as f64;
+        let (sy, sn) = (y.iter().sum::<f64>(), n.iter().sum::<f64>());
+        let mean = sy / sn;
+        let nbar = sn / k;
+        let var = y
+            .iter()
+            .zip(n)
+            .map(|(yk, nk)| ((yk - mean * nk) / nbar).powi(2))
+            .sum::<f64>()
+            / (k * (k - 1.0));
+        Estimate {
+            mean,
+            se: var.sqrt(),
+        }
+    }
+}
+
+/// The splash function of one (speed, angle) cell, each figure with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellSummary {
+    pub speed: f64,
+    pub angle: f64,
+    pub injections: u64,
+    /// Bed ejecta per injection.
+    pub bed_ejecta: Estimate,
+    /// Fraction of injections with a rebound.
+    pub rebound_probability: Estimate,
+    /// Rebound speed over impact speed, over the injections with a rebound (m/s per m/s).
+    pub restitution: Estimate,
+    /// Mean speed of the bed ejecta (m/s), a ratio over injections.
+    pub ejecta_speed: Estimate,
+    /// Mass of the bed ejecta per injection (kg).
+    pub ejected_mass: Estimate,
+}
+
+/// Per-cell splash-function summary of finished injections, in canonical order.
+pub fn cell_summary(records: &[InjectionRecord]) -> Vec<CellSummary> {
+    let mut cells: Vec<CellSummary> = Vec::new();
+    let mut start = 0;
+    while start < records.len() {
+        let cell = records[start].cell;
+        let end = start
+            + records[start..]
+                .iter()
+                .take_while(|r| r.cell == cell)
+                .count();
+        let rs = &records[start..end];
+        let r0 = &rs[0].result;
+        let bed: Vec<f64> = rs.iter().map(|r| r.result.n_bed_ejecta() as f64).collect();
+        let reb: Vec<f64> = rs
+            .iter()
+            .map(|r| r.result.rebound().is_some() as u8 as f64)
+            .collect();
+        let rest: Vec<f64> = rs
+            .iter()
+            .filter_map(|r| r.result.rebound().map(|e| e.speed / r.result.speed))
+            .collect();
+        let speed_sums: Vec<f64> = rs
+            .iter()
+            .map(|r| {
+                r.result
+                    .ejecta
+                    .iter()
+                    .filter(|e| !e.is_rebound)
+                    .map(|e| e.speed)
+                    .sum()
+            })
+            .collect();
+        let mass: Vec<f64> = rs
+            .iter()
+            .map(|r| {
+                r.result
+                    .ejecta
+                    .iter()
+                    .filter(|e| !e.is_rebound)
+                    .map(|e| e.m)
+                    .sum()
+            })
+            .collect();
+        let p = Estimate::of(&reb);
+        cells.push(CellSummary {
+            speed: r0.speed,
+            angle: r0.angle,
+            injections: rs.len() as u64,
+            bed_ejecta: Estimate::of(&bed),
+            // Binomial error of a proportion.
+            rebound_probability: Estimate {
+                mean: p.mean,
+                se: (p.mean * (1.0 - p.mean) / rs.len() as f64).sqrt(),
+            },
+            restitution: Estimate::of(&rest),
+            ejecta_speed: Estimate::ratio(&speed_sums, &bed),
+            ejected_mass: Estimate::of(&mass),
+        });
+        start = end;
+    }
+    cells
+}
+
 /// The seed of injection k of cell (speed, angle) under `master`: the first 8 bytes
 /// (little-endian) of SHA-256(master, speed bits, angle bits, k), all little-endian u64.
 pub fn injection_seed(master: u64, speed: f64, angle_deg: f64, k: u64) -> u64 {
@@ -400,6 +522,56 @@ fn settled(sim: &Simulation, z0: f64, ke_max: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn estimates_and_cell_summary() {
+        let e = Estimate::of(&[1.0, 2.0, 3.0]);
+        assert_eq!(e.mean, 2.0);
+        assert!((e.se - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        // With one ejectum per injection the ratio estimator is the plain mean and its error.
+        let r = Estimate::ratio(&[1.0, 2.0, 3.0], &[1.0, 1.0, 1.0]);
+        assert!((r.mean - 2.0).abs() < 1e-15 && (r.se - e.se).abs() < 1e-15);
+        let ej = |speed: f64, is_rebound: bool| Ejectum {
+            grain: 0,
+            d: 2e-4,
+            m: 1e-8,
+            is_rebound,
+            vx: speed,
+            vz: 0.0,
+            speed,
+            angle: 0.0,
+            t: 0.0,
+            x: 0.0,
+            after_rebound: false,
+        };
+        let rec = |k: u64, ejecta: Vec<Ejectum>| InjectionRecord {
+            index: k,
+            cell: 0,
+            k,
+            seed: k,
+            result: InjectionResult {
+                speed: 2.0,
+                angle: 30.0,
+                x0: 0.0,
+                ejecta,
+                duration: 0.01,
+                steps: 100,
+                stop: StopReason::Settled,
+            },
+        };
+        let recs = vec![
+            rec(0, vec![ej(1.0, true), ej(0.2, false), ej(0.4, false)]),
+            rec(1, vec![ej(0.6, false)]),
+        ];
+        let c = cell_summary(&recs);
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].injections, 2);
+        assert_eq!(c[0].bed_ejecta.mean, 1.5);
+        assert_eq!(c[0].rebound_probability.mean, 0.5);
+        assert_eq!(c[0].restitution.mean, 0.5);
+        assert!((c[0].ejecta_speed.mean - 0.4).abs() < 1e-12);
+        assert!((c[0].ejected_mass.mean - 1.5e-8).abs() < 1e-20);
+    }
 
     #[test]
     fn seeds_depend_on_values_only() {

@@ -90,6 +90,38 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         )
         .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()));
     w.table("/injections", &inj);
+    // The splash function per cell, each figure with its standard error.
+    let cells = crate::inject::cell_summary(r);
+    let cf = |g: &dyn Fn(&crate::inject::CellSummary) -> f64| -> Vec<f64> {
+        cells.iter().map(g).collect()
+    };
+    let mut ct = Table::new();
+    ct.push("speed", "m/s", cf(&|c| c.speed))
+        .push("angle", "deg", cf(&|c| c.angle))
+        .push(
+            "injections",
+            "1",
+            cells.iter().map(|c| c.injections).collect::<Vec<u64>>(),
+        )
+        .push("bed_ejecta", "1", cf(&|c| c.bed_ejecta.mean))
+        .push("bed_ejecta_se", "1", cf(&|c| c.bed_ejecta.se))
+        .push(
+            "rebound_probability",
+            "1",
+            cf(&|c| c.rebound_probability.mean),
+        )
+        .push(
+            "rebound_probability_se",
+            "1",
+            cf(&|c| c.rebound_probability.se),
+        )
+        .push("restitution", "1", cf(&|c| c.restitution.mean))
+        .push("restitution_se", "1", cf(&|c| c.restitution.se))
+        .push("ejecta_speed", "m/s", cf(&|c| c.ejecta_speed.mean))
+        .push("ejecta_speed_se", "m/s", cf(&|c| c.ejecta_speed.se))
+        .push("ejected_mass", "kg", cf(&|c| c.ejected_mass.mean))
+        .push("ejected_mass_se", "kg", cf(&|c| c.ejected_mass.se));
+    w.table("/cells", &ct);
     w.dataset_attr("/injections/stop_reason", "codes", "0 settled, 1 time cap");
     let rows: Vec<(u64, &Ejectum)> = r
         .iter()

@@ -124,6 +124,39 @@ fn inspect_ejecta(path: &Path) -> Result<()> {
         dur,
         1e3 * dur / n.max(1) as f64
     );
+    let cells = crate::inject::cell_summary(&e.records);
+    if !cells.is_empty() {
+        println!("  splash function per cell (mean ± standard error):");
+        println!(
+            "    {:>6} {:>6} {:>5}  {:>17}  {:>15}  {:>15}  {:>17}  {:>21}",
+            "v (m/s)",
+            "theta",
+            "n",
+            "bed ejecta",
+            "P(rebound)",
+            "restitution",
+            "ejecta speed (m/s)",
+            "ejected mass (kg)"
+        );
+        for c in &cells {
+            println!(
+                "    {:>6.2} {:>6.1} {:>5}  {:>7.3} ± {:<7.3}  {:>6.3} ± {:<6.3}  {:>6.3} ± {:<6.3}  {:>7.3} ± {:<7.3}  {:>9.3e} ± {:<9.3e}",
+                c.speed,
+                c.angle,
+                c.injections,
+                c.bed_ejecta.mean,
+                c.bed_ejecta.se,
+                c.rebound_probability.mean,
+                c.rebound_probability.se,
+                c.restitution.mean,
+                c.restitution.se,
+                c.ejecta_speed.mean,
+                c.ejecta_speed.se,
+                c.ejected_mass.mean,
+                c.ejected_mass.se
+            );
+        }
+    }
     Ok(())
 }
 
