@@ -250,28 +250,21 @@ pub fn cell_summary(records: &[InjectionRecord]) -> Vec<CellSummary> {
             .iter()
             .filter_map(|r| r.result.rebound().map(|e| e.speed / r.result.speed))
             .collect();
-        let speed_sums: Vec<f64> = rs
-            .iter()
-            .map(|r| {
-                r.result
-                    .ejecta
-                    .iter()
-                    .filter(|e| !e.is_rebound)
-                    .map(|e| e.speed)
-                    .sum()
-            })
-            .collect();
-        let mass: Vec<f64> = rs
-            .iter()
-            .map(|r| {
-                r.result
-                    .ejecta
-                    .iter()
-                    .filter(|e| !e.is_rebound)
-                    .map(|e| e.m)
-                    .sum()
-            })
-            .collect();
+        // Per injection, the sum of a quantity over its bed ejecta.
+        let bed_sum = |q: fn(&Ejectum) -> f64| -> Vec<f64> {
+            rs.iter()
+                .map(|r| {
+                    r.result
+                        .ejecta
+                        .iter()
+                        .filter(|e| !e.is_rebound)
+                        .map(q)
+                        .sum()
+                })
+                .collect()
+        };
+        let speed_sums = bed_sum(|e| e.speed);
+        let mass = bed_sum(|e| e.m);
         let p = Estimate::of(&reb);
         cells.push(CellSummary {
             speed: r0.speed,
