@@ -174,6 +174,13 @@ pub const NORM: Normalisation = Normalisation::Density;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two histograms have the same normalised bins.
+    fn assert_same(a: &crate::stats::histogram::Histogram, b: &crate::stats::histogram::Histogram) {
+        for (x, y) in a.normalised(NORM).iter().zip(b.normalised(NORM)) {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
+    }
     use crate::config::{WeightKind, WeightTable};
 
     fn impacts() -> Vec<Impact> {
@@ -217,22 +224,8 @@ mod tests {
             .flat_map(|i| i.ejecta.iter().map(|e| (e.angle, e.speed, 1.0)))
             .collect();
         let r = distributions(&w, &raw);
-        for (a, b) in d
-            .angle
-            .normalised(NORM)
-            .iter()
-            .zip(r.angle.normalised(NORM))
-        {
-            assert!((a - b).abs() < 1e-12);
-        }
-        for (a, b) in d
-            .vstar
-            .normalised(NORM)
-            .iter()
-            .zip(r.vstar.normalised(NORM))
-        {
-            assert!((a - b).abs() < 1e-12);
-        }
+        assert_same(&d.angle, &r.angle);
+        assert_same(&d.vstar, &r.vstar);
     }
 
     #[test]
@@ -258,14 +251,7 @@ mod tests {
             .collect();
         let r = distributions(&w, &raw);
         assert!((d.mean_speed - r.mean_speed).abs() < 1e-12);
-        for (a, b) in d
-            .angle
-            .normalised(NORM)
-            .iter()
-            .zip(r.angle.normalised(NORM))
-        {
-            assert!((a - b).abs() < 1e-12);
-        }
+        assert_same(&d.angle, &r.angle);
     }
 
     #[test]

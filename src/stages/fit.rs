@@ -84,20 +84,6 @@ fn core_values(c: &Core) -> Vec<f64> {
     ]
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let f = pos - i as f64;
-    if i + 1 < sorted.len() {
-        sorted[i] * (1.0 - f) + sorted[i + 1] * f
-    } else {
-        sorted[i]
-    }
-}
-
 /// Bootstrap summary of one parameter: (std error, ci low, ci high).
 type Boot = (f64, f64, f64);
 
@@ -146,7 +132,11 @@ fn bootstrap(
             v.sort_by(f64::total_cmp);
             let m = v.iter().sum::<f64>() / v.len() as f64;
             let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
-            (var.sqrt(), quantile(&v, 0.025), quantile(&v, 0.975))
+            (
+                var.sqrt(),
+                crate::stats::bootstrap::quantile(&v, 0.025),
+                crate::stats::bootstrap::quantile(&v, 0.975),
+            )
         })
         .collect()
 }

@@ -26,8 +26,11 @@ pub struct BootstrapResult {
     pub replicates: Vec<f64>,
 }
 
-/// Quantile q of sorted data by linear interpolation between order statistics.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+/// Quantile q of sorted data by linear interpolation between order statistics (NaN when empty).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
     let pos = q * (sorted.len() - 1) as f64;
     let i = pos.floor() as usize;
     let f = pos - i as f64;
