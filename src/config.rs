@@ -219,6 +219,15 @@ impl SweepMode {
             SweepMode::SingleImpact => "single-impact",
         }
     }
+
+    /// The mode named `s` ("study" or "single-impact").
+    pub fn parse(s: &str) -> Option<SweepMode> {
+        match s {
+            "study" => Some(SweepMode::Study),
+            "single-impact" => Some(SweepMode::SingleImpact),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -391,6 +400,10 @@ pub struct RunSection {
     /// from the config file's folder.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bed: Option<String>,
+    /// Several prepared beds instead (paths as for `bed`): injection k of every cell runs on
+    /// bed k mod their number, so the statistics include bed-to-bed variation.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub beds: Vec<String>,
 }
 
 /// The whole configuration.

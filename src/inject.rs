@@ -303,6 +303,129 @@ pub fn launch_x(seed: u64, box_l: f64) -> f64 {
     rng.random::<f64>() * box_l
 }
 
+/// An injection in progress: the simulation of bed + incident grain and the crossing
+/// bookkeeping of the module doc. [`inject`] steps it under the stopping rule; [`probe_stop`]
+/// steps it past the rule's stop to check what the rule would have missed.
+struct Injection {
+    sim: Simulation,
+    mode: SweepMode,
+    inc: usize,
+    z0: f64,
+    e_inc: f64,
+    t_start: f64,
+    s_start: u64,
+    z_prev: Vec<f64>,
+    recorded: Vec<bool>,
+    touched: bool,
+    rebound_done: bool,
+    ejecta: Vec<Ejectum>,
+}
+
+impl Injection {
+    fn new(
+        params: &SimParams,
+        bed: &BedState,
+        cfg: &Config,
+        speed: f64,
+        angle_deg: f64,
+        x0: f64,
+        mode: SweepMode,
+    ) -> Result<Injection, String> {
+        let g = params.gravity;
+        let z0 = bed.z_top() + D_INCIDENT;
+        let th = angle_deg.to_radians();
+        let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
+        let m_inc = cfg.mass(D_INCIDENT);
+        let mut state = bed.clone();
+        state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
+        let inc = state.grains.len() - 1;
+        let sim = Simulation::new(*params, state)?;
+        let n = sim.g.len();
+        Ok(Injection {
+            mode,
+            inc,
+            z0,
+            e_inc: 0.5 * m_inc * speed * speed,
+            t_start: sim.t,
+            s_start: sim.steps,
+            z_prev: sim.g.z.clone(),
+            recorded: vec![false; n],
+            touched: false,
+            rebound_done: false,
+            ejecta: Vec::new(),
+            sim,
+        })
+    }
+
+    /// Physical time (s) and steps since launch.
+    fn elapsed(&self) -> f64 {
+        self.sim.t - self.t_start
+    }
+
+    fn steps(&self) -> u64 {
+        self.sim.steps - self.s_start
+    }
+
+    /// One time step and the crossings it made.
+    fn step(&mut self) {
+        let sim = &mut self.sim;
+        let (inc, z0) = (self.inc, self.z0);
+        sim.step();
+        if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -sim.p.gravity) {
+            self.touched = true;
+        }
+        let mut leaving = Vec::new();
+        for i in 0..sim.g.len() {
+            let z = sim.g.z[i];
+            let zp = self.z_prev[i];
+            self.z_prev[i] = z;
+            if self.recorded[i] || sim.removed[i] || !(zp < z0 && z0 <= z) || sim.g.vz[i] <= 0.0 {
+                continue;
+            }
+            let is_rebound = i == inc;
+            if is_rebound && !self.touched {
+                continue;
+            }
+            self.recorded[i] = true;
+            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+            self.ejecta.push(Ejectum {
+                grain: i as u32,
+                d: sim.g.d[i],
+                m: sim.g.m[i],
+                is_rebound,
+                vx,
+                vz,
+                speed: (vx * vx + vz * vz).sqrt(),
+                angle: libm::atan2(vz, vx).to_degrees(),
+                t: sim.t - self.t_start,
+                x: sim.g.x[i],
+                after_rebound: self.rebound_done,
+            });
+            if is_rebound {
+                self.rebound_done = true;
+            }
+            if self.mode == SweepMode::SingleImpact {
+                leaving.push(i);
+            }
+        }
+        for i in leaving {
+            sim.remove(i);
+        }
+    }
+
+    fn finish(self, speed: f64, angle: f64, x0: f64, stop: StopReason) -> InjectionResult {
+        InjectionResult {
+            speed,
+            angle,
+            x0,
+            duration: self.elapsed(),
+            steps: self.steps(),
+            ejecta: self.ejecta,
+            stop,
+        }
+    }
+}
+
 /// Run one injection into a clone of `bed` (see the module doc for the rules).
 pub fn inject(
     params: &SimParams,
@@ -313,94 +436,150 @@ pub fn inject(
     x0: f64,
     mode: SweepMode,
 ) -> Result<InjectionResult, String> {
-    let g = params.gravity;
-    let z_b = bed.z_top();
-    let z0 = z_b + D_INCIDENT;
-    let th = angle_deg.to_radians();
-    let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
-    let m_inc = cfg.mass(D_INCIDENT);
-    let e_inc = 0.5 * m_inc * speed * speed;
-    let mut state = bed.clone();
-    state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
-    let inc = state.grains.len() - 1;
-    let mut sim = Simulation::new(*params, state)?;
-    let (t_start, s_start) = (sim.t, sim.steps);
-    let n = sim.g.len();
-    let mut z_prev = sim.g.z.clone();
-    let mut recorded = vec![false; n];
-    let mut touched = false;
-    let mut rebound_done = false;
-    let mut ejecta = Vec::new();
+    let mut run = Injection::new(params, bed, cfg, speed, angle_deg, x0, mode)?;
+    let ke_max = run.e_inc * cfg.sweep.energy_fraction;
     let stop = loop {
-        sim.step();
-        if !touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -g) {
-            touched = true;
-        }
-        let mut leaving = Vec::new();
-        for i in 0..n {
-            let z = sim.g.z[i];
-            let zp = z_prev[i];
-            z_prev[i] = z;
-            if recorded[i] || sim.removed[i] || !(zp < z0 && z0 <= z) || sim.g.vz[i] <= 0.0 {
-                continue;
-            }
-            let is_rebound = i == inc;
-            if is_rebound && !touched {
-                continue;
-            }
-            recorded[i] = true;
-            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
-            ejecta.push(Ejectum {
-                grain: i as u32,
-                d: sim.g.d[i],
-                m: sim.g.m[i],
-                is_rebound,
-                vx,
-                vz,
-                speed: (vx * vx + vz * vz).sqrt(),
-                angle: libm::atan2(vz, vx).to_degrees(),
-                t: sim.t - t_start,
-                x: sim.g.x[i],
-                after_rebound: rebound_done,
-            });
-            if is_rebound {
-                rebound_done = true;
-            }
-            if mode == SweepMode::SingleImpact {
-                leaving.push(i);
-            }
-        }
-        for i in leaving {
-            sim.remove(i);
-        }
-        let steps = sim.steps - s_start;
-        if steps % CHECK_EVERY == 0 {
-            if sim.t - t_start >= cfg.sweep.max_time {
+        run.step();
+        if run.steps() % CHECK_EVERY == 0 {
+            if run.elapsed() >= cfg.sweep.max_time {
                 break StopReason::TimeCap;
             }
-            if settled(&sim, z0, e_inc * cfg.sweep.energy_fraction) {
+            if stop_state(&run.sim, run.z0).holds(ke_max, true) {
                 break StopReason::Settled;
             }
             if cfg.sweep.free_flight {
-                let left = cfg.sweep.max_time - (sim.t - t_start);
-                if let Some((flying, n)) = free_flight_plan(&sim, cfg, z0, &recorded, left) {
-                    sim.skip_free_flight(&flying, n);
+                let left = cfg.sweep.max_time - run.elapsed();
+                if let Some((flying, n)) =
+                    free_flight_plan(&run.sim, cfg, run.z0, &run.recorded, left)
+                {
+                    run.sim.skip_free_flight(&flying, n);
                     for &i in &flying {
-                        z_prev[i] = sim.g.z[i];
+                        run.z_prev[i] = run.sim.g.z[i];
                     }
                 }
             }
         }
     };
-    Ok(InjectionResult {
-        speed,
-        angle: angle_deg,
-        x0,
-        ejecta,
-        duration: sim.t - t_start,
-        steps: sim.steps - s_start,
-        stop,
+    Ok(run.finish(speed, angle_deg, x0, stop))
+}
+
+/// A variant of the stopping rule checked by [`probe_stop`]: kinetic energy below
+/// `energy_fraction` x the incident energy, condition 1 of the module doc, and condition 2
+/// (no grain airborne) only when `grounded`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopVariant {
+    pub energy_fraction: f64,
+    pub grounded: bool,
+}
+
+/// When a variant of the rule would have stopped an injection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VariantStop {
+    pub variant: StopVariant,
+    /// Time (s) and steps since launch of the first check at which the variant held; None if
+    /// it never held within the probe.
+    pub t: Option<f64>,
+    pub steps: Option<u64>,
+}
+
+/// The result of [`probe_stop`]: the injection run past the stop of the config's rule, and
+/// when each variant would have stopped it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopProbe {
+    /// Everything recorded up to the end of the probe (the rule's own stop ignored).
+    pub extended: InjectionResult,
+    /// The config's rule (its energy fraction, grounded): when it held (None: time cap).
+    pub rule: VariantStop,
+    pub variants: Vec<VariantStop>,
+}
+
+impl StopProbe {
+    /// Grains the rule's variant `v` would have missed: recorded after its stop (all of them
+    /// past the probe's end when it never held are not counted).
+    pub fn missed(&self, v: &VariantStop) -> usize {
+        match v.t {
+            Some(t) => self.extended.ejecta.iter().filter(|e| e.t > t).count(),
+            None => 0,
+        }
+    }
+}
+
+/// Run one injection as [`inject`] does, free-flight skip off, but do not stop where the
+/// stopping rule holds: go on to max(`factor` x that time, that time + `extra`) (or to the time
+/// cap), noting the first check at which each of `variants` held. The stepping is that of
+/// [`inject`], so everything recorded up to the rule's stop is what `inject` records.
+#[allow(clippy::too_many_arguments)]
+pub fn probe_stop(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    speed: f64,
+    angle_deg: f64,
+    x0: f64,
+    mode: SweepMode,
+    variants: &[StopVariant],
+    factor: f64,
+    extra: f64,
+) -> Result<StopProbe, String> {
+    let mut run = Injection::new(params, bed, cfg, speed, angle_deg, x0, mode)?;
+    let rule_v = StopVariant {
+        energy_fraction: cfg.sweep.energy_fraction,
+        grounded: true,
+    };
+    let blank = |variant| VariantStop {
+        variant,
+        t: None,
+        steps: None,
+    };
+    let mut rule = blank(rule_v);
+    let mut found: Vec<VariantStop> = variants.iter().map(|&v| blank(v)).collect();
+    let mut end = cfg.sweep.max_time;
+    let stop = loop {
+        run.step();
+        if run.steps() % CHECK_EVERY == 0 {
+            let (t, s) = (run.elapsed(), run.steps());
+            if t >= end {
+                break if rule.t.is_some() {
+                    StopReason::Settled
+                } else {
+                    StopReason::TimeCap
+                };
+            }
+            let state = stop_state(&run.sim, run.z0);
+            for f in found.iter_mut().chain(std::iter::once(&mut rule)) {
+                if f.t.is_none()
+                    && state.holds(run.e_inc * f.variant.energy_fraction, f.variant.grounded)
+                {
+                    f.t = Some(t);
+                    f.steps = Some(s);
+                }
+            }
+            if let (Some(tr), true) = (rule.t, end == cfg.sweep.max_time) {
+                end = (factor * tr).max(tr + extra).min(cfg.sweep.max_time);
+            }
+        }
+    };
+    Ok(StopProbe {
+        extended: run.finish(speed, angle_deg, x0, stop),
+        rule,
+        variants: found,
     })
+}
+
+/// The conditions of the stopping rule at one instant.
+struct StopState {
+    /// Condition 1: no grain can reach z0 ballistically.
+    out_of_reach: bool,
+    /// Condition 2: every grain touches a grain or the floor.
+    grounded: bool,
+    /// Kinetic energy of the grains still in the simulation (J).
+    ke: f64,
+}
+
+impl StopState {
+    fn holds(&self, ke_max: f64, need_grounded: bool) -> bool {
+        self.out_of_reach && self.ke < ke_max && (self.grounded || !need_grounded)
+    }
 }
 
 /// The free-flight skip (`sweep.free_flight`, off by default): when the grains in contact are
@@ -485,14 +664,11 @@ fn free_flight_plan(
     (n >= 10 * CHECK_EVERY).then_some((flying, n))
 }
 
-/// The stopping rule of the module doc.
-fn settled(sim: &Simulation, z0: f64, ke_max: f64) -> bool {
+/// The conditions of the stopping rule of the module doc.
+fn stop_state(sim: &Simulation, z0: f64) -> StopState {
     let g = &sim.g;
     let grav = sim.p.gravity;
-    for i in 0..g.len() {
-        if sim.removed[i] {
-            continue;
-        }
+    let out_of_reach = (0..g.len()).filter(|&i| !sim.removed[i]).all(|i| {
         let up = g.vz[i].max(0.0);
         let reach = if grav > 0.0 {
             g.z[i] + up * up / (2.0 * grav)
@@ -501,15 +677,14 @@ fn settled(sim: &Simulation, z0: f64, ke_max: f64) -> bool {
         } else {
             g.z[i]
         };
-        if reach >= z0 {
-            return false;
-        }
-    }
-    if sim.kinetic_and_max_speed().0 >= ke_max {
-        return false;
-    }
+        reach < z0
+    });
     let c = sim.coordination();
-    (0..g.len()).all(|i| sim.removed[i] || c[i] > 0)
+    StopState {
+        out_of_reach,
+        grounded: (0..g.len()).all(|i| sim.removed[i] || c[i] > 0),
+        ke: sim.kinetic_and_max_speed().0,
+    }
 }
 
 #[cfg(test)]

@@ -62,9 +62,11 @@ enum Cmd {
     /// command after a kill continues where it stopped. The output is bit-identical for any
     /// --threads, any shard split (after `splash merge`) and any number of resumes.
     Inject {
-        /// The prepared bed (from `splash relax`).
-        #[arg(long)]
-        bed: PathBuf,
+        /// The prepared bed (from `splash relax`). Repeat it to use several beds (e.g. relaxed
+        /// from different generation seeds): injection k of every cell then runs on bed
+        /// k mod the number of beds, so the statistics include bed-to-bed variation.
+        #[arg(long, required = true)]
+        bed: Vec<PathBuf>,
         /// Use this config instead of the one stored in the bed.
         #[arg(long)]
         config: Option<PathBuf>,
@@ -220,6 +222,39 @@ enum Cmd {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Validate the stopping rule: run a sample of the sweep past each injection's stop and
+    /// count the grains that came up to z0 after it, for the config's rule and for looser and
+    /// tighter variants (energy fractions 1e-1 .. 3e-4, with and without "nothing airborne").
+    CheckStop {
+        /// The prepared bed.
+        #[arg(long)]
+        bed: PathBuf,
+        /// Sweep and rule from this config (default: the bed's).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Counting mode, overriding the config (study | single-impact).
+        #[arg(long)]
+        mode: Option<String>,
+        /// Injections per cell of the planned sample.
+        #[arg(long, default_value_t = 1)]
+        per_cell: u64,
+        /// Keep only this many injections, spread evenly over the planned ones.
+        #[arg(long)]
+        sample: Option<usize>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run each injection to at least this multiple of its stop time...
+        #[arg(long, default_value_t = 2.0)]
+        factor: f64,
+        /// ...and at least this long past it (s).
+        #[arg(long, default_value_t = 0.05)]
+        extra: f64,
+        /// CSV table, one row per injection (rows are also appended to OUT.partial.csv as
+        /// injections finish).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -313,6 +348,27 @@ fn main() -> ExitCode {
         }),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
+        Cmd::CheckStop {
+            bed,
+            config,
+            mode,
+            per_cell,
+            sample,
+            threads,
+            factor,
+            extra,
+            out,
+        } => stages::check_stop::run(&stages::check_stop::CheckStop {
+            bed: &bed,
+            config: config.as_deref(),
+            mode: mode.as_deref(),
+            per_cell,
+            sample,
+            threads,
+            factor,
+            extra,
+            out: &out,
+        }),
         Cmd::Bench {
             bed,
             steps,

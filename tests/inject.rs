@@ -265,6 +265,44 @@ fn torn_and_corrupt_journals_are_recovered() {
     assert!(err.contains("another sweep"), "{err}");
 }
 
+/// Two beds: injection k of every cell runs on bed k mod 2, so every record of the two-bed
+/// sweep equals the record of the same injection in the one-bed sweep on its bed.
+#[test]
+fn several_beds_alternate_by_k() {
+    let f = fixture();
+    let on_other = f.dir.join("on_other.h5");
+    run_inject(&f.other_bed, &on_other, &["--threads", "2"]);
+    let both = f.dir.join("both.h5");
+    run_inject(
+        &f.bed,
+        &both,
+        &["--bed", f.other_bed.to_str().unwrap(), "--threads", "2"],
+    );
+    let one = read_ejecta(reference()).unwrap();
+    let other = read_ejecta(&on_other).unwrap();
+    let two = read_ejecta(&both).unwrap();
+    assert_eq!(
+        two.bed_hash,
+        format!("{},{}", content(&f.bed), content(&f.other_bed))
+    );
+    assert_eq!(two.records.len(), one.records.len());
+    let mut differ = 0;
+    for (i, r) in two.records.iter().enumerate() {
+        let want = if r.k % 2 == 0 { &one } else { &other };
+        assert_eq!(r, &want.records[i], "injection {}", r.index);
+        differ += (one.records[i] != other.records[i]) as usize;
+    }
+    // The two beds do give different injections, so the test can tell them apart.
+    assert!(differ > 0);
+    let beds = H5File::open(&both)
+        .unwrap()
+        .read_table("/injections")
+        .unwrap();
+    let col = beds.u64("bed").unwrap().to_vec();
+    let ks = beds.u64("k").unwrap().to_vec();
+    assert!(col.iter().zip(&ks).all(|(b, k)| *b == k % 2));
+}
+
 #[test]
 fn one_injection_obeys_the_crossing_rule() {
     let f = fixture();
@@ -297,26 +335,35 @@ fn one_injection_obeys_the_crossing_rule() {
     }
 }
 
-/// The stopping rule loses nothing: stopping at a 1000x lower kinetic-energy threshold (so
-/// the run goes on much longer) records exactly the same grains.
+/// The stopping rule loses nothing: each injection (both modes) is run on past the rule's stop,
+/// to twice its stop time and at least 50 ms more, and nothing comes up to z0 after the stop;
+/// up to the stop the probe records exactly what `inject` records.
 #[test]
 fn stopping_rule_loses_no_ejecta() {
+    use splash::inject::{probe_stop, StopReason};
     let f = fixture();
     let p = f.cfg.sim_params();
-    let mut base = f.cfg.clone();
-    base.sweep.max_time = 0.2;
-    let mut strict = base.clone();
-    strict.sweep.energy_fraction = 1e-6;
-    for (v, a, x0) in [(3.0, 30.0, 0.002), (4.0, 60.0, 0.004)] {
-        let r = inject(&p, &f.state, &base, v, a, x0, SweepMode::SingleImpact).unwrap();
-        let s = inject(&p, &f.state, &strict, v, a, x0, SweepMode::SingleImpact).unwrap();
+    let mut cfg = f.cfg.clone();
+    cfg.sweep.max_time = 0.5;
+    for (mode, v, a, x0) in [
+        (SweepMode::SingleImpact, 3.0, 30.0, 0.002),
+        (SweepMode::SingleImpact, 4.0, 60.0, 0.004),
+        (SweepMode::Study, 2.0, 20.0, 0.003),
+    ] {
+        let r = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
+        let probe = probe_stop(&p, &f.state, &cfg, v, a, x0, mode, &[], 2.0, 0.05).unwrap();
+        let t = probe.rule.t.expect("the rule held");
         eprintln!(
-            "{v} m/s {a} deg: default stop after {:.4} s ({:?}), strict after {:.4} s ({:?})",
-            r.duration, r.stop, s.duration, s.stop
+            "{mode:?} {v} m/s {a} deg: stop after {t:.4} s ({} steps), probed to {:.4} s, {} recorded",
+            r.steps,
+            probe.extended.duration,
+            r.ejecta.len()
         );
-        assert_eq!(r.stop, splash::inject::StopReason::Settled);
-        assert_eq!(s.stop, splash::inject::StopReason::Settled);
-        assert!(s.steps > r.steps);
-        assert_eq!(r.ejecta, s.ejecta);
+        assert_eq!(r.stop, StopReason::Settled);
+        assert_eq!(probe.rule.steps, Some(r.steps));
+        assert!((r.duration - t).abs() < 1e-12);
+        assert!(probe.extended.duration >= (2.0 * t).max(t + 0.05) - 1e-9);
+        assert_eq!(probe.missed(&probe.rule), 0, "{:?}", probe.extended.ejecta);
+        assert_eq!(probe.extended.ejecta, r.ejecta);
     }
 }

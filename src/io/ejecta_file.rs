@@ -2,7 +2,8 @@
 //!
 //! Layout (every dataset 1-D with a `units` attribute, rows in canonical order (speed, angle, k)):
 //! - `/injections/*`, one row per injection: `index` (canonical position), `speed` (m/s),
-//!   `angle` (deg), `cell`, `k`, `x0` (m), `seed`, `n_bed_ejecta`, `rebound` (0/1),
+//!   `angle` (deg), `cell`, `k`, `x0` (m), `seed`, `bed` (which of the sweep's beds: k mod their
+//!   number), `n_bed_ejecta`, `rebound` (0/1),
 //!   `rebound_speed` (m/s), `rebound_angle` (deg) (NaN without rebound), `duration` (s),
 //!   `steps`, `stop_reason` (0 settled, 1 time cap), `ejecta_energy` (J, bed ejecta only);
 //! - `/ejecta/*`, one row per recorded grain: `injection` (row in `/injections`), `grain`,
@@ -10,7 +11,8 @@
 //!   launch), `x` (m), `after_rebound`.
 //!
 //! Root attributes beyond the standard ones: `mode`, `total_injections` (of the whole sweep),
-//! `bed_content_sha256`, and for a shard `shard` = "I/N". `inputs` is `bed=<content hash>`.
+//! `bed_content_sha256` (with several beds, their hashes in order, comma-separated), and for a
+//! shard `shard` = "I/N". `inputs` is `bed=<content hash(es)>`.
 
 use super::h5::{Column, FileKind, H5File, H5Writer};
 use super::table::Table;
@@ -28,7 +30,8 @@ const EJECTA_HINT: &str = "regenerate it with `splash inject`";
 pub struct EjectaFile {
     /// The full TOML configuration of the sweep.
     pub config_toml: String,
-    /// Content hash of the bed the injections were made in.
+    /// Content hash of the bed the injections were made in; with several beds, their hashes in
+    /// order, comma-separated (injection k used bed k mod their number).
     pub bed_hash: String,
     /// "study" or "single-impact".
     pub mode: String,
@@ -58,6 +61,7 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         w.refuse("injection records are not sorted by index without repeats");
     }
     let r = &e.records;
+    let n_beds = e.bed_hash.split(',').count() as u64;
     let f = |g: &dyn Fn(&InjectionRecord) -> f64| -> Vec<f64> { r.iter().map(g).collect() };
     let u = |g: &dyn Fn(&InjectionRecord) -> u64| -> Vec<u64> { r.iter().map(g).collect() };
     let rebound: Vec<bool> = r.iter().map(|x| x.result.rebound().is_some()).collect();
@@ -69,6 +73,7 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         .push("k", "1", u(&|x| x.k))
         .push("x0", "m", f(&|x| x.result.x0))
         .push("seed", "1", u(&|x| x.seed))
+        .push("bed", "1", u(&|x| x.k % n_beds))
         .push("n_bed_ejecta", "1", u(&|x| x.result.n_bed_ejecta()))
         .push("rebound", "1", Column::from_bools(&rebound))
         .push(

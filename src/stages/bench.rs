@@ -73,11 +73,8 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         None => Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?,
     };
     if let Some(m) = opt.mode {
-        cfg.sweep.mode = match m {
-            "study" => SweepMode::Study,
-            "single-impact" => SweepMode::SingleImpact,
-            other => anyhow::bail!("--mode {other}: use `study` or `single-impact`"),
-        };
+        cfg.sweep.mode = SweepMode::parse(m)
+            .ok_or_else(|| anyhow::anyhow!("--mode {m}: use `study` or `single-impact`"))?;
     }
     let full = cfg.sweep.injections_per_cell;
     let mut sample = cfg.sweep.clone();

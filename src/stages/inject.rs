@@ -3,6 +3,7 @@
 //! appended to the resume journal `<out>.journal`; a rerun skips what the journal holds, so a
 //! killed run continues where it stopped. Results are sorted canonically before writing, so the
 //! output is bit-identical for any thread count, shard split or number of resumes.
+//! With several beds, injection k of every cell runs on bed k mod the number of beds.
 //! `splash merge` (also here) joins the shards of one sweep into the file an unsharded run writes.
 
 use crate::config::Config;
@@ -70,30 +71,50 @@ pub fn journal_key(config_toml: &str, bed_hash: &str, shard: Option<(u64, u64)>)
     sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}").as_bytes())
 }
 
-pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
-    super::check_distinct(bed_path, out)?;
-    let bed = read_bed(bed_path)?;
-    let bed_hash = H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
+/// The content hashes of a sweep's beds as one string: the hash of the bed, or the hashes of
+/// several beds in order, separated by commas.
+pub fn beds_key(hashes: &[String]) -> String {
+    hashes.join(",")
+}
+
+/// Run the sweep on `beds` (injection k of every cell uses bed k mod the number of beds).
+pub fn run(beds: &[PathBuf], out: &Path, opt: &InjectOptions) -> Result<()> {
+    let Some(bed_path) = beds.first() else {
+        bail!("inject: give a prepared bed with --bed");
+    };
+    let mut states = Vec::with_capacity(beds.len());
+    let mut hashes = Vec::with_capacity(beds.len());
+    let mut made_with = Vec::with_capacity(beds.len());
+    for b in beds {
+        super::check_distinct(b, out)?;
+        let bed = read_bed(b)?;
+        hashes.push(H5File::open(b)?.attr_str("/", "content_sha256")?);
+        made_with.push(Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", b.display()),
+        )?);
+        states.push(bed.state);
+    }
+    let bed_hash = beds_key(&hashes);
     let cfg = match opt.config {
         Some(p) => Config::load(p)?,
-        None => Config::from_toml(
-            &bed.config_toml,
-            &format!("{} (stored config)", bed_path.display()),
-        )?,
+        None => made_with[0].clone(),
     };
-    if opt.config.is_some() && !opt.allow_bed_mismatch {
-        let made = Config::from_toml(
-            &bed.config_toml,
-            &format!("{} (stored config)", bed_path.display()),
-        )?;
-        for name in BED_PHYSICS {
-            if made.section_toml(name) != cfg.section_toml(name) {
-                bail!(
-                    "{}: the bed was made with another [{name}] section than the config; \
-                     injecting into it would mix two models. Use a bed made with this config, or \
-                     pass --allow-bed-mismatch to inject anyway",
-                    bed_path.display()
-                );
+    if !opt.allow_bed_mismatch {
+        for (b, made) in beds.iter().zip(&made_with) {
+            for name in BED_PHYSICS {
+                if made.section_toml(name) != cfg.section_toml(name) {
+                    bail!(
+                        "{}: the bed was made with another [{name}] section than {}; injecting \
+                         into it would mix two models. Use a bed made with this config, or pass \
+                         --allow-bed-mismatch to inject anyway",
+                        b.display(),
+                        match opt.config {
+                            Some(p) => p.display().to_string(),
+                            None => format!("the config of {}", bed_path.display()),
+                        }
+                    );
+                }
             }
         }
     }
@@ -150,10 +171,11 @@ pub fn run(bed_path: &Path, out: &Path, opt: &InjectOptions) -> Result<()> {
     let new: Vec<InjectionRecord> = pool.install(|| {
         todo.par_iter()
             .map(|p| -> Result<InjectionRecord> {
+                let b = (p.k % states.len() as u64) as usize;
                 let result = inject(
-                    &params, &bed.state, &cfg, p.speed, p.angle, p.x0, sweep.mode,
+                    &params, &states[b], &cfg, p.speed, p.angle, p.x0, sweep.mode,
                 )
-                .map_err(|e| anyhow!("{}: {e}", bed_path.display()))?;
+                .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
                 let rec = InjectionRecord {
                     index: p.index,
                     cell: p.cell,

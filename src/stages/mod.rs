@@ -3,6 +3,7 @@
 //! progress display and config loading live here.
 
 pub mod bench;
+pub mod check_stop;
 pub mod fit;
 pub mod generate;
 pub mod inject;

@@ -207,41 +207,54 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         timings.push((stage, t.elapsed().as_secs_f64()));
     };
 
-    // The bed: the prepared one the config names, or generate + relax.
-    let shipped = cfg.run.bed.as_ref().map(|b| {
-        let b = Path::new(b);
-        if b.is_absolute() {
-            b.to_path_buf()
-        } else {
-            config_path.parent().unwrap_or(Path::new(".")).join(b)
-        }
-    });
-    let bed_path = match &shipped {
-        Some(b) => {
-            let f = H5File::open(b).map_err(|e| {
-                anyhow::anyhow!(
-                    "{e} (the bed named by [run] bed in {})",
-                    config_path.display()
-                )
-            })?;
-            f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
-            let stored = Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
-            for s in SHARED_BED_SECTIONS {
-                if stored.section_toml(s) != cfg.section_toml(s) {
-                    bail!(
-                        "the prepared bed {} was made with another [{s}] section than {}; \
-                         remove `bed` from its [run] section to generate and relax a bed",
-                        b.display(),
-                        config_path.display()
-                    );
-                }
+    // The beds: the prepared ones the config names, or generate + relax one.
+    if cfg.run.bed.is_some() && !cfg.run.beds.is_empty() {
+        bail!(
+            "{}: [run] names both `bed` and `beds`; keep one of them",
+            config_path.display()
+        );
+    }
+    let named: Vec<PathBuf> = cfg
+        .run
+        .bed
+        .iter()
+        .chain(&cfg.run.beds)
+        .map(|b| {
+            let b = Path::new(b);
+            if b.is_absolute() {
+                b.to_path_buf()
+            } else {
+                config_path.parent().unwrap_or(Path::new(".")).join(b)
             }
-            eprintln!(
-                "run: generate, relax: skipped, using the prepared bed {} (content {})",
-                b.display(),
-                &f.attr_str("/", "content_sha256")?[..12]
-            );
-            b.clone()
+        })
+        .collect();
+    let shipped = (!named.is_empty()).then_some(named);
+    let bed_paths: Vec<PathBuf> = match &shipped {
+        Some(beds) => {
+            for b in beds {
+                let f = H5File::open(b).map_err(|e| {
+                    anyhow::anyhow!("{e} (a bed named by [run] in {})", config_path.display())
+                })?;
+                f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
+                let stored =
+                    Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
+                for s in SHARED_BED_SECTIONS {
+                    if stored.section_toml(s) != cfg.section_toml(s) {
+                        bail!(
+                            "the prepared bed {} was made with another [{s}] section than {}; \
+                             remove it from the [run] section to generate and relax a bed",
+                            b.display(),
+                            config_path.display()
+                        );
+                    }
+                }
+                eprintln!(
+                    "run: generate, relax: skipped, using the prepared bed {} (content {})",
+                    b.display(),
+                    &f.attr_str("/", "content_sha256")?[..12]
+                );
+            }
+            beds.clone()
         }
         None => {
             let why = stale(
@@ -284,7 +297,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                     timed(Stage::Relax, t, &mut timings);
                 }
             }
-            out.bed.clone()
+            vec![out.bed.clone()]
         }
     };
 
@@ -314,9 +327,14 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             }
         );
     };
+    let beds_produced = |produced: &mut Vec<(&str, PathBuf)>| {
+        for b in &bed_paths {
+            produced.push(("bed", b.clone()));
+        }
+    };
     if opt.until < Stage::Inject {
         if opt.until >= Stage::Relax {
-            produced.push(("bed", bed_path.clone()));
+            beds_produced(&mut produced);
         }
         finish(
             &produced,
@@ -325,10 +343,14 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         );
         return Ok(());
     }
-    produced.push(("bed", bed_path.clone()));
+    beds_produced(&mut produced);
 
     // Inject, resuming from its journal.
-    let bed_hash = content_hash(&bed_path)?;
+    let hashes = bed_paths
+        .iter()
+        .map(|b| content_hash(b))
+        .collect::<Result<Vec<_>>>()?;
+    let bed_hash = super::inject::beds_key(&hashes);
     let why = stale(
         &out.ejecta,
         FileKind::Ejecta,
@@ -352,7 +374,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             }
         }
         super::inject::run(
-            &bed_path,
+            &bed_paths,
             &out.ejecta,
             &super::inject::InjectOptions {
                 config: Some(config_path),

@@ -1,0 +1,216 @@
+//! `splash check-stop`: validation of the stopping rule. A sample of the sweep is run, each
+//! injection past the rule's stop (to max(2 x its stop time, its stop time + 50 ms) by default),
+//! and every grain recorded after the stop is one the rule would have missed. Looser and
+//! tighter variants of the rule (other energy fractions, with and without the "nothing
+//! airborne" condition) are checked on the same runs. Writes one CSV row per injection and
+//! prints the table of misses per variant.
+
+use crate::config::{Config, SweepMode};
+use crate::inject::{plan, probe_stop, StopProbe, StopVariant};
+use crate::io::bed_file::read_bed;
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// Options of the validation run.
+pub struct CheckStop<'a> {
+    pub bed: &'a Path,
+    pub config: Option<&'a Path>,
+    pub mode: Option<&'a str>,
+    pub per_cell: u64,
+    /// Take this many injections spread evenly over the planned ones (all when None).
+    pub sample: Option<usize>,
+    pub threads: Option<usize>,
+    /// Run past the stop to max(factor x t_stop, t_stop + extra).
+    pub factor: f64,
+    pub extra: f64,
+    pub out: &'a Path,
+}
+
+/// The variants checked beside the config's own rule.
+pub fn variants() -> Vec<StopVariant> {
+    let mut v = Vec::new();
+    for grounded in [true, false] {
+        for energy_fraction in [1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4] {
+            v.push(StopVariant {
+                energy_fraction,
+                grounded,
+            });
+        }
+    }
+    v
+}
+
+fn header(variants: &[StopVariant]) -> String {
+    let mut h = String::from(
+        "index,speed_m_s,angle_deg,k,x0_m,rule_stop_s,rule_steps,end_s,end_steps,recorded_by_rule,recorded_in_all",
+    );
+    for v in variants {
+        let tag = format!(
+            "f{:e}{}",
+            v.energy_fraction,
+            if v.grounded { "" } else { "_airborne_ok" }
+        );
+        h.push_str(&format!(",{tag}_stop_s,{tag}_steps,{tag}_missed"));
+    }
+    h
+}
+
+fn row(index: u64, k: u64, p: &StopProbe) -> String {
+    let e = &p.extended;
+    let opt = |x: Option<f64>| x.map_or(String::new(), |t| format!("{t:.6e}"));
+    let opts = |x: Option<u64>| x.map_or(String::new(), |s| s.to_string());
+    let by_rule = e.ejecta.len() - p.missed(&p.rule);
+    let mut r = format!(
+        "{index},{},{},{k},{:.9e},{},{},{:.6e},{},{by_rule},{}",
+        e.speed,
+        e.angle,
+        e.x0,
+        opt(p.rule.t),
+        opts(p.rule.steps),
+        e.duration,
+        e.steps,
+        e.ejecta.len()
+    );
+    for v in &p.variants {
+        r.push_str(&format!(",{},{},{}", opt(v.t), opts(v.steps), p.missed(v)));
+    }
+    r
+}
+
+pub fn run(opt: &CheckStop) -> Result<()> {
+    let bed = read_bed(opt.bed)?;
+    let mut cfg = match opt.config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(&bed.config_toml, &opt.bed.display().to_string())?,
+    };
+    if let Some(m) = opt.mode {
+        cfg.sweep.mode = SweepMode::parse(m)
+            .ok_or_else(|| anyhow::anyhow!("--mode {m}: use `study` or `single-impact`"))?;
+    }
+    let mut sweep = cfg.sweep.clone();
+    sweep.injections_per_cell = opt.per_cell.max(1);
+    let all = plan(&sweep, cfg.box_.length);
+    let chosen: Vec<_> = match opt.sample {
+        Some(n) if n < all.len() => (0..n).map(|i| all[i * all.len() / n]).collect(),
+        _ => all,
+    };
+    let params = cfg.sim_params();
+    let vars = variants();
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = opt.threads {
+            b = b.num_threads(n.max(1));
+        }
+        b.build()?
+    };
+    println!(
+        "stopping-rule check: {} injections, mode {}, rule: KE < {:e} E_inc and nothing can reach z0 and nothing airborne; each run to max({} x stop, stop + {} ms)",
+        chosen.len(),
+        cfg.sweep.mode.as_str(),
+        cfg.sweep.energy_fraction,
+        opt.factor,
+        opt.extra * 1e3
+    );
+    // Rows are appended as injections finish (a partial table survives an interruption);
+    // the final table is written in canonical order.
+    let partial = opt.out.with_extension("partial.csv");
+    let log = Mutex::new({
+        let mut f = std::fs::File::create(&partial)
+            .with_context(|| format!("cannot write {}", partial.display()))?;
+        writeln!(f, "{}", header(&vars))?;
+        f
+    });
+    let pb = super::progress_bar(
+        Some(chosen.len() as u64),
+        "check-stop [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta})",
+    );
+    let mut probes: Vec<(u64, u64, StopProbe)> = pool.install(|| {
+        chosen
+            .par_iter()
+            .map(|p| -> Result<(u64, u64, StopProbe)> {
+                let probe = probe_stop(
+                    &params,
+                    &bed.state,
+                    &cfg,
+                    p.speed,
+                    p.angle,
+                    p.x0,
+                    cfg.sweep.mode,
+                    &vars,
+                    opt.factor,
+                    opt.extra,
+                )
+                .map_err(anyhow::Error::msg)?;
+                let mut f = log.lock().expect("log lock");
+                writeln!(f, "{}", row(p.index, p.k, &probe))?;
+                f.flush()?;
+                pb.inc(1);
+                Ok((p.index, p.k, probe))
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    pb.finish_and_clear();
+    probes.sort_by_key(|p| p.0);
+    let mut text = header(&vars);
+    text.push('\n');
+    for (i, k, p) in &probes {
+        text.push_str(&row(*i, *k, p));
+        text.push('\n');
+    }
+    crate::io::h5::write_atomic(opt.out, text.as_bytes())?;
+    std::fs::remove_file(&partial).ok();
+    print!(
+        "{}",
+        summary(&probes.iter().map(|p| &p.2).collect::<Vec<_>>())
+    );
+    println!("table: {}", opt.out.display());
+    Ok(())
+}
+
+/// The table of the note: per variant, how often it held, what it missed, what it cost.
+pub fn summary(probes: &[&StopProbe]) -> String {
+    let n = probes.len();
+    let capped = probes.iter().filter(|p| p.rule.t.is_none()).count();
+    let total: usize = probes.iter().map(|p| p.extended.ejecta.len()).sum();
+    let rule_missed: usize = probes.iter().map(|p| p.missed(&p.rule)).sum();
+    let rule_inj = probes.iter().filter(|p| p.missed(&p.rule) > 0).count();
+    let mean_steps = |f: &dyn Fn(&StopProbe) -> Option<u64>| {
+        let v: Vec<f64> = probes
+            .iter()
+            .filter_map(|p| f(p))
+            .map(|s| s as f64)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let mut s = format!(
+        "{n} injections, {total} grains recorded in the extended runs; rule never held before the cap: {capped}\n\
+         rule (config): missed {rule_missed} grains in {rule_inj} injections, mean {:.0} steps to stop\n",
+        mean_steps(&|p| p.rule.steps)
+    );
+    s.push_str("| KE fraction | airborne allowed | held in | injections with misses | grains missed | mean steps to stop |\n");
+    s.push_str("|---|---|---|---|---|---|\n");
+    for (vi, v) in probes
+        .first()
+        .map(|p| p.variants.clone())
+        .unwrap_or_default()
+        .iter()
+        .enumerate()
+    {
+        let held = probes.iter().filter(|p| p.variants[vi].t.is_some()).count();
+        let inj = probes
+            .iter()
+            .filter(|p| p.missed(&p.variants[vi]) > 0)
+            .count();
+        let missed: usize = probes.iter().map(|p| p.missed(&p.variants[vi])).sum();
+        s.push_str(&format!(
+            "| {:e} | {} | {held}/{n} | {inj} | {missed} | {:.0} |\n",
+            v.variant.energy_fraction,
+            if v.variant.grounded { "no" } else { "yes" },
+            mean_steps(&|p| p.variants[vi].steps)
+        ));
+    }
+    s
+}
