@@ -212,6 +212,20 @@ pub enum SweepMode {
     SingleImpact,
 }
 
+/// Which airborne grains the stopping rule lets fly at the stop (condition 2 of the rule in
+/// `inject`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Airborne {
+    /// "none": every grain must touch a grain or the floor.
+    #[serde(rename = "none")]
+    Nothing,
+    /// Grains that have stayed below z0 since the launch (hops inside the bed's surface, with
+    /// energy from the bed) may still fly; a grain that has been at or above z0 (the incident
+    /// grain, and in study mode the recorded ones) must have landed.
+    BelowZ0,
+}
+
 impl SweepMode {
     pub fn as_str(self) -> &'static str {
         match self {
@@ -248,6 +262,8 @@ pub struct Sweep {
     /// An injection may stop once the grains' kinetic energy is below this fraction of the
     /// incident grain's.
     pub energy_fraction: f64,
+    /// Airborne grains allowed at the stop: "below-z0" or "none".
+    pub airborne: Airborne,
     /// Free-flight skip (off by default until shown statistically equivalent to the exact
     /// computation): while the bed is at rest by the `[relax]` criterion and the only moving
     /// grains fly touching nothing, advance them along their parabolas to just before the first
@@ -265,6 +281,7 @@ impl Default for Sweep {
             mode: SweepMode::Study,
             max_time: 1.0,
             energy_fraction: 1e-3,
+            airborne: Airborne::BelowZ0,
             free_flight: false,
         }
     }

@@ -14,14 +14,20 @@
 //! Checked every [`CHECK_EVERY`] steps; the injection ends ("settled") when all of these hold
 //! for the grains still in the simulation:
 //! 1. no grain can still reach z0 ballistically: z + max(v_z, 0)^2 / (2 g) < z0;
-//! 2. no grain is airborne (every grain touches another grain or the floor);
+//! 2. with `airborne = "below-z0"` (the default), every grain that has been at or above z0
+//!    since the launch touches another grain or the floor: the incident grain and, in study
+//!    mode, every recorded grain must have landed, while hops inside the bed's surface (grains
+//!    that never reached z0, carrying energy they got from the bed) may still be in the air;
+//!    with `airborne = "none"`, every grain touches another grain or the floor;
 //! 3. the grains' kinetic energy is below `energy_fraction` x the incident kinetic energy.
 //!
-//! A grain that cannot reach z0 in free flight (1) and is in contact (2) could only be lifted
-//! by a collision, and (3) bounds the energy left for one. Otherwise the injection stops at the
-//! hard cap `max_time` of physical time ("time cap", counted separately).
+//! A grain that cannot reach z0 in free flight (1) could only be lifted by a collision, and (3)
+//! bounds the energy left for one; a grain coming down from above z0 (2) is a new impact and is
+//! waited for. Otherwise the injection stops at the hard cap `max_time` of physical time
+//! ("time cap", counted separately). `splash check-stop` validates the rule: it runs injections
+//! far past the stop and counts what came up to z0 after it, for this rule and its variants.
 
-use crate::config::{Config, Sweep, SweepMode};
+use crate::config::{Airborne, Config, Sweep, SweepMode};
 use crate::dem::{BedState, SimParams, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -316,6 +322,8 @@ struct Injection {
     s_start: u64,
     z_prev: Vec<f64>,
     recorded: Vec<bool>,
+    /// Grain has been at or above z0 since the launch (the incident grain from the start).
+    above: Vec<bool>,
     touched: bool,
     rebound_done: bool,
     ejecta: Vec<Ejectum>,
@@ -350,6 +358,7 @@ impl Injection {
             s_start: sim.steps,
             z_prev: sim.g.z.clone(),
             recorded: vec![false; n],
+            above: sim.g.z.iter().map(|&z| z >= z0).collect(),
             touched: false,
             rebound_done: false,
             ejecta: Vec::new(),
@@ -379,6 +388,7 @@ impl Injection {
             let z = sim.g.z[i];
             let zp = self.z_prev[i];
             self.z_prev[i] = z;
+            self.above[i] |= z >= z0;
             if self.recorded[i] || sim.removed[i] || !(zp < z0 && z0 <= z) || sim.g.vz[i] <= 0.0 {
                 continue;
             }
@@ -444,7 +454,7 @@ pub fn inject(
             if run.elapsed() >= cfg.sweep.max_time {
                 break StopReason::TimeCap;
             }
-            if stop_state(&run.sim, run.z0).holds(ke_max, true) {
+            if run.stop_state().holds(ke_max, cfg.sweep.airborne) {
                 break StopReason::Settled;
             }
             if cfg.sweep.free_flight {
@@ -463,13 +473,13 @@ pub fn inject(
     Ok(run.finish(speed, angle_deg, x0, stop))
 }
 
-/// A variant of the stopping rule checked by [`probe_stop`]: kinetic energy below
-/// `energy_fraction` x the incident energy, condition 1 of the module doc, and condition 2
-/// (no grain airborne) only when `grounded`.
+/// A variant of the stopping rule checked by [`probe_stop`]: condition 1 of the module doc,
+/// kinetic energy below `energy_fraction` x the incident energy, and condition 2 with
+/// `airborne` (`None` for no condition 2 at all: any grain may fly).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StopVariant {
     pub energy_fraction: f64,
-    pub grounded: bool,
+    pub airborne: Option<Airborne>,
 }
 
 /// When a variant of the rule would have stopped an injection.
@@ -524,7 +534,7 @@ pub fn probe_stop(
     let mut run = Injection::new(params, bed, cfg, speed, angle_deg, x0, mode)?;
     let rule_v = StopVariant {
         energy_fraction: cfg.sweep.energy_fraction,
-        grounded: true,
+        airborne: Some(cfg.sweep.airborne),
     };
     let blank = |variant| VariantStop {
         variant,
@@ -545,11 +555,15 @@ pub fn probe_stop(
                     StopReason::TimeCap
                 };
             }
-            let state = stop_state(&run.sim, run.z0);
+            let state = run.stop_state();
             for f in found.iter_mut().chain(std::iter::once(&mut rule)) {
-                if f.t.is_none()
-                    && state.holds(run.e_inc * f.variant.energy_fraction, f.variant.grounded)
-                {
+                let v = f.variant;
+                let ke_max = run.e_inc * v.energy_fraction;
+                let held = match v.airborne {
+                    Some(a) => state.holds(ke_max, a),
+                    None => state.out_of_reach && state.ke < ke_max,
+                };
+                if f.t.is_none() && held {
                     f.t = Some(t);
                     f.steps = Some(s);
                 }
@@ -570,15 +584,21 @@ pub fn probe_stop(
 struct StopState {
     /// Condition 1: no grain can reach z0 ballistically.
     out_of_reach: bool,
-    /// Condition 2: every grain touches a grain or the floor.
-    grounded: bool,
+    /// Condition 2, `airborne = "none"`: every grain touches a grain or the floor.
+    all_grounded: bool,
+    /// Condition 2, `airborne = "below-z0"`: so does every grain that has been at or above z0.
+    above_grounded: bool,
     /// Kinetic energy of the grains still in the simulation (J).
     ke: f64,
 }
 
 impl StopState {
-    fn holds(&self, ke_max: f64, need_grounded: bool) -> bool {
-        self.out_of_reach && self.ke < ke_max && (self.grounded || !need_grounded)
+    fn holds(&self, ke_max: f64, airborne: Airborne) -> bool {
+        let grounded = match airborne {
+            Airborne::Nothing => self.all_grounded,
+            Airborne::BelowZ0 => self.above_grounded,
+        };
+        self.out_of_reach && self.ke < ke_max && grounded
     }
 }
 
@@ -664,26 +684,33 @@ fn free_flight_plan(
     (n >= 10 * CHECK_EVERY).then_some((flying, n))
 }
 
-/// The conditions of the stopping rule of the module doc.
-fn stop_state(sim: &Simulation, z0: f64) -> StopState {
-    let g = &sim.g;
-    let grav = sim.p.gravity;
-    let out_of_reach = (0..g.len()).filter(|&i| !sim.removed[i]).all(|i| {
-        let up = g.vz[i].max(0.0);
-        let reach = if grav > 0.0 {
-            g.z[i] + up * up / (2.0 * grav)
-        } else if up > 0.0 {
-            f64::INFINITY
-        } else {
-            g.z[i]
-        };
-        reach < z0
-    });
-    let c = sim.coordination();
-    StopState {
-        out_of_reach,
-        grounded: (0..g.len()).all(|i| sim.removed[i] || c[i] > 0),
-        ke: sim.kinetic_and_max_speed().0,
+impl Injection {
+    /// The conditions of the stopping rule of the module doc, now.
+    fn stop_state(&self) -> StopState {
+        let sim = &self.sim;
+        let g = &sim.g;
+        let grav = sim.p.gravity;
+        let live = |i: &usize| !sim.removed[*i];
+        let out_of_reach = (0..g.len()).filter(live).all(|i| {
+            let up = g.vz[i].max(0.0);
+            let reach = if grav > 0.0 {
+                g.z[i] + up * up / (2.0 * grav)
+            } else if up > 0.0 {
+                f64::INFINITY
+            } else {
+                g.z[i]
+            };
+            reach < self.z0
+        });
+        let c = sim.coordination();
+        StopState {
+            out_of_reach,
+            all_grounded: (0..g.len()).filter(live).all(|i| c[i] > 0),
+            above_grounded: (0..g.len())
+                .filter(live)
+                .all(|i| c[i] > 0 || !self.above[i]),
+            ke: sim.kinetic_and_max_speed().0,
+        }
     }
 }
 

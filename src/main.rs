@@ -156,9 +156,16 @@ enum Cmd {
         /// Number of snapshots.
         #[arg(long, default_value_t = 6)]
         frames: usize,
-        /// Time window from launch (s); default: 1.25 x the time of the last ejectum.
+        /// Time window from launch (s); default: 1.25 x the time of the last ejectum. Given, the
+        /// injection is run only this long (fast even in study mode).
         #[arg(long)]
         duration: Option<f64>,
+        /// Sweep rules (mode, stopping rule, seed) from this config instead of the bed's.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Counting mode, overriding the config (study | single-impact).
+        #[arg(long, value_parser = parse_mode)]
+        mode: Option<splash::config::SweepMode>,
         /// Output trajectory file, e.g. traj.h5.
         #[arg(long)]
         out: PathBuf,
@@ -222,6 +229,25 @@ enum Cmd {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Compare two sweeps of the same plan statistically (e.g. dt against dt/2, or the
+    /// free-flight skip against the exact computation): bed ejecta per impact, rebound
+    /// restitution and mean ejection speed per impact speed, and with --fits the fitted B,
+    /// exp(mu), sigma; each with the 90% interval of the relative difference and an
+    /// equivalence verdict (the interval inside +-margin).
+    Compare {
+        /// The reference ejecta file (the exact computation).
+        #[arg(long)]
+        reference: PathBuf,
+        /// The candidate ejecta file.
+        #[arg(long)]
+        candidate: PathBuf,
+        /// Fits files of the reference and of the candidate (from `splash fit`).
+        #[arg(long, num_args = 2, value_names = ["REFERENCE_FITS", "CANDIDATE_FITS"])]
+        fits: Option<Vec<PathBuf>>,
+        /// Equivalence margin, a fraction of the reference value.
+        #[arg(long, default_value_t = 0.05)]
+        margin: f64,
+    },
     /// Validate the stopping rule: run a sample of the sweep past each injection's stop and
     /// count the grains that came up to z0 after it, for the config's rule and for looser and
     /// tighter variants (energy fractions 1e-1 .. 3e-4, with and without "nothing airborne").
@@ -255,6 +281,11 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+fn parse_mode(s: &str) -> Result<splash::config::SweepMode, String> {
+    splash::config::SweepMode::parse(s)
+        .ok_or_else(|| format!("{s:?}: use `study` or `single-impact`"))
 }
 
 fn main() -> ExitCode {
@@ -323,9 +354,12 @@ fn main() -> ExitCode {
             x0,
             frames,
             duration,
+            config,
+            mode,
             out,
         } => stages::trajectory::run(
             &bed,
+            config.as_deref(),
             &out,
             &stages::trajectory::TrajectoryOptions {
                 speed,
@@ -333,6 +367,7 @@ fn main() -> ExitCode {
                 x0,
                 frames,
                 duration,
+                mode,
             },
         ),
         Cmd::Run {
@@ -348,6 +383,17 @@ fn main() -> ExitCode {
         }),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
+        Cmd::Compare {
+            reference,
+            candidate,
+            fits,
+            margin,
+        } => stages::compare::run(&stages::compare::CompareOptions {
+            reference: &reference,
+            candidate: &candidate,
+            fits: fits.as_deref().map(|f| (f[0].as_path(), f[1].as_path())),
+            margin,
+        }),
         Cmd::CheckStop {
             bed,
             config,

@@ -5,7 +5,7 @@
 //! airborne" condition) are checked on the same runs. Writes one CSV row per injection and
 //! prints the table of misses per variant.
 
-use crate::config::{Config, SweepMode};
+use crate::config::{Airborne, Config, SweepMode};
 use crate::inject::{plan, probe_stop, StopProbe, StopVariant};
 use crate::io::bed_file::read_bed;
 use anyhow::{Context, Result};
@@ -29,14 +29,23 @@ pub struct CheckStop<'a> {
     pub out: &'a Path,
 }
 
+/// How a variant treats airborne grains: "none" (none may fly), "below-z0", "any".
+fn airborne_name(v: &StopVariant) -> &'static str {
+    match v.airborne {
+        Some(Airborne::Nothing) => "none",
+        Some(Airborne::BelowZ0) => "below-z0",
+        None => "any",
+    }
+}
+
 /// The variants checked beside the config's own rule.
 pub fn variants() -> Vec<StopVariant> {
     let mut v = Vec::new();
-    for grounded in [true, false] {
+    for airborne in [Some(Airborne::Nothing), Some(Airborne::BelowZ0), None] {
         for energy_fraction in [1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4] {
             v.push(StopVariant {
                 energy_fraction,
-                grounded,
+                airborne,
             });
         }
     }
@@ -48,11 +57,7 @@ fn header(variants: &[StopVariant]) -> String {
         "index,speed_m_s,angle_deg,k,x0_m,rule_stop_s,rule_steps,end_s,end_steps,recorded_by_rule,recorded_in_all",
     );
     for v in variants {
-        let tag = format!(
-            "f{:e}{}",
-            v.energy_fraction,
-            if v.grounded { "" } else { "_airborne_ok" }
-        );
+        let tag = format!("f{:e}_airborne_{}", v.energy_fraction, airborne_name(v));
         h.push_str(&format!(",{tag}_stop_s,{tag}_steps,{tag}_missed"));
     }
     h
@@ -107,10 +112,11 @@ pub fn run(opt: &CheckStop) -> Result<()> {
         b.build()?
     };
     println!(
-        "stopping-rule check: {} injections, mode {}, rule: KE < {:e} E_inc and nothing can reach z0 and nothing airborne; each run to max({} x stop, stop + {} ms)",
+        "stopping-rule check: {} injections, mode {}, rule: KE < {:e} E_inc, nothing can reach z0, airborne allowed: {}; each run to max({} x stop, stop + {} ms)",
         chosen.len(),
         cfg.sweep.mode.as_str(),
         cfg.sweep.energy_fraction,
+        airborne_name(&StopVariant { energy_fraction: 0.0, airborne: Some(cfg.sweep.airborne) }),
         opt.factor,
         opt.extra * 1e3
     );
@@ -190,7 +196,7 @@ pub fn summary(probes: &[&StopProbe]) -> String {
          rule (config): missed {rule_missed} grains in {rule_inj} injections, mean {:.0} steps to stop\n",
         mean_steps(&|p| p.rule.steps)
     );
-    s.push_str("| KE fraction | airborne allowed | held in | injections with misses | grains missed | mean steps to stop |\n");
+    s.push_str("| KE fraction | airborne grains allowed | held in | injections with misses | grains missed | mean steps to stop |\n");
     s.push_str("|---|---|---|---|---|---|\n");
     for (vi, v) in probes
         .first()
@@ -208,7 +214,7 @@ pub fn summary(probes: &[&StopProbe]) -> String {
         s.push_str(&format!(
             "| {:e} | {} | {held}/{n} | {inj} | {missed} | {:.0} |\n",
             v.variant.energy_fraction,
-            if v.variant.grounded { "no" } else { "yes" },
+            airborne_name(&v.variant),
             mean_steps(&|p| p.variants[vi].steps)
         ));
     }

@@ -241,6 +241,22 @@ fn stored_fit(
     }
 }
 
+/// On small samples the least-squares log-normal can collapse onto one histogram bin: sigma far
+/// narrower than a bin (in ln v*, a bin near v* = 1 is about its width wide) or not determined
+/// at all (standard error above the value). Such a fit is kept but flagged; read the
+/// maximum-likelihood fit beside it.
+fn ls_lognormal_warning(sigma: f64, se: f64, bin_width: f64) -> Option<String> {
+    let collapsed = sigma.abs() < 0.5 * bin_width;
+    let undetermined = se.is_nan() || se > sigma.abs();
+    (collapsed || undetermined).then(|| {
+        format!(
+            "the least-squares log-normal is degenerate (sigma = {sigma:.3e} +- {se:.3e}, a v* bin is \
+             {bin_width}): too few ejecta for a histogram fit; use the maximum-likelihood fit \
+             (vstar_lognormal_ml)"
+        )
+    })
+}
+
 /// The Table 1 path's Markdown sibling: `table1.csv` -> `table1.md`.
 pub fn markdown_path(csv: &Path) -> PathBuf {
     csv.with_extension("md")
@@ -289,7 +305,22 @@ pub fn run(weighted: &Path, out: &Path, table: Option<&Path>) -> Result<()> {
                                 prow.insert(nm, (p.value, p.std_error, lo, hi));
                             }
                         }
-                        fits.push(stored_fit(r, name, var, key, &boot, prefix, n_boot));
+                        let mut f = stored_fit(r, name, var, key, &boot, prefix, n_boot);
+                        let sigma = r.params.iter().find(|p| p.name == "sigma");
+                        let warn = sigma
+                            .filter(|_| name == "vstar_lognormal_ls")
+                            .and_then(|p| {
+                                ls_lognormal_warning(
+                                    p.value,
+                                    p.std_error,
+                                    cfg.weighting.vstar_bin_width,
+                                )
+                            });
+                        if let Some(w) = warn {
+                            eprintln!("splash fit: v_i = {} m/s, {}: {w}", s.speed, pop.as_str());
+                            f.attrs.insert("warning".into(), w.as_str().into());
+                        }
+                        fits.push(f);
                     }
                     None => eprintln!(
                         "splash fit: v_i = {} m/s, {}: the {name} fit failed (too few ejecta?)",
@@ -495,4 +526,19 @@ pub fn table_text(t: &Table) -> (String, String) {
         let _ = writeln!(md, "| {} |", cells.join(" | "));
     }
     (csv, md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ls_lognormal_warning;
+
+    #[test]
+    fn degenerate_ls_lognormal_is_flagged() {
+        // A sensible fit (the wind tunnel's sigma, a tenth of it as error) passes.
+        assert!(ls_lognormal_warning(0.668, 0.07, 0.1).is_none());
+        // Collapsed onto one bin, or undetermined, or no error at all: flagged.
+        assert!(ls_lognormal_warning(0.01, 0.001, 0.1).is_some());
+        assert!(ls_lognormal_warning(0.4, 3.0, 0.1).is_some());
+        assert!(ls_lognormal_warning(0.4, f64::NAN, 0.1).is_some());
+    }
 }

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod check_stop;
+pub mod compare;
 pub mod fit;
 pub mod generate;
 pub mod inject;

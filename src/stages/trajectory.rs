@@ -24,9 +24,17 @@ pub struct TrajectoryOptions {
     pub frames: usize,
     /// Time window from launch (s); default: up to the last recorded ejectum × 1.25.
     pub duration: Option<f64>,
+    /// Counting mode (default: the config's).
+    pub mode: Option<crate::config::SweepMode>,
 }
 
-pub fn run(bed_path: &Path, out: &Path, o: &TrajectoryOptions) -> Result<()> {
+/// `config`: the sweep's rules from this file instead of the bed's stored config.
+pub fn run(
+    bed_path: &Path,
+    config: Option<&Path>,
+    out: &Path,
+    o: &TrajectoryOptions,
+) -> Result<()> {
     super::check_distinct(bed_path, out)?;
     if o.frames < 2 {
         bail!("--frames {}: need at least 2", o.frames);
@@ -41,10 +49,20 @@ pub fn run(bed_path: &Path, out: &Path, o: &TrajectoryOptions) -> Result<()> {
     }
     let bed = read_bed(bed_path)?;
     let hash = H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
-    let cfg = Config::from_toml(
-        &bed.config_toml,
-        &format!("{} (stored config)", bed_path.display()),
-    )?;
+    let mut cfg = match config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", bed_path.display()),
+        )?,
+    };
+    if let Some(m) = o.mode {
+        cfg.sweep.mode = m;
+    }
+    // With a window given, the first pass need not go beyond it.
+    if let Some(d) = o.duration {
+        cfg.sweep.max_time = cfg.sweep.max_time.min(d);
+    }
     let params = cfg.sim_params();
     let x0 = o.x0.unwrap_or_else(|| {
         launch_x(

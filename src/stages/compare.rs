@@ -1,0 +1,272 @@
+//! `splash compare`: are two sweeps statistically the same? Compares a candidate ejecta file
+//! (a changed computation: another time step, the free-flight skip, another build) with a
+//! reference one: per impact speed and over all injections, the mean number of bed ejecta per
+//! impact, the rebound restitution (v_out / v_in) and the mean ejection speed of the bed ejecta;
+//! with two fits files also the fitted B (ejection-angle exponential), mu and sigma (log-normal
+//! in v*), maximum likelihood, all ejecta.
+//!
+//! For each figure: the difference candidate - reference, its standard error (the two sweeps
+//! are independent samples: se = sqrt(se_ref^2 + se_cand^2)), the difference in units of that
+//! error, and the 90% interval of the relative difference. The equivalence test (two one-sided
+//! tests at 5%) passes when that 90% interval lies inside +-margin of the reference value; mu,
+//! a logarithm, is compared through exp(mu), the median of v*. A figure that is merely not
+//! significantly different does not pass: its interval must be narrow enough.
+
+use crate::inject::{Estimate, InjectionRecord};
+use crate::io::analysis_file::{read_fits, FitsFile};
+use crate::io::ejecta_file::read_ejecta;
+use anyhow::{bail, Result};
+use std::path::Path;
+
+/// z of the standard normal at 95% (one-sided 5%: the 90% two-sided interval).
+const Z90: f64 = 1.644_853_626_951_472_2;
+
+/// Options of the comparison.
+pub struct CompareOptions<'a> {
+    pub reference: &'a Path,
+    pub candidate: &'a Path,
+    pub fits: Option<(&'a Path, &'a Path)>,
+    /// Equivalence margin, a fraction of the reference value.
+    pub margin: f64,
+}
+
+/// One compared figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compared {
+    pub quantity: String,
+    /// Impact speed (m/s), or None for all injections together.
+    pub speed: Option<f64>,
+    pub reference: Estimate,
+    pub candidate: Estimate,
+}
+
+impl Compared {
+    /// Candidate - reference and its standard error.
+    pub fn difference(&self) -> Estimate {
+        Estimate {
+            mean: self.candidate.mean - self.reference.mean,
+            se: self.reference.se.hypot(self.candidate.se),
+        }
+    }
+
+    /// The 90% interval of the relative difference (fractions of the reference value).
+    pub fn interval90(&self) -> (f64, f64) {
+        let d = self.difference();
+        let r = self.reference.mean.abs();
+        ((d.mean - Z90 * d.se) / r, (d.mean + Z90 * d.se) / r)
+    }
+
+    /// The 90% interval lies inside +-margin.
+    pub fn equivalent(&self, margin: f64) -> bool {
+        let (lo, hi) = self.interval90();
+        lo > -margin && hi < margin
+    }
+}
+
+/// The three splash figures of a set of injections.
+fn figures(records: &[&InjectionRecord]) -> [(&'static str, Estimate); 3] {
+    let bed: Vec<f64> = records
+        .iter()
+        .map(|r| r.result.n_bed_ejecta() as f64)
+        .collect();
+    let rest: Vec<f64> = records
+        .iter()
+        .filter_map(|r| r.result.rebound().map(|e| e.speed / r.result.speed))
+        .collect();
+    let speed_sums: Vec<f64> = records
+        .iter()
+        .map(|r| {
+            r.result
+                .ejecta
+                .iter()
+                .filter(|e| !e.is_rebound)
+                .map(|e| e.speed)
+                .sum()
+        })
+        .collect();
+    [
+        ("bed ejecta per impact", Estimate::of(&bed)),
+        ("rebound restitution", Estimate::of(&rest)),
+        (
+            "mean ejection speed (m/s)",
+            Estimate::ratio(&speed_sums, &bed),
+        ),
+    ]
+}
+
+/// The compared splash figures of two sets of injection records, per speed and overall.
+pub fn compare_records(a: &[InjectionRecord], b: &[InjectionRecord]) -> Vec<Compared> {
+    let mut speeds: Vec<f64> = a.iter().map(|r| r.result.speed).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut out = Vec::new();
+    let groups: Vec<Option<f64>> = speeds
+        .iter()
+        .map(|&v| Some(v))
+        .chain(std::iter::once(None))
+        .collect();
+    for v in groups {
+        let pick = |rs: &[InjectionRecord]| -> Vec<InjectionRecord> {
+            rs.iter()
+                .filter(|r| v.is_none_or(|v| r.result.speed == v))
+                .cloned()
+                .collect()
+        };
+        let (ra, rb) = (pick(a), pick(b));
+        let fa = figures(&ra.iter().collect::<Vec<_>>());
+        let fb = figures(&rb.iter().collect::<Vec<_>>());
+        for ((name, ea), (_, eb)) in fa.into_iter().zip(fb) {
+            out.push(Compared {
+                quantity: name.to_string(),
+                speed: v,
+                reference: ea,
+                candidate: eb,
+            });
+        }
+    }
+    out
+}
+
+/// B, exp(mu), sigma of the maximum-likelihood fits to all ejecta, per speed.
+fn fitted(f: &FitsFile) -> Vec<(f64, &'static str, Estimate)> {
+    let mut out = Vec::new();
+    for fit in &f.fits {
+        if fit.population != "all" {
+            continue;
+        }
+        let want: &[(&str, &'static str)] = match fit.name.as_str() {
+            "angle_exp_ml" => &[("B", "fitted B (deg)")],
+            "vstar_lognormal_ml" => &[("mu", "fitted exp(mu)"), ("sigma", "fitted sigma")],
+            _ => &[],
+        };
+        for (pname, label) in want {
+            if let Some(p) = fit.param(pname) {
+                let se = if p.bootstrap_std_error.is_finite() {
+                    p.bootstrap_std_error
+                } else {
+                    p.std_error
+                };
+                let e = if *pname == "mu" {
+                    // exp(mu) and its delta-method error.
+                    Estimate {
+                        mean: p.value.exp(),
+                        se: p.value.exp() * se,
+                    }
+                } else {
+                    Estimate { mean: p.value, se }
+                };
+                out.push((fit.speed, *label, e));
+            }
+        }
+    }
+    out
+}
+
+pub fn run(opt: &CompareOptions) -> Result<()> {
+    let a = read_ejecta(opt.reference)?;
+    let b = read_ejecta(opt.candidate)?;
+    let key = |r: &InjectionRecord| (r.result.speed.to_bits(), r.result.angle.to_bits(), r.k);
+    let ka: Vec<_> = a.records.iter().map(key).collect();
+    let kb: Vec<_> = b.records.iter().map(key).collect();
+    if ka != kb {
+        bail!(
+            "{} and {} do not hold the same injections (speed, angle, k); compare sweeps of one plan",
+            opt.reference.display(),
+            opt.candidate.display()
+        );
+    }
+    let mut rows = compare_records(&a.records, &b.records);
+    if let Some((fa, fb)) = opt.fits {
+        let (fa, fb) = (read_fits(fa)?, read_fits(fb)?);
+        let (pa, pb) = (fitted(&fa), fitted(&fb));
+        for (x, y) in pa.iter().zip(&pb) {
+            if x.0 == y.0 && x.1 == y.1 {
+                rows.push(Compared {
+                    quantity: x.1.to_string(),
+                    speed: Some(x.0),
+                    reference: x.2,
+                    candidate: y.2,
+                });
+            }
+        }
+    }
+    println!(
+        "reference {} ({} injections, mode {}), candidate {} (mode {})",
+        opt.reference.display(),
+        a.records.len(),
+        a.mode,
+        opt.candidate.display(),
+        b.mode
+    );
+    print!("{}", table(&rows, opt.margin));
+    Ok(())
+}
+
+/// The comparison as a Markdown table.
+pub fn table(rows: &[Compared], margin: f64) -> String {
+    let mut s = format!(
+        "| quantity | impact speed (m/s) | reference | candidate | difference / se | 90% interval of the relative difference | equivalent within +-{:.0}% |\n|---|---|---|---|---|---|---|\n",
+        margin * 100.0
+    );
+    for r in rows {
+        let d = r.difference();
+        let (lo, hi) = r.interval90();
+        s.push_str(&format!(
+            "| {} | {} | {:.4} +- {:.4} | {:.4} +- {:.4} | {:+.2} | [{:+.1}%, {:+.1}%] | {} |\n",
+            r.quantity,
+            r.speed.map_or("all".to_string(), |v| format!("{v}")),
+            r.reference.mean,
+            r.reference.se,
+            r.candidate.mean,
+            r.candidate.se,
+            d.mean / d.se,
+            100.0 * lo,
+            100.0 * hi,
+            if r.equivalent(margin) { "yes" } else { "no" }
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interval_and_equivalence() {
+        let c = Compared {
+            quantity: "q".into(),
+            speed: None,
+            reference: Estimate {
+                mean: 10.0,
+                se: 0.1,
+            },
+            candidate: Estimate {
+                mean: 10.2,
+                se: 0.1,
+            },
+        };
+        let d = c.difference();
+        assert!((d.mean - 0.2).abs() < 1e-12);
+        assert!((d.se - 0.1 * 2f64.sqrt()).abs() < 1e-12);
+        let (lo, hi) = c.interval90();
+        assert!((lo - (0.2 - Z90 * d.se) / 10.0).abs() < 1e-12);
+        assert!((hi - (0.2 + Z90 * d.se) / 10.0).abs() < 1e-12);
+        // [-0.33%, +4.33%]: inside +-5%, not inside +-4%.
+        assert!(c.equivalent(0.05));
+        assert!(!c.equivalent(0.04));
+        // A wide interval is not equivalence, however small the difference.
+        let wide = Compared {
+            reference: Estimate {
+                mean: 10.0,
+                se: 1.0,
+            },
+            candidate: Estimate {
+                mean: 10.0,
+                se: 1.0,
+            },
+            ..c
+        };
+        assert!(!wide.equivalent(0.05));
+    }
+}
