@@ -367,3 +367,85 @@ fn stopping_rule_loses_no_ejecta() {
         assert_eq!(probe.extended.ejecta, r.ejecta);
     }
 }
+
+/// `splash compare`: a sweep against itself differs by nothing; sweeps of different plans are
+/// refused.
+#[test]
+fn compare_a_sweep_with_itself_and_refuse_other_plans() {
+    let f = fixture();
+    let r = reference();
+    let o = splash(&[
+        "compare",
+        "--reference",
+        r.to_str().unwrap(),
+        "--candidate",
+        r.to_str().unwrap(),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("bed ejecta per impact"), "{out}");
+    let rows: Vec<&str> = out.lines().filter(|l| l.contains("| all |")).collect();
+    assert_eq!(rows.len(), 3, "{out}");
+    for row in rows {
+        // No difference; the interval is that of two independent samples of this size.
+        assert!(row.contains("| +0.00 |") || row.contains("NaN"), "{row}");
+    }
+    let shard = f.dir.join("compare_shard.h5");
+    run_inject(&f.bed, &shard, &["--shard", "0/2", "--threads", "1"]);
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "compare",
+            "--reference",
+            r.to_str().unwrap(),
+            "--candidate",
+            shard.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("do not hold the same injections"), "{err}");
+}
+
+/// Interoperability: an ejecta file (here of two beds) opens in h5py with its columns, units
+/// and cross references (tests/py/check_ejecta.py). Uses `$SPLASH_PYTHON` or `python3`; skipped
+/// with a message without Python or h5py, except when `CI=true`.
+#[test]
+fn h5py_reads_ejecta_file() {
+    let f = fixture();
+    let skip = |why: &str| {
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("h5py: {why} (CI=true, so this is a failure)");
+        }
+        eprintln!("h5py: SKIPPED: {why}");
+    };
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    match Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+    {
+        Err(e) => return skip(&format!("cannot run `{python}`: {e}")),
+        Ok(o) if !o.status.success() => return skip(&format!("`{python}` has no h5py/numpy")),
+        Ok(_) => {}
+    }
+    let both = f.dir.join("h5py_two_beds.h5");
+    run_inject(
+        &f.bed,
+        &both,
+        &["--bed", f.other_bed.to_str().unwrap(), "--threads", "2"],
+    );
+    let n = read_ejecta(&both).unwrap().records.len();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_ejecta.py");
+    let o = Command::new(&python)
+        .arg(&script)
+        .arg(&both)
+        .arg(n.to_string())
+        .arg("2")
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.starts_with("OK"),
+        "h5py: {out} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -1,0 +1,59 @@
+"""Open an ejecta file written by `splash inject` with h5py and check its layout: the columns of
+/injections and /ejecta with their units, equal lengths, consistent cross references, and the
+root attributes. Prints OK on success; usage: check_ejecta.py EJECTA.h5 N_INJECTIONS N_BEDS."""
+import sys
+
+import h5py
+import numpy as np
+
+path, n_inj, n_beds = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+UNITS_INJ = {
+    "index": "1", "speed": "m/s", "angle": "deg", "cell": "1", "k": "1", "x0": "m",
+    "seed": "1", "bed": "1", "n_bed_ejecta": "1", "rebound": "1", "rebound_speed": "m/s",
+    "rebound_angle": "deg", "duration": "s", "steps": "1", "stop_reason": "1",
+    "ejecta_energy": "J",
+}
+UNITS_EJ = {
+    "injection": "1", "grain": "1", "d": "m", "m": "kg", "is_rebound": "1", "vx": "m/s",
+    "vz": "m/s", "speed": "m/s", "angle": "deg", "t": "s", "x": "m", "after_rebound": "1",
+}
+
+
+def units(ds):
+    u = ds.attrs["units"]
+    return u.decode() if isinstance(u, bytes) else str(u)
+
+
+with h5py.File(path, "r") as f:
+    kind = f.attrs["kind"]
+    kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+    assert kind == "ejecta", kind
+    for a in ["mode", "total_injections", "bed_content_sha256", "content_sha256", "config"]:
+        assert a in f.attrs, f"root attribute {a} missing"
+    beds = f.attrs["bed_content_sha256"]
+    beds = beds.decode() if isinstance(beds, bytes) else str(beds)
+    assert len(beds.split(",")) == n_beds, beds
+    inj, ej = f["injections"], f["ejecta"]
+    for group, want in [(inj, UNITS_INJ), (ej, UNITS_EJ)]:
+        for name, u in want.items():
+            assert name in group, f"{group.name}/{name} missing"
+            ds = group[name]
+            assert ds.ndim == 1, f"{ds.name}: {ds.shape}"
+            assert units(ds) == u, f"{ds.name}: units {units(ds)!r}, want {u!r}"
+    assert inj["index"].shape == (n_inj,), inj["index"].shape
+    n = {len(inj[c]) for c in UNITS_INJ}
+    assert n == {n_inj}, n
+    m = {len(ej[c]) for c in UNITS_EJ}
+    assert len(m) == 1, m
+    # Canonical order, cross references, and the derived columns.
+    assert np.all(np.diff(inj["index"][:]) > 0)
+    rows = ej["injection"][:]
+    assert np.all(np.diff(rows) >= 0) and (len(rows) == 0 or rows.max() < n_inj)
+    bed_rows = rows[ej["is_rebound"][:] == 0]
+    counts = np.bincount(bed_rows, minlength=n_inj)
+    assert np.array_equal(counts, inj["n_bed_ejecta"][:]), (counts, inj["n_bed_ejecta"][:])
+    assert np.array_equal(inj["bed"][:], inj["k"][:] % n_beds)
+    speed = np.hypot(ej["vx"][:], ej["vz"][:])
+    assert np.allclose(speed, ej["speed"][:], rtol=1e-12, atol=0)
+    assert np.all(ej["vz"][:] > 0)
+print("OK", n_inj, "injections", len(rows), "ejecta")
