@@ -280,7 +280,7 @@ impl Default for Sweep {
             seed: 1,
             mode: SweepMode::Study,
             max_time: 1.0,
-            energy_fraction: 1e-3,
+            energy_fraction: 3e-3,
             airborne: Airborne::BelowZ0,
             free_flight: false,
         }
