@@ -217,6 +217,40 @@ fn bad_input_gives_one_clear_line() {
         &existing,
     );
 
+    // [run] naming both one bed and a list of beds.
+    let both = d.join("both.toml");
+    fs::write(
+        &both,
+        format!(
+            "[run]\nbed = \"{}\"\nbeds = [\"{}\"]\n",
+            shipped.display(),
+            shipped.display()
+        ),
+    )
+    .unwrap();
+    let out_dir = d.join("out");
+    refused(
+        &["run", "--config", s(&both), "--out-dir", s(&out_dir)],
+        "both `bed` and `beds`",
+        &existing,
+    );
+    // A bed list whose second file is not a bed.
+    let list = d.join("list.toml");
+    fs::write(
+        &list,
+        format!(
+            "[run]\nbeds = [\"{}\", \"{}\"]\n",
+            shipped.display(),
+            random.display()
+        ),
+    )
+    .unwrap();
+    refused(
+        &["run", "--config", s(&list), "--out-dir", s(&out_dir)],
+        "random.h5",
+        &existing,
+    );
+
     let missing = d.join("nope.toml");
     refused(
         &["generate", "--config", s(&missing), "--out", s(&existing)],

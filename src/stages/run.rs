@@ -231,6 +231,8 @@ pub fn run(opt: &RunOptions) -> Result<()> {
     let shipped = (!named.is_empty()).then_some(named);
     let bed_paths: Vec<PathBuf> = match &shipped {
         Some(beds) => {
+            // Check every bed before saying anything.
+            let mut ok = Vec::with_capacity(beds.len());
             for b in beds {
                 let f = H5File::open(b).map_err(|e| {
                     anyhow::anyhow!("{e} (a bed named by [run] in {})", config_path.display())
@@ -248,10 +250,13 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                         );
                     }
                 }
+                ok.push(f.attr_str("/", "content_sha256")?);
+            }
+            for (b, hash) in beds.iter().zip(&ok) {
                 eprintln!(
                     "run: generate, relax: skipped, using the prepared bed {} (content {})",
                     b.display(),
-                    &f.attr_str("/", "content_sha256")?[..12]
+                    &hash[..12.min(hash.len())]
                 );
             }
             beds.clone()
