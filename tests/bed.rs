@@ -17,7 +17,9 @@ fn shipped_bed_is_at_rest_and_carried_by_the_floor() {
     let mut paper =
         Config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/paper.toml")).unwrap();
     paper.run = Default::default();
-    assert_eq!(cfg, paper);
+    let mut made_with = cfg.clone();
+    made_with.run = Default::default();
+    assert_eq!(made_with, paper);
     assert!(bed.info.at_rest);
     assert_eq!(bed.state.grains.len(), 2048);
     let mut sim = Simulation::new(cfg.sim_params(), bed.state.clone()).unwrap();
