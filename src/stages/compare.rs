@@ -5,9 +5,12 @@
 //! with two fits files also the fitted B (ejection-angle exponential), mu and sigma (log-normal
 //! in v*), maximum likelihood, all ejecta.
 //!
-//! For each figure: the difference candidate - reference, its standard error (the two sweeps
-//! are independent samples: se = sqrt(se_ref^2 + se_cand^2)), the difference in units of that
-//! error, and the 90% interval of the relative difference. The equivalence test (two one-sided
+//! For each figure: the difference candidate - reference and its standard error. Both sweeps
+//! run the same plan (same seeds, same launch positions), so the error of a splash figure is
+//! that of the paired per-injection differences (for the mean ejection speed, a ratio, of the
+//! paired linearised contributions); for fitted parameters, which have no pairs, it is that of
+//! independent samples, sqrt(se_ref^2 + se_cand^2). Then the difference in units of that error
+//! and the 90% interval of the relative difference. The equivalence test (two one-sided
 //! tests at 5%) passes when that 90% interval lies inside +-margin of the reference value; mu,
 //! a logarithm, is compared through exp(mu), the median of v*. A figure that is merely not
 //! significantly different does not pass: its interval must be narrow enough.
@@ -38,6 +41,8 @@ pub struct Compared {
     pub speed: Option<f64>,
     pub reference: Estimate,
     pub candidate: Estimate,
+    /// Standard error of the difference from paired injections (None: independent samples).
+    pub paired_se: Option<f64>,
 }
 
 impl Compared {
@@ -45,7 +50,9 @@ impl Compared {
     pub fn difference(&self) -> Estimate {
         Estimate {
             mean: self.candidate.mean - self.reference.mean,
-            se: self.reference.se.hypot(self.candidate.se),
+            se: self
+                .paired_se
+                .unwrap_or(self.reference.se.hypot(self.candidate.se)),
         }
     }
 
@@ -63,64 +70,97 @@ impl Compared {
     }
 }
 
-/// The three splash figures of a set of injections.
-fn figures(records: &[&InjectionRecord]) -> [(&'static str, Estimate); 3] {
-    let bed: Vec<f64> = records
+/// Per injection: bed ejecta, rebound restitution (None without rebound), summed bed-ejecta
+/// speed.
+type PerInjection = (f64, Option<f64>, f64);
+
+fn per_injection(r: &InjectionRecord) -> PerInjection {
+    let speed_sum = r
+        .result
+        .ejecta
         .iter()
-        .map(|r| r.result.n_bed_ejecta() as f64)
-        .collect();
-    let rest: Vec<f64> = records
-        .iter()
-        .filter_map(|r| r.result.rebound().map(|e| e.speed / r.result.speed))
-        .collect();
-    let speed_sums: Vec<f64> = records
-        .iter()
-        .map(|r| {
-            r.result
-                .ejecta
-                .iter()
-                .filter(|e| !e.is_rebound)
-                .map(|e| e.speed)
-                .sum()
-        })
-        .collect();
-    [
-        ("bed ejecta per impact", Estimate::of(&bed)),
-        ("rebound restitution", Estimate::of(&rest)),
-        (
-            "mean ejection speed (m/s)",
-            Estimate::ratio(&speed_sums, &bed),
-        ),
-    ]
+        .filter(|e| !e.is_rebound)
+        .map(|e| e.speed)
+        .sum();
+    (
+        r.result.n_bed_ejecta() as f64,
+        r.result.rebound().map(|e| e.speed / r.result.speed),
+        speed_sum,
+    )
 }
 
-/// The compared splash figures of two sets of injection records, per speed and overall.
+/// Linearised contributions of each injection to the ratio sum(y) / sum(n): their mean is 0 and
+/// their spread gives the ratio's error (as in [`Estimate::ratio`]).
+fn ratio_terms(y: &[f64], n: &[f64]) -> Vec<f64> {
+    let k = y.len() as f64;
+    let (sy, sn) = (y.iter().sum::<f64>(), n.iter().sum::<f64>());
+    let (r, nbar) = (sy / sn, sn / k);
+    y.iter()
+        .zip(n)
+        .map(|(yk, nk)| (yk - r * nk) / nbar)
+        .collect()
+}
+
+/// The compared splash figures of two sweeps of one plan (records aligned one to one), per
+/// speed and overall.
 pub fn compare_records(a: &[InjectionRecord], b: &[InjectionRecord]) -> Vec<Compared> {
     let mut speeds: Vec<f64> = a.iter().map(|r| r.result.speed).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
-    let mut out = Vec::new();
     let groups: Vec<Option<f64>> = speeds
         .iter()
         .map(|&v| Some(v))
         .chain(std::iter::once(None))
         .collect();
+    let mut out = Vec::new();
     for v in groups {
-        let pick = |rs: &[InjectionRecord]| -> Vec<InjectionRecord> {
-            rs.iter()
-                .filter(|r| v.is_none_or(|v| r.result.speed == v))
-                .cloned()
-                .collect()
+        let pairs: Vec<_> = a
+            .iter()
+            .zip(b)
+            .filter(|(r, _)| v.is_none_or(|v| r.result.speed == v))
+            .map(|(ra, rb)| (per_injection(ra), per_injection(rb)))
+            .collect();
+        let col = |f: &dyn Fn(&(PerInjection, PerInjection)) -> f64| {
+            pairs.iter().map(f).collect::<Vec<f64>>()
         };
-        let (ra, rb) = (pick(a), pick(b));
-        let fa = figures(&ra.iter().collect::<Vec<_>>());
-        let fb = figures(&rb.iter().collect::<Vec<_>>());
-        for ((name, ea), (_, eb)) in fa.into_iter().zip(fb) {
+        let (na, nb) = (col(&|p| p.0 .0), col(&|p| p.1 .0));
+        let (ya, yb) = (col(&|p| p.0 .2), col(&|p| p.1 .2));
+        let diff =
+            |x: &[f64], y: &[f64]| -> Vec<f64> { x.iter().zip(y).map(|(p, q)| q - p).collect() };
+        let rest_a: Vec<f64> = pairs.iter().filter_map(|p| p.0 .1).collect();
+        let rest_b: Vec<f64> = pairs.iter().filter_map(|p| p.1 .1).collect();
+        let rest_pairs: Vec<f64> = pairs
+            .iter()
+            .filter_map(|p| Some(p.1 .1? - p.0 .1?))
+            .collect();
+        let (ta, tb) = (ratio_terms(&ya, &na), ratio_terms(&yb, &nb));
+        let rows = [
+            (
+                "bed ejecta per impact",
+                Estimate::of(&na),
+                Estimate::of(&nb),
+                Estimate::of(&diff(&na, &nb)).se,
+            ),
+            (
+                "rebound restitution",
+                Estimate::of(&rest_a),
+                Estimate::of(&rest_b),
+                Estimate::of(&rest_pairs).se,
+            ),
+            (
+                "mean ejection speed (m/s)",
+                Estimate::ratio(&ya, &na),
+                Estimate::ratio(&yb, &nb),
+                Estimate::of(&diff(&ta, &tb)).se,
+            ),
+        ];
+        for (name, ea, eb, se) in rows {
             out.push(Compared {
                 quantity: name.to_string(),
                 speed: v,
                 reference: ea,
                 candidate: eb,
+                paired_se: Some(se),
             });
         }
     }
@@ -186,6 +226,7 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
                     speed: Some(x.0),
                     reference: x.2,
                     candidate: y.2,
+                    paired_se: None,
                 });
             }
         }
@@ -205,7 +246,7 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
 /// The comparison as a Markdown table.
 pub fn table(rows: &[Compared], margin: f64) -> String {
     let mut s = format!(
-        "| quantity | impact speed (m/s) | reference | candidate | difference / se | 90% interval of the relative difference | equivalent within +-{:.0}% |\n|---|---|---|---|---|---|---|\n",
+        "| quantity | impact speed (m/s) | reference | candidate | difference / se (paired where possible) | 90% interval of the relative difference | equivalent within +-{:.0}% |\n|---|---|---|---|---|---|---|\n",
         margin * 100.0
     );
     for r in rows {
@@ -245,6 +286,7 @@ mod tests {
                 mean: 10.2,
                 se: 0.1,
             },
+            paired_se: None,
         };
         let d = c.difference();
         assert!((d.mean - 0.2).abs() < 1e-12);
@@ -268,5 +310,22 @@ mod tests {
             ..c
         };
         assert!(!wide.equivalent(0.05));
+        // Paired: the error of the differences replaces the independent one.
+        let paired = Compared {
+            paired_se: Some(0.01),
+            ..wide
+        };
+        assert!((paired.difference().se - 0.01).abs() < 1e-15);
+        assert!(paired.equivalent(0.05));
+    }
+
+    #[test]
+    fn ratio_terms_reproduce_the_ratio_error() {
+        let y = [1.0, 2.5, 0.0, 4.0, 1.5];
+        let n = [2.0, 3.0, 1.0, 5.0, 2.0];
+        let t = ratio_terms(&y, &n);
+        assert!(t.iter().sum::<f64>().abs() < 1e-12);
+        let se = Estimate::of(&t).se;
+        assert!((se - Estimate::ratio(&y, &n).se).abs() < 1e-12);
     }
 }
