@@ -64,28 +64,21 @@ pub struct SweepBench<'a> {
 /// Run `per_cell` injections of every cell of the sweep, in parallel as `splash inject` does,
 /// and project the full study's wall time (x injections_per_cell / per_cell).
 pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
-    use crate::config::SweepMode;
     use crate::inject::{inject, plan};
     use rayon::prelude::*;
     let bed = read_bed(bed_path)?;
-    let mut cfg = match opt.config {
-        Some(p) => Config::load(p)?,
-        None => Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?,
-    };
-    if let Some(m) = opt.mode {
-        cfg.sweep.mode = SweepMode::parse(m)
-            .ok_or_else(|| anyhow::anyhow!("--mode {m}: use `study` or `single-impact`"))?;
-    }
+    let cfg = super::config_for_bed(
+        opt.config,
+        &bed.config_toml,
+        &bed_path.display().to_string(),
+        opt.mode,
+    )?;
     let full = cfg.sweep.injections_per_cell;
     let mut sample = cfg.sweep.clone();
     sample.injections_per_cell = opt.per_cell.max(1);
     let planned = plan(&sample, cfg.box_.length);
     let params = cfg.sim_params();
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = opt.threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build()?;
+    let pool = super::thread_pool(opt.threads)?;
     let threads = pool.current_num_threads();
     println!(
         "sweep sample: {} speeds x {} angles x {} injections = {} injections, mode {}, {} threads, dt = {:.4e} s",

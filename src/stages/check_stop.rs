@@ -5,7 +5,7 @@
 //! airborne" condition) are checked on the same runs. Writes one CSV row per injection and
 //! prints the table of misses per variant.
 
-use crate::config::{Airborne, Config, SweepMode};
+use crate::config::Airborne;
 use crate::inject::{plan, probe_stop, StopProbe, StopVariant};
 use crate::io::bed_file::read_bed;
 use anyhow::{Context, Result};
@@ -30,8 +30,8 @@ pub struct CheckStop<'a> {
 }
 
 /// How a variant treats airborne grains: "none" (none may fly), "below-z0", "any".
-fn airborne_name(v: &StopVariant) -> &'static str {
-    match v.airborne {
+fn airborne_name(airborne: Option<Airborne>) -> &'static str {
+    match airborne {
         Some(Airborne::Nothing) => "none",
         Some(Airborne::BelowZ0) => "below-z0",
         None => "any",
@@ -57,7 +57,11 @@ fn header(variants: &[StopVariant]) -> String {
         "index,speed_m_s,angle_deg,k,x0_m,rule_stop_s,rule_steps,end_s,end_steps,recorded_by_rule,recorded_in_all",
     );
     for v in variants {
-        let tag = format!("f{:e}_airborne_{}", v.energy_fraction, airborne_name(v));
+        let tag = format!(
+            "f{:e}_airborne_{}",
+            v.energy_fraction,
+            airborne_name(v.airborne)
+        );
         h.push_str(&format!(",{tag}_stop_s,{tag}_steps,{tag}_missed"));
     }
     h
@@ -87,14 +91,12 @@ fn row(index: u64, k: u64, p: &StopProbe) -> String {
 
 pub fn run(opt: &CheckStop) -> Result<()> {
     let bed = read_bed(opt.bed)?;
-    let mut cfg = match opt.config {
-        Some(p) => Config::load(p)?,
-        None => Config::from_toml(&bed.config_toml, &opt.bed.display().to_string())?,
-    };
-    if let Some(m) = opt.mode {
-        cfg.sweep.mode = SweepMode::parse(m)
-            .ok_or_else(|| anyhow::anyhow!("--mode {m}: use `study` or `single-impact`"))?;
-    }
+    let cfg = super::config_for_bed(
+        opt.config,
+        &bed.config_toml,
+        &opt.bed.display().to_string(),
+        opt.mode,
+    )?;
     let mut sweep = cfg.sweep.clone();
     sweep.injections_per_cell = opt.per_cell.max(1);
     let all = plan(&sweep, cfg.box_.length);
@@ -104,19 +106,13 @@ pub fn run(opt: &CheckStop) -> Result<()> {
     };
     let params = cfg.sim_params();
     let vars = variants();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = opt.threads {
-            b = b.num_threads(n.max(1));
-        }
-        b.build()?
-    };
+    let pool = super::thread_pool(opt.threads)?;
     println!(
         "stopping-rule check: {} injections, mode {}, rule: KE < {:e} E_inc, nothing can reach z0, airborne allowed: {}; each run to max({} x stop, stop + {} ms)",
         chosen.len(),
         cfg.sweep.mode.as_str(),
         cfg.sweep.energy_fraction,
-        airborne_name(&StopVariant { energy_fraction: 0.0, airborne: Some(cfg.sweep.airborne) }),
+        airborne_name(Some(cfg.sweep.airborne)),
         opt.factor,
         opt.extra * 1e3
     );
@@ -214,7 +210,7 @@ pub fn summary(probes: &[&StopProbe]) -> String {
         s.push_str(&format!(
             "| {:e} | {} | {held}/{n} | {inj} | {missed} | {:.0} |\n",
             v.variant.energy_fraction,
-            airborne_name(&v.variant),
+            airborne_name(v.variant.airborne),
             mean_steps(&|p| p.variants[vi].steps)
         ));
     }

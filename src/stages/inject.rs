@@ -156,11 +156,7 @@ pub fn run(beds: &[PathBuf], out: &Path, opt: &InjectOptions) -> Result<()> {
         .iter()
         .filter(|p| !done.contains_key(&p.index))
         .collect();
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = opt.threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().context("starting the worker threads")?;
+    let pool = super::thread_pool(opt.threads).context("starting the worker threads")?;
     let pb = super::progress_bar(
         Some(mine.len() as u64),
         "inject [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta}) {msg}",

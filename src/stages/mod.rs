@@ -28,6 +28,34 @@ pub fn load_config(path: Option<&Path>) -> Result<Config> {
     })
 }
 
+/// The worker pool of a sweep: `threads` workers, or one per core.
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n.max(1));
+    }
+    Ok(b.build()?)
+}
+
+/// The config of a run on a bed: the file given, else the one stored in the bed (`label` names
+/// it in errors), with the counting mode overridden by `mode` ("study" | "single-impact").
+pub fn config_for_bed(
+    config: Option<&Path>,
+    bed_config_toml: &str,
+    label: &str,
+    mode: Option<&str>,
+) -> Result<Config> {
+    let mut cfg = match config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(bed_config_toml, label)?,
+    };
+    if let Some(m) = mode {
+        cfg.sweep.mode = crate::config::SweepMode::parse(m)
+            .ok_or_else(|| anyhow::anyhow!("--mode {m}: use `study` or `single-impact`"))?;
+    }
+    Ok(cfg)
+}
+
 /// True when progress bars should be drawn (stderr is a terminal).
 pub fn interactive() -> bool {
     std::io::stderr().is_terminal()
