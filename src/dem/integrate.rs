@@ -489,20 +489,25 @@ impl Simulation {
         sc.fxp.resize(np, 0.0);
         sc.fzp.resize(np, 0.0);
         let (mut nl, mut ne, mut nb) = (0, 0, 0);
-        for k in 0..np {
-            let i = pa[k] as usize;
-            let j = pb[k] as usize;
-            let dx = min_image(x[j] - x[i], l, hl);
-            let dz = z[j] - z[i];
-            let s = rsum[k];
-            let touch = dx * dx + dz * dz < s * s;
-            let was = ovs[k] >= 0.0;
-            sc.live[nl] = k as u32;
-            nl += (touch | was) as usize;
-            sc.est[ne] = k as u32;
-            ne += (touch & was) as usize;
-            sc.edge[nb] = k as u32;
-            nb += (touch ^ was) as usize;
+        {
+            // Local slices of length np: the counters never pass k, so `c.min(k)` (= c) lets
+            // the compiler drop the bounds checks, and the Vec fields are not reloaded.
+            let (live, est, edge) = (&mut sc.live[..np], &mut sc.est[..np], &mut sc.edge[..np]);
+            for k in 0..np {
+                let i = pa[k] as usize;
+                let j = pb[k] as usize;
+                let dx = min_image(x[j] - x[i], l, hl);
+                let dz = z[j] - z[i];
+                let s = rsum[k];
+                let touch = dx * dx + dz * dz < s * s;
+                let was = ovs[k] >= 0.0;
+                live[nl.min(k)] = k as u32;
+                nl += (touch | was) as usize;
+                est[ne.min(k)] = k as u32;
+                ne += (touch & was) as usize;
+                edge[nb.min(k)] = k as u32;
+                nb += (touch ^ was) as usize;
+            }
         }
         let mut sliding = 0;
         let mut dropped = 0.0;
@@ -633,14 +638,31 @@ impl Simulation {
             onsets += 1;
             sliding += pf.sliding as usize;
         }
-        // Pass 3: forces summed in the canonical pair order.
+        // Pass 3: forces summed in the canonical pair order. The pairs come sorted by their
+        // first grain, so that grain's sum stays in registers over its run of pairs (no other
+        // pair of the run has it as second grain, j > i): the same additions in the same order.
+        let mut cur = usize::MAX;
+        let (mut sum_x, mut sum_z) = (0.0, 0.0);
         for &k in &sc.live[..nl] {
             let k = k as usize;
             let (i, j) = (pa[k] as usize, pb[k] as usize);
-            fx[i] += fxp[k];
-            fz[i] += fzp[k];
+            if i != cur {
+                if cur != usize::MAX {
+                    fx[cur] = sum_x;
+                    fz[cur] = sum_z;
+                }
+                cur = i;
+                sum_x = fx[i];
+                sum_z = fz[i];
+            }
+            sum_x += fxp[k];
+            sum_z += fzp[k];
             fx[j] -= fxp[k];
             fz[j] -= fzp[k];
+        }
+        if cur != usize::MAX {
+            fx[cur] = sum_x;
+            fz[cur] = sum_z;
         }
         let contacts = ne + onsets;
         self.dropped_tangential += dropped;
