@@ -94,12 +94,14 @@ const LANES: usize = 4;
 /// Scratch of the force loop: compacted pair lists and per-pair forces.
 #[derive(Clone, Debug, Default)]
 struct PairScratch {
-    /// Pairs in contact now or at the last evaluation.
-    live: Vec<u32>,
-    /// Pairs in contact now and at the last evaluation.
-    est: Vec<u32>,
-    /// Pairs whose contact closed or opened in this step.
+    /// Pairs in contact at the last evaluation.
+    cont: Vec<u32>,
+    /// Pairs apart at the last evaluation that may touch now.
+    cand: Vec<u32>,
+    /// Pairs whose contact opened in this step, then those that closed.
     edge: Vec<u32>,
+    /// Pairs in contact now or at the last evaluation, when some contact closed.
+    live: Vec<u32>,
     /// Force on the pair's first grain (N).
     fxp: Vec<f64>,
     fzp: Vec<f64>,
@@ -129,12 +131,15 @@ struct ContactOutput {
     fx: f64,
     fz: f64,
     sliding: bool,
+    /// Still in contact (|r_j - r_i| < contact distance); if not, the rest is meaningless.
+    touch: bool,
 }
 
 /// The force of a contact that was already closed at the last evaluation and still is.
 #[inline(always)]
 fn established_contact(law: &ContactLaw, c: &ContactInput) -> ContactOutput {
-    let r = (c.dx * c.dx + c.dz * c.dz).sqrt();
+    let r2 = c.dx * c.dx + c.dz * c.dz;
+    let r = r2.sqrt();
     let inv_r = 1.0 / r;
     let nx = c.dx * inv_r;
     let nz = c.dz * inv_r;
@@ -151,6 +156,7 @@ fn established_contact(law: &ContactLaw, c: &ContactInput) -> ContactOutput {
         fx: pf.f_n * nx - pf.f_t * nz,
         fz: pf.f_n * nz + pf.f_t * nx,
         sliding: pf.sliding,
+        touch: r2 < c.s * c.s,
     }
 }
 
@@ -468,6 +474,10 @@ impl Simulation {
         let dt = self.p.dt;
         let l = self.p.box_l;
         let hl = 0.5 * l;
+        // A pair apart at the last evaluation can touch only if its grains came closer by
+        // more than its gap at the list build: by at most 2 x `moved` (plus a margin far
+        // above round-off).
+        let reach = 2.0 * self.moved + 1e-6 * self.p.skin;
         let n = self.g.x.len();
         let (x, z) = (&self.g.x[..n], &self.g.z[..n]);
         let (vxe, vze) = (&self.vxe[..n], &self.vze[..n]);
@@ -475,46 +485,43 @@ impl Simulation {
         let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
         let pl = &mut self.nl.pairs;
         let np = pl.a.len();
-        let (pa, pb, rsum) = (&pl.a[..np], &pl.b[..np], &pl.rsum[..np]);
+        let (pa, pb, rsum, gaps) = (&pl.a[..np], &pl.b[..np], &pl.rsum[..np], &pl.gap[..np]);
         let (hist, ovs) = (&mut pl.hist[..np], &mut pl.ov[..np]);
         let (fds, fts) = (&mut pl.fd[..np], &mut pl.ft[..np]);
-        // Pass 1, branch-free: which pairs are live (in contact now or at the last evaluation)
-        // and which of those are established (both). Which pairs touch is data-dependent with
-        // no pattern a branch predictor could learn; compacting them first leaves the later
-        // loops with predictable branches only.
+        // Pass 1, branch-free and without touching the grains: the pairs in contact at the
+        // last evaluation (`cont`) and those apart then that may touch now (`cand`). Which
+        // pairs touch is data-dependent with no pattern a branch predictor could learn;
+        // compacting them first leaves the later loops with predictable branches only.
         let sc = &mut self.scratch;
-        sc.live.resize(np, 0);
-        sc.est.resize(np, 0);
+        sc.cont.resize(np, 0);
+        sc.cand.resize(np, 0);
         sc.edge.resize(np, 0);
         sc.fxp.resize(np, 0.0);
         sc.fzp.resize(np, 0.0);
-        let (mut nl, mut ne, mut nb) = (0, 0, 0);
+        let (mut nc, mut nq) = (0, 0);
         {
             // Local slices of length np: the counters never pass k, so `c.min(k)` (= c) lets
             // the compiler drop the bounds checks, and the Vec fields are not reloaded.
-            let (live, est, edge) = (&mut sc.live[..np], &mut sc.est[..np], &mut sc.edge[..np]);
+            let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
             for k in 0..np {
-                let i = pa[k] as usize;
-                let j = pb[k] as usize;
-                let dx = min_image(x[j] - x[i], l, hl);
-                let dz = z[j] - z[i];
-                let s = rsum[k];
-                let touch = dx * dx + dz * dz < s * s;
                 let was = ovs[k] >= 0.0;
-                live[nl.min(k)] = k as u32;
-                nl += (touch | was) as usize;
-                est[ne.min(k)] = k as u32;
-                ne += (touch & was) as usize;
-                edge[nb.min(k)] = k as u32;
-                nb += (touch ^ was) as usize;
+                let maybe = !was & (gaps[k] < reach);
+                cont[nc.min(k)] = k as u32;
+                nc += was as usize;
+                cand[nq.min(k)] = k as u32;
+                nq += maybe as usize;
             }
         }
         let mut sliding = 0;
         let mut dropped = 0.0;
-        // Pass 2: established contacts, LANES at a time (packed arithmetic), then the rest.
+        // Pass 2: the contacts of the last evaluation, LANES at a time (packed arithmetic),
+        // then the rest. Those still closed get their force; those that opened keep their
+        // history for the edge loop below (selects, not branches).
         let (fxp, fzp) = (&mut sc.fxp[..np], &mut sc.fzp[..np]);
-        let est = &sc.est[..ne];
-        let mut chunks = est.chunks_exact(LANES);
+        let edge = &mut sc.edge[..np];
+        let mut nb = 0;
+        let cont = &sc.cont[..nc];
+        let mut chunks = cont.chunks_exact(LANES);
         for ks in &mut chunks {
             // Structure of arrays across the lanes, so the lane loop compiles to packed code.
             let mut a = [[0.0f64; LANES]; 8];
@@ -530,7 +537,7 @@ impl Simulation {
                 a[6][q] = sx[i] - sx[j];
                 a[7][q] = sz[i] - sz[j];
             }
-            let mut o = [[0.0f64; LANES]; 7];
+            let mut o = [[0.0f64; LANES]; 8];
             for q in 0..LANES {
                 let c = established_contact(
                     &law,
@@ -552,16 +559,20 @@ impl Simulation {
                 o[4][q] = c.fx;
                 o[5][q] = c.fz;
                 o[6][q] = if c.sliding { 1.0 } else { 0.0 };
+                o[7][q] = if c.touch { 1.0 } else { 0.0 };
             }
             for (q, &k) in ks.iter().enumerate() {
                 let k = k as usize;
-                hist[k] = o[0][q];
-                fds[k] = o[1][q];
-                fts[k] = o[2][q];
-                ovs[k] = o[3][q];
+                let touch = o[7][q] != 0.0;
+                hist[k] = if touch { o[0][q] } else { hist[k] };
+                fds[k] = if touch { o[1][q] } else { fds[k] };
+                fts[k] = if touch { o[2][q] } else { fts[k] };
+                ovs[k] = if touch { o[3][q] } else { ovs[k] };
                 fxp[k] = o[4][q];
                 fzp[k] = o[5][q];
-                sliding += (o[6][q] != 0.0) as usize;
+                sliding += (touch & (o[6][q] != 0.0)) as usize;
+                edge[nb.min(k)] = k as u32;
+                nb += !touch as usize;
             }
         }
         for &k in chunks.remainder() {
@@ -580,17 +591,34 @@ impl Simulation {
                     dsz: sz[i] - sz[j],
                 },
             );
-            hist[k] = o.hist;
-            fds[k] = o.fd;
-            fts[k] = o.ft;
-            ovs[k] = o.ov;
-            fxp[k] = o.fx;
-            fzp[k] = o.fz;
-            sliding += o.sliding as usize;
+            if o.touch {
+                hist[k] = o.hist;
+                fds[k] = o.fd;
+                fts[k] = o.ft;
+                ovs[k] = o.ov;
+                fxp[k] = o.fx;
+                fzp[k] = o.fz;
+                sliding += o.sliding as usize;
+            } else {
+                edge[nb] = k as u32;
+                nb += 1;
+            }
+        }
+        let ne = nc - nb;
+        // The candidates: pairs apart at the last evaluation that touch now.
+        let n_open = nb;
+        for &k in &sc.cand[..nq] {
+            let k = k as usize;
+            let (i, j) = (pa[k] as usize, pb[k] as usize);
+            let dx = min_image(x[j] - x[i], l, hl);
+            let dz = z[j] - z[i];
+            let s = rsum[k];
+            edge[nb] = k as u32;
+            nb += (dx * dx + dz * dz < s * s) as usize;
         }
         // Contacts closing or opening in this step.
         let mut onsets = 0;
-        for &k in &sc.edge[..nb] {
+        for &k in &edge[..nb] {
             let k = k as usize;
             let i = pa[k] as usize;
             let j = pb[k] as usize;
@@ -638,12 +666,32 @@ impl Simulation {
             onsets += 1;
             sliding += pf.sliding as usize;
         }
-        // Pass 3: forces summed in the canonical pair order. The pairs come sorted by their
-        // first grain, so that grain's sum stays in registers over its run of pairs (no other
-        // pair of the run has it as second grain, j > i): the same additions in the same order.
+        // Pass 3: forces summed in the canonical pair order, over the pairs in contact now or
+        // at the last evaluation: `cont` merged with the onsets. The pairs come sorted by
+        // their first grain, so that grain's sum stays in registers over its run of pairs (no
+        // other pair of the run has it as second grain, j > i): the same additions in the
+        // same order.
+        let onset_list = &edge[n_open..nb];
+        let live: &[u32] = if onset_list.is_empty() {
+            cont
+        } else {
+            let merged = &mut sc.live;
+            merged.clear();
+            let (mut p, mut q) = (0, 0);
+            while p < cont.len() || q < onset_list.len() {
+                if q == onset_list.len() || (p < cont.len() && cont[p] < onset_list[q]) {
+                    merged.push(cont[p]);
+                    p += 1;
+                } else {
+                    merged.push(onset_list[q]);
+                    q += 1;
+                }
+            }
+            merged
+        };
         let mut cur = usize::MAX;
         let (mut sum_x, mut sum_z) = (0.0, 0.0);
-        for &k in &sc.live[..nl] {
+        for &k in live {
             let k = k as usize;
             let (i, j) = (pa[k] as usize, pb[k] as usize);
             if i != cur {

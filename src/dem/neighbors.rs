@@ -33,6 +33,9 @@ pub struct PairList {
     pub fd: Vec<f64>,
     /// Tangential force at the last evaluation (N); zero when not in contact.
     pub ft: Vec<f64>,
+    /// Separation minus contact distance when the list was built (m): a pair cannot touch
+    /// before its grains have moved this much closer.
+    pub gap: Vec<f64>,
 }
 
 #[inline]
@@ -57,9 +60,10 @@ impl PairList {
         self.ov.clear();
         self.fd.clear();
         self.ft.clear();
+        self.gap.clear();
     }
 
-    fn push(&mut self, a: u32, b: u32, rsum: f64) {
+    fn push(&mut self, a: u32, b: u32, rsum: f64, gap: f64) {
         self.a.push(a);
         self.b.push(b);
         self.rsum.push(rsum);
@@ -67,6 +71,7 @@ impl PairList {
         self.ov.push(-1.0);
         self.fd.push(0.0);
         self.ft.push(0.0);
+        self.gap.push(gap);
     }
 
     /// Copy the history of the pairs that `old` also lists.
@@ -230,7 +235,11 @@ impl NeighborList {
             self.row_buf.sort_unstable();
             self.row_buf.dedup();
             for &j in &self.row_buf {
-                new.push(i as u32, j, 0.5 * (d[i] + d[j as usize]));
+                let ju = j as usize;
+                let dx = min_image(x[ju] - x[i], box_l, hl);
+                let dz = z[ju] - z[i];
+                let s = 0.5 * (d[i] + d[ju]);
+                new.push(i as u32, j, s, (dx * dx + dz * dz).sqrt() - s);
             }
         }
         new.carry_from(&self.pairs);
@@ -260,7 +269,9 @@ impl NeighborList {
                 self.row_buf.sort_unstable();
                 self.row_buf.dedup();
                 for &k in &self.row_buf {
-                    new.push(i as u32, k, 0.5 * (d[i] + floor_d));
+                    let dx = min_image(floor_x[k as usize] - x[i], box_l, hl);
+                    let s = 0.5 * (d[i] + floor_d);
+                    new.push(i as u32, k, s, (dx * dx + z[i] * z[i]).sqrt() - s);
                 }
             }
         }
