@@ -2,7 +2,8 @@
 //! contact distance plus a skin, and a list of (grain, floor grain) pairs; the simulation
 //! rebuilds both only when some grain may have moved more than half the skin since the last build. Each pair slot carries
 //! that contact's history (tangential elongation, last overlap, last dashpot and tangential forces), so
-//! the hot loop touches no map. Pairs are kept sorted: the order in which forces are summed is
+//! the hot loop touches no map, and the pair's gap at the build, so that the force loop tests a pair
+//! apart only once its grains may have closed that gap. Pairs are kept sorted: the order in which forces are summed is
 //! then a function of the state alone, never of when the list was last rebuilt, which is what
 //! makes a run resumed from a saved bed bit-identical to an uninterrupted one.
 
