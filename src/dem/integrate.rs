@@ -468,8 +468,27 @@ impl Simulation {
         self.steps += 1;
     }
 
-    #[inline(never)]
+    /// The grain–grain forces, compiled for AVX2 where the CPU has it (the same IEEE
+    /// operations on wider registers: identical results, no fused multiply–add).
     fn pair_forces(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { self.pair_forces_avx2() };
+            return;
+        }
+        self.pair_forces_body();
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    unsafe fn pair_forces_avx2(&mut self) {
+        self.pair_forces_body();
+    }
+
+    #[inline(always)]
+    fn pair_forces_body(&mut self) {
         let law = self.p.law;
         let dt = self.p.dt;
         let l = self.p.box_l;
