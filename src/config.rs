@@ -269,6 +269,15 @@ pub struct Sweep {
     /// grains fly touching nothing, advance them along their parabolas to just before the first
     /// comes within reach of the bed, another flying grain, or z0 on its way up.
     pub free_flight: bool,
+    /// Active set (off by default until shown statistically equivalent to the exact
+    /// computation): grains at rest far from moving ones are frozen, and woken when a neighbour
+    /// moves (see the engine's `active.rs`).
+    pub active_set: bool,
+    /// With the active set: a grain slower than this (m/s)...
+    pub sleep_speed: f64,
+    /// ...whose net acceleration is below this (m/s^2) is quiet; quiet grains with quiet
+    /// neighbours freeze.
+    pub sleep_acceleration: f64,
 }
 
 impl Default for Sweep {
@@ -283,6 +292,9 @@ impl Default for Sweep {
             energy_fraction: 3e-3,
             airborne: Airborne::BelowZ0,
             free_flight: false,
+            active_set: false,
+            sleep_speed: 1e-3,
+            sleep_acceleration: 100.0,
         }
     }
 }
@@ -665,6 +677,20 @@ impl Config {
             sw.energy_fraction,
             sw.energy_fraction > 0.0 && sw.energy_fraction < 1.0,
             "must be in (0, 1)",
+        )?;
+        check(
+            p,
+            "sweep.sleep_speed",
+            sw.sleep_speed,
+            sw.sleep_speed > 0.0,
+            pos,
+        )?;
+        check(
+            p,
+            "sweep.sleep_acceleration",
+            sw.sleep_acceleration,
+            sw.sleep_acceleration > 0.0,
+            pos,
         )?;
         let w = &self.weighting;
         let inv = |field: &str, value: String, allowed: &str| ConfigError::Invalid {

@@ -28,7 +28,7 @@
 //! far past the stop and counts what came up to z0 after it, for this rule and its variants.
 
 use crate::config::{Airborne, Config, Sweep, SweepMode};
-use crate::dem::{BedState, SimParams, Simulation};
+use crate::dem::{ActiveSetParams, BedState, SimParams, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -327,6 +327,8 @@ struct Injection {
     touched: bool,
     rebound_done: bool,
     ejecta: Vec<Ejectum>,
+    /// 0, 1, ..., n - 1.
+    all_grains: Vec<u32>,
 }
 
 impl Injection {
@@ -347,7 +349,13 @@ impl Injection {
         let mut state = bed.clone();
         state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
         let inc = state.grains.len() - 1;
-        let sim = Simulation::new(*params, state)?;
+        let mut sim = Simulation::new(*params, state)?;
+        if cfg.sweep.active_set {
+            sim.enable_active_set(ActiveSetParams {
+                speed: cfg.sweep.sleep_speed,
+                accel: cfg.sweep.sleep_acceleration,
+            });
+        }
         let n = sim.g.len();
         Ok(Injection {
             mode,
@@ -362,6 +370,7 @@ impl Injection {
             touched: false,
             rebound_done: false,
             ejecta: Vec::new(),
+            all_grains: (0..n as u32).collect(),
             sim,
         })
     }
@@ -384,7 +393,10 @@ impl Injection {
             self.touched = true;
         }
         let mut leaving = Vec::new();
-        for i in 0..sim.g.len() {
+        // Only the grains that moved in this step can have crossed z0.
+        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
+        for &i in moved {
+            let i = i as usize;
             let z = sim.g.z[i];
             let zp = self.z_prev[i];
             self.z_prev[i] = z;
@@ -603,7 +615,8 @@ impl StopState {
 }
 
 /// The free-flight skip (`sweep.free_flight`, off by default): when the grains in contact are
-/// at rest by the `[relax]` speed criterion and some grains fly touching nothing, the flying
+/// at rest (frozen by the active set, or slower than the `[relax]` speed criterion) and some
+/// grains fly touching nothing, the flying
 /// grains' parabolas are followed exactly up to a margin before the first event that stepping
 /// would have to resolve: a flying grain's bottom coming within d_max + skin of the bed's top, two
 /// flying grains coming within their contact distance plus the skin, an unrecorded grain
@@ -622,7 +635,15 @@ fn free_flight_plan(
     if grav <= 0.0 {
         return None;
     }
-    let coord = sim.coordination();
+    // Bed grains: touching something, or frozen by the active set (at rest, touching when
+    // they froze: the sub-nanometre overlaps of a bed at rest may open under a neighbour's
+    // slow motion).
+    let mut coord = sim.coordination();
+    for (i, c) in coord.iter_mut().enumerate() {
+        if sim.is_frozen(i) {
+            *c = (*c).max(1);
+        }
+    }
     let live = |i: usize| !sim.removed[i];
     let flying: Vec<usize> = (0..g.len()).filter(|&i| live(i) && coord[i] == 0).collect();
     if flying.is_empty() {
@@ -633,7 +654,9 @@ fn free_flight_plan(
     for i in (0..g.len()).filter(|&i| live(i)) {
         d_max = d_max.max(g.d[i]);
         if coord[i] > 0 {
-            if (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt() >= cfg.relax.max_speed {
+            // A grain frozen by the active set is at rest by that set's rule.
+            let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
+            if !sim.is_frozen(i) && speed >= cfg.relax.max_speed {
                 return None;
             }
             z_bed = z_bed.max(g.z[i] + 0.5 * g.d[i]);
@@ -702,13 +725,15 @@ impl Injection {
             };
             reach < self.z0
         });
+        // A grain frozen by the active set was touching when it froze and is at rest.
         let c = sim.coordination();
+        let grounded = |i: usize| c[i] > 0 || sim.is_frozen(i);
         StopState {
             out_of_reach,
-            all_grounded: (0..g.len()).filter(live).all(|i| c[i] > 0),
+            all_grounded: (0..g.len()).filter(live).all(grounded),
             above_grounded: (0..g.len())
                 .filter(live)
-                .all(|i| c[i] > 0 || !self.above[i]),
+                .all(|i| grounded(i) || !self.above[i]),
             ke: sim.kinetic_and_max_speed().0,
         }
     }

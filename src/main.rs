@@ -98,9 +98,10 @@ enum Cmd {
     },
     /// Superpose the impact-angle cells of each speed with the weights of [weighting].
     Weight {
-        /// The ejecta file (from `splash inject` or `splash merge`).
-        #[arg(long)]
-        ejecta: PathBuf,
+        /// The ejecta file (from `splash inject` or `splash merge`). Repeat it to pool sweeps of
+        /// the same bed and mode run with different master seeds.
+        #[arg(long, required = true)]
+        ejecta: Vec<PathBuf>,
         /// Use this config instead of the one stored in the ejecta file.
         #[arg(long)]
         config: Option<PathBuf>,
@@ -235,12 +236,13 @@ enum Cmd {
     /// exp(mu), sigma; each with the 90% interval of the relative difference and an
     /// equivalence verdict (the interval inside +-margin).
     Compare {
-        /// The reference ejecta file (the exact computation).
-        #[arg(long)]
-        reference: PathBuf,
+        /// The reference ejecta file (the exact computation). Repeat it (and --candidate, in the
+        /// same order) to pool sweeps run with different master seeds.
+        #[arg(long, required = true)]
+        reference: Vec<PathBuf>,
         /// The candidate ejecta file.
-        #[arg(long)]
-        candidate: PathBuf,
+        #[arg(long, required = true)]
+        candidate: Vec<PathBuf>,
         /// Fits files of the reference and of the candidate (from `splash fit`).
         #[arg(long, num_args = 2, value_names = ["REFERENCE_FITS", "CANDIDATE_FITS"])]
         fits: Option<Vec<PathBuf>>,

@@ -179,6 +179,60 @@ fn threads_shards_and_merge_agree() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("ejecta"));
 }
 
+/// With the active set on, runs are as deterministic as exact ones: 1 and 2 threads and two
+/// merged shards give identical files; and the splash differs from the exact one only slightly
+/// (same rebounds).
+#[test]
+fn active_set_sweeps_are_deterministic() {
+    let f = fixture();
+    let cfg = f.dir.join("active.toml");
+    std::fs::write(
+        &cfg,
+        SWEEP.replace("max_time = 0.02", "max_time = 0.02\nactive_set = true"),
+    )
+    .unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut a = vec![
+            "inject",
+            "--bed",
+            f.bed.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        splash(&a)
+    };
+    let one = f.dir.join("act1.h5");
+    let two = f.dir.join("act2.h5");
+    run(&one, &["--threads", "1"]);
+    run(&two, &["--threads", "2"]);
+    assert_eq!(content(&one), content(&two));
+    let (s0, s1) = (f.dir.join("act_s0.h5"), f.dir.join("act_s1.h5"));
+    run(&s0, &["--shard", "0/2", "--threads", "1"]);
+    run(&s1, &["--shard", "1/2", "--threads", "1"]);
+    let merged = f.dir.join("act_merged.h5");
+    splash(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        s0.to_str().unwrap(),
+        s1.to_str().unwrap(),
+    ]);
+    assert_eq!(content(&merged), content(&one));
+    let a = read_ejecta(&one).unwrap();
+    let e = read_ejecta(reference()).unwrap();
+    assert_eq!(a.records.len(), e.records.len());
+    let rebounds = |x: &splash::io::EjectaFile| {
+        x.records
+            .iter()
+            .filter(|r| r.result.rebound().is_some())
+            .count()
+    };
+    assert_eq!(rebounds(&a), rebounds(&e));
+}
+
 #[test]
 fn killed_run_resumes_identically() {
     let f = fixture();

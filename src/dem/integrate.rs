@@ -13,6 +13,7 @@
 //! 3. a(t+dt) from the contact forces at r(t+dt), v*;
 //! 4. v(t+dt) = v + (a + a(t+dt)) dt / 2.
 
+use super::active::{ActiveSet, ActiveSetParams, SLEEP_EVERY};
 use super::contact::{end_correction, onset_fraction, ContactLaw};
 use super::grains::{BedState, Contact, Floor, FloorContact, Grains};
 use super::neighbors::{min_image, NeighborList};
@@ -199,6 +200,8 @@ pub struct Simulation {
     /// Tangential spring energy dropped when contacts opened, summed since the start (J).
     pub dropped_tangential: f64,
     pub counts: StepCounts,
+    /// The optional active set (None: every grain integrated every step, the exact computation).
+    active: Option<ActiveSet>,
 }
 
 impl Simulation {
@@ -228,6 +231,7 @@ impl Simulation {
             floor_force: 0.0,
             dropped_tangential: 0.0,
             counts: StepCounts::default(),
+            active: None,
         };
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
@@ -279,6 +283,105 @@ impl Simulation {
             self.floor.d,
             self.p.box_l,
         );
+        if let Some(act) = &mut self.active {
+            act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        }
+    }
+
+    /// Switch the active set on (see `active.rs`): from now on grains at rest far from moving
+    /// ones are frozen and woken when a neighbour moves. Not the exact computation.
+    pub fn enable_active_set(&mut self, params: ActiveSetParams) {
+        let mut act = ActiveSet::new(params, self.g.len());
+        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_awake(&self.removed);
+        self.active = Some(act);
+    }
+
+    /// Number of frozen grains (0 without an active set).
+    pub fn frozen_count(&self) -> usize {
+        self.active.as_ref().map_or(0, |a| a.n_frozen)
+    }
+
+    /// With an active set, the grains it integrates (awake, still in the simulation), in order;
+    /// the others did not move in the last step. None without an active set.
+    pub fn awake(&self) -> Option<&[u32]> {
+        self.active.as_ref().map(|a| &a.awake[..])
+    }
+
+    /// Whether grain `i` is frozen by the active set.
+    pub fn is_frozen(&self, i: usize) -> bool {
+        self.active.as_ref().is_some_and(|a| a.frozen[i])
+    }
+
+    /// Stop grain `i`: at rest, no gravity, not integrated.
+    fn freeze(&mut self, i: usize) {
+        self.inv_m[i] = 0.0;
+        self.grav[i] = 0.0;
+        let g = &mut self.g;
+        (
+            g.vx[i],
+            g.vz[i],
+            g.ax[i],
+            g.az[i],
+            g.ax_prev[i],
+            g.az_prev[i],
+        ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        (self.sx[i], self.sz[i], self.vxe[i], self.vze[i]) = (0.0, 0.0, 0.0, 0.0);
+    }
+
+    /// The active set's wake rule, before the drift of a step.
+    fn wake_moving_neighbours(&mut self) {
+        let Some(act) = &mut self.active else { return };
+        let g = &self.g;
+        let wake = act.to_wake(&self.nl.pairs.a, &self.nl.pairs.b, |m| {
+            (
+                g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
+                g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
+            )
+        });
+        if wake.is_empty() {
+            return;
+        }
+        for &i in &wake {
+            act.mark_awake(i);
+            self.inv_m[i] = 1.0 / self.g.m[i];
+            self.grav[i] = self.p.gravity;
+            // Forces from awake neighbours were summed into it while frozen.
+            (self.fx[i], self.fz[i]) = (0.0, 0.0);
+        }
+        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_awake(&self.removed);
+    }
+
+    /// The active set's freeze rule, every `SLEEP_EVERY` steps.
+    fn freeze_quiet(&mut self) {
+        let Some(act) = &mut self.active else { return };
+        let (s2, a2) = (
+            act.params.speed * act.params.speed,
+            act.params.accel * act.params.accel,
+        );
+        let g = &self.g;
+        let removed = &self.removed;
+        let freeze = act.to_freeze(
+            &self.nl.pairs,
+            &self.nl.floor,
+            |i| !removed[i],
+            |i| {
+                g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
+                    && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
+            },
+        );
+        if freeze.is_empty() {
+            return;
+        }
+        for &i in &freeze {
+            act.mark_frozen(i);
+        }
+        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_awake(&self.removed);
+        for i in freeze {
+            self.freeze(i);
+        }
     }
 
     /// Overlap (d_i + d_j)/2 - |r_j - r_i| of two grains (m), or -1 if they do not touch,
@@ -361,6 +464,12 @@ impl Simulation {
     /// Take grain `i` out of the simulation: it stops moving and touches nothing from now on.
     pub fn remove(&mut self, i: usize) {
         self.removed[i] = true;
+        if let Some(act) = &mut self.active {
+            if act.frozen[i] {
+                act.mark_awake(i);
+            }
+            act.refresh_awake(&self.removed);
+        }
         self.inv_m[i] = 0.0;
         self.grav[i] = 0.0;
         self.g.ax_prev[i] = 0.0;
@@ -404,6 +513,15 @@ impl Simulation {
 
     /// Advance one time step.
     pub fn step(&mut self) {
+        if self.active.is_some() {
+            if self.steps % SLEEP_EVERY == 0 {
+                self.freeze_quiet();
+            }
+            self.wake_moving_neighbours();
+        }
+        // With an active set only the awake grains move (a frozen grain has zero velocity,
+        // acceleration and displacement); without, every grain, in loops the compiler packs.
+        let awake = self.active.as_mut().map(|a| std::mem::take(&mut a.awake));
         let dt = self.p.dt;
         let half_dt2 = 0.5 * dt * dt;
         let l = self.p.box_l;
@@ -419,20 +537,42 @@ impl Simulation {
             let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
             let (sxs, szs) = (&mut self.sx[..n], &mut self.sz[..n]);
             let (vxe, vze) = (&mut self.vxe[..n], &mut self.vze[..n]);
-            for i in 0..n {
-                let sx = vx[i] * dt + ax[i] * half_dt2;
-                let sz = vz[i] * dt + az[i] * half_dt2;
-                sxs[i] = sx;
-                szs[i] = sz;
-                let mut xi = x[i] + sx;
-                xi = if xi >= l { xi - l } else { xi };
-                xi = if xi < 0.0 { xi + l } else { xi };
-                x[i] = xi;
-                z[i] += sz;
-                vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
-                vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
+            // The loop body, expanded in both loops below (a closure would not always be inlined).
+            macro_rules! drift {
+                ($i:expr) => {{
+                    let i: usize = $i;
+                    let sx = vx[i] * dt + ax[i] * half_dt2;
+                    let sz = vz[i] * dt + az[i] * half_dt2;
+                    sxs[i] = sx;
+                    szs[i] = sz;
+                    let mut xi = x[i] + sx;
+                    xi = if xi >= l { xi - l } else { xi };
+                    xi = if xi < 0.0 { xi + l } else { xi };
+                    x[i] = xi;
+                    z[i] += sz;
+                    vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
+                    vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
+                }};
             }
-            s2max = max_square(sxs, szs);
+            match &awake {
+                None => {
+                    for i in 0..n {
+                        drift!(i);
+                    }
+                    s2max = max_square(sxs, szs);
+                }
+                Some(list) => {
+                    for &i in list {
+                        drift!(i as usize);
+                    }
+                    s2max = list
+                        .iter()
+                        .map(|&i| {
+                            sxs[i as usize] * sxs[i as usize] + szs[i as usize] * szs[i as usize]
+                        })
+                        .fold(0.0, f64::max);
+                }
+            }
         }
         // Every grain has moved at most `moved` since the last build; listed pairs are
         // complete while that is under half the skin.
@@ -444,25 +584,46 @@ impl Simulation {
         self.pair_forces();
         self.floor_forces();
         // 4: accelerations and velocities; forces cleared for the next step.
-        let half_dt = 0.5 * dt;
-        let g = &mut self.g;
-        let n = g.x.len();
-        let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
-        let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);
-        let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
-        let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
-        let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
-        for i in 0..n {
-            let axi = fx[i] * inv_m[i];
-            let azi = fz[i] * inv_m[i] - grav[i];
-            vx[i] += (ax[i] + axi) * half_dt;
-            vz[i] += (az[i] + azi) * half_dt;
-            apx[i] = ax[i];
-            apz[i] = az[i];
-            ax[i] = axi;
-            az[i] = azi;
-            fx[i] = 0.0;
-            fz[i] = 0.0;
+        {
+            let half_dt = 0.5 * dt;
+            let g = &mut self.g;
+            let n = g.x.len();
+            let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
+            let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);
+            let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
+            let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
+            let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
+            // The loop body, expanded in both loops below (a closure would not always be inlined).
+            macro_rules! kick {
+                ($i:expr) => {{
+                    let i: usize = $i;
+                    let axi = fx[i] * inv_m[i];
+                    let azi = fz[i] * inv_m[i] - grav[i];
+                    vx[i] += (ax[i] + axi) * half_dt;
+                    vz[i] += (az[i] + azi) * half_dt;
+                    apx[i] = ax[i];
+                    apz[i] = az[i];
+                    ax[i] = axi;
+                    az[i] = azi;
+                    fx[i] = 0.0;
+                    fz[i] = 0.0;
+                }};
+            }
+            match &awake {
+                None => {
+                    for i in 0..n {
+                        kick!(i);
+                    }
+                }
+                Some(list) => {
+                    for &i in list {
+                        kick!(i as usize);
+                    }
+                }
+            }
+        }
+        if let (Some(act), Some(list)) = (&mut self.active, awake) {
+            act.awake = list;
         }
         self.t += dt;
         self.steps += 1;
@@ -518,7 +679,19 @@ impl Simulation {
         sc.fxp.resize(np, 0.0);
         sc.fzp.resize(np, 0.0);
         let (mut nc, mut nq) = (0, 0);
-        {
+        if let Some(act) = &self.active {
+            // Only the pairs with an awake grain (the same loop over a sublist).
+            let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
+            for (p, &k) in act.pairs.iter().enumerate() {
+                let k = k as usize;
+                let was = ovs[k] >= 0.0;
+                let maybe = !was & (gaps[k] < reach);
+                cont[nc.min(p)] = k as u32;
+                nc += was as usize;
+                cand[nq.min(p)] = k as u32;
+                nq += maybe as usize;
+            }
+        } else {
             // Local slices of length np: the counters never pass k, so `c.min(k)` (= c) lets
             // the compiler drop the bounds checks, and the Vec fields are not reloaded.
             let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
@@ -750,40 +923,57 @@ impl Simulation {
         let floor_x = &self.floor.x;
         let mut support = 0.0;
         let mut count = 0;
-        for k in 0..fl.a.len() {
-            let i = fl.a[k] as usize;
-            let dx = min_image(floor_x[fl.b[k] as usize] - x[i], l, hl);
-            let dz = -z[i];
-            let r2 = dx * dx + dz * dz;
-            let s = fl.rsum[k];
-            let s2 = s * s;
-            let ov_prev = fl.ov[k];
-            if r2 >= s2 {
-                if ov_prev >= 0.0 {
-                    let r = r2.sqrt();
-                    let f = fl.fd[k] * end_correction(ov_prev, s - r);
-                    let inv_r = 1.0 / r;
-                    fx[i] += f * dx * inv_r;
-                    fz[i] += f * dz * inv_r;
-                    support += f * dz * inv_r;
-                    fl.fd[k] = 0.0;
-                    fl.ov[k] = -1.0;
+        // The loop body, expanded in both loops below (a closure would not always be inlined).
+        macro_rules! pair {
+            ($k:expr) => {{
+                let k: usize = $k;
+                let i = fl.a[k] as usize;
+                let dx = min_image(floor_x[fl.b[k] as usize] - x[i], l, hl);
+                let dz = -z[i];
+                let r2 = dx * dx + dz * dz;
+                let s = fl.rsum[k];
+                let s2 = s * s;
+                let ov_prev = fl.ov[k];
+                if r2 >= s2 {
+                    if ov_prev >= 0.0 {
+                        let r = r2.sqrt();
+                        let f = fl.fd[k] * end_correction(ov_prev, s - r);
+                        let inv_r = 1.0 / r;
+                        fx[i] += f * dx * inv_r;
+                        fz[i] += f * dz * inv_r;
+                        support += f * dz * inv_r;
+                        fl.fd[k] = 0.0;
+                        fl.ov[k] = -1.0;
+                    }
+                    continue;
                 }
-                continue;
+                let r = r2.sqrt();
+                let nx = dx / r;
+                let nz = dz / r;
+                let rate_n = vxe[i] * nx + vze[i] * nz;
+                let delta = s - r;
+                let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
+                let (f, f_damp) = law.floor(delta, rate_n, onset);
+                fl.fd[k] = f_damp;
+                fl.ov[k] = delta;
+                fx[i] += f * nx;
+                fz[i] += f * nz;
+                support += f * nz;
+                count += 1;
+            }};
+        }
+        // With an active set, the floor pairs of awake grains (a frozen grain's are unchanged).
+        match &self.active {
+            Some(act) => {
+                for &k in &act.floor_pairs {
+                    pair!(k as usize);
+                }
             }
-            let r = r2.sqrt();
-            let nx = dx / r;
-            let nz = dz / r;
-            let rate_n = vxe[i] * nx + vze[i] * nz;
-            let delta = s - r;
-            let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
-            let (f, f_damp) = law.floor(delta, rate_n, onset);
-            fl.fd[k] = f_damp;
-            fl.ov[k] = delta;
-            fx[i] += f * nx;
-            fz[i] += f * nz;
-            support += f * nz;
-            count += 1;
+            None => {
+                for k in 0..fl.a.len() {
+                    pair!(k);
+                }
+            }
         }
         self.floor_force = support;
         self.counts.floor_contacts = count;

@@ -17,17 +17,17 @@
 
 use crate::inject::{Estimate, InjectionRecord};
 use crate::io::analysis_file::{read_fits, FitsFile};
-use crate::io::ejecta_file::read_ejecta;
 use anyhow::{bail, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// z of the standard normal at 95% (one-sided 5%: the 90% two-sided interval).
 const Z90: f64 = 1.644_853_626_951_472_2;
 
 /// Options of the comparison.
 pub struct CompareOptions<'a> {
-    pub reference: &'a Path,
-    pub candidate: &'a Path,
+    /// Reference files and candidate files, pooled (pairs in the same order).
+    pub reference: &'a [PathBuf],
+    pub candidate: &'a [PathBuf],
     pub fits: Option<(&'a Path, &'a Path)>,
     /// Equivalence margin, a fraction of the reference value.
     pub margin: f64,
@@ -203,16 +203,29 @@ fn fitted(f: &FitsFile) -> Vec<(f64, &'static str, Estimate)> {
 }
 
 pub fn run(opt: &CompareOptions) -> Result<()> {
-    let a = read_ejecta(opt.reference)?;
-    let b = read_ejecta(opt.candidate)?;
-    let key = |r: &InjectionRecord| (r.result.speed.to_bits(), r.result.angle.to_bits(), r.k);
+    let names = |f: &[PathBuf]| {
+        f.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    };
+    let (a, _) = super::weight::pool(opt.reference)?;
+    let (b, _) = super::weight::pool(opt.candidate)?;
+    let key = |r: &InjectionRecord| {
+        (
+            r.seed,
+            r.result.speed.to_bits(),
+            r.result.angle.to_bits(),
+            r.k,
+        )
+    };
     let ka: Vec<_> = a.records.iter().map(key).collect();
     let kb: Vec<_> = b.records.iter().map(key).collect();
     if ka != kb {
         bail!(
-            "{} and {} do not hold the same injections (speed, angle, k); compare sweeps of one plan",
-            opt.reference.display(),
-            opt.candidate.display()
+            "{} and {} do not hold the same injections (seed, speed, angle, k); compare sweeps of one plan",
+            names(opt.reference),
+            names(opt.candidate)
         );
     }
     let mut rows = compare_records(&a.records, &b.records);
@@ -233,10 +246,10 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
     }
     println!(
         "reference {} ({} injections, mode {}), candidate {} (mode {})",
-        opt.reference.display(),
+        names(opt.reference),
         a.records.len(),
         a.mode,
-        opt.candidate.display(),
+        names(opt.candidate),
         b.mode
     );
     print!("{}", table(&rows, opt.margin));

@@ -3,7 +3,8 @@
 //! distributions — ejection angle and v* = vₑ/⟨vₑ⟩ for all ejecta, the rebound only and bed
 //! ejecta only — with the per-ejectum samples and their injections (for the bootstrap of
 //! `splash fit`) to a weighted file. The config is the one given or the one stored in the
-//! ejecta file.
+//! (first) ejecta file. Several ejecta files of the same bed and mode (sweeps with different
+//! master seeds, say) are pooled: their injections together, in the order the files are given.
 
 use crate::config::{Config, WeightKind};
 use crate::io::analysis_file::{
@@ -11,10 +12,11 @@ use crate::io::analysis_file::{
 };
 use crate::io::h5::H5File;
 use crate::io::read_ejecta;
+use crate::io::EjectaFile;
 use crate::stats::Histogram;
 use crate::weighting::{cell_weights, distributions, weigh, Eject, Impact, Population, NORM};
-use anyhow::{anyhow, Result};
-use std::path::Path;
+use anyhow::{anyhow, bail, Result};
+use std::path::{Path, PathBuf};
 
 fn stored(h: &Histogram) -> StoredHist {
     StoredHist {
@@ -45,10 +47,56 @@ pub fn population_hists(cfg: &Config, s: &WeightedSpeed) -> Vec<PopulationHists>
         .collect()
 }
 
-pub fn run(ejecta: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
-    super::check_distinct(ejecta, out)?;
-    let e = read_ejecta(ejecta)?;
-    let hash = H5File::open(ejecta)?.attr_str("/", "content_sha256")?;
+/// Read the ejecta files and pool their injections (same bed, same mode, no injection twice);
+/// returns the pooled file (config, bed, mode of the first) and each file's label and hash.
+pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
+    let mut pooled: Option<EjectaFile> = None;
+    let mut inputs = Vec::new();
+    let mut seeds = std::collections::BTreeSet::new();
+    for path in files {
+        let e = read_ejecta(path)?;
+        inputs.push((
+            super::file_label(path),
+            H5File::open(path)?.attr_str("/", "content_sha256")?,
+        ));
+        for r in &e.records {
+            if !seeds.insert(r.seed) {
+                bail!(
+                    "{}: injection (v = {} m/s, theta = {} deg, k = {}) is in an earlier file too                      (same seed); pool sweeps of different master seeds",
+                    path.display(),
+                    r.result.speed,
+                    r.result.angle,
+                    r.k
+                );
+            }
+        }
+        match &mut pooled {
+            None => pooled = Some(e),
+            Some(p) => {
+                if e.bed_hash != p.bed_hash || e.mode != p.mode {
+                    bail!(
+                        "{}: made on another bed or in another mode ({}) than {} ({}); pool only                          sweeps of one bed and mode",
+                        path.display(),
+                        e.mode,
+                        files[0].display(),
+                        p.mode
+                    );
+                }
+                p.total += e.total;
+                p.records.extend(e.records);
+            }
+        }
+    }
+    let pooled = pooled.ok_or_else(|| anyhow!("no ejecta file given"))?;
+    Ok((pooled, inputs))
+}
+
+pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
+    for f in files {
+        super::check_distinct(f, out)?;
+    }
+    let (e, inputs) = pool(files)?;
+    let ejecta = &files[0];
     let cfg = match config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
@@ -119,7 +167,7 @@ pub fn run(ejecta: &Path, config: Option<&Path>, out: &Path) -> Result<()> {
     }
     let f = WeightedFile {
         config_toml: cfg.to_toml(),
-        inputs: vec![(super::file_label(ejecta), hash)],
+        inputs,
         weight_kind: match cfg.weighting.kind {
             WeightKind::Exponential => format!(
                 "exponential f(theta_i) = (1/{}) exp(-theta_i/{}), normalised over the angles",

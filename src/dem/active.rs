@@ -1,0 +1,192 @@
+//! The optional active set: grains at rest far from the action are frozen (not integrated, their
+//! mutual contacts not evaluated) and woken when a neighbour moves. It changes the computation,
+//! so it is off unless a run enables it (`Simulation::enable_active_set`); see the README,
+//! "Validation", for the statistical comparison with the exact computation.
+//!
+//! The rules, all functions of the state (so a run is as deterministic as the exact one):
+//! - **Quiet**: a grain touching a grain or the floor, slower than `speed`, whose net
+//!   acceleration (contacts and gravity) is below `accel`. A flying grain is never quiet, not
+//!   even at the top of a hop.
+//! - **Freeze**, checked every [`SLEEP_EVERY`] steps: a grain quiet at [`QUIET_CHECKS`]
+//!   consecutive checks whose listed neighbours (the Verlet list: every grain within the skin)
+//!   are all quiet or frozen now stops: velocity and acceleration zero, no gravity, no
+//!   integration. Every non-quiet grain so keeps a ring of awake neighbours.
+//! - **Wake**, checked every step before the drift: a frozen grain listed with a grain that is
+//!   awake and not quiet starts moving again, from rest. A grain flying in wakes what it is about
+//!   to hit as soon as the pair is listed (before they touch), and a disturbance spreading
+//!   through the bed wakes one ring of grains per step, faster than any elastic wave.
+//! - Contacts between two frozen grains keep their history untouched and are not evaluated;
+//!   contacts between a frozen and an awake grain are evaluated as usual (the frozen grain acts as
+//!   a fixed grain on the awake one).
+
+use super::neighbors::PairList;
+
+/// Steps between freeze checks.
+pub const SLEEP_EVERY: u64 = 100;
+/// Consecutive quiet checks before a grain may freeze.
+pub const QUIET_CHECKS: u8 = 3;
+
+/// Thresholds of the active set (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActiveSetParams {
+    /// A grain slower than this (m/s) may be quiet.
+    pub speed: f64,
+    /// ...and its net acceleration below this (m/s^2).
+    pub accel: f64,
+}
+
+/// The state of the active set.
+#[derive(Clone, Debug)]
+pub struct ActiveSet {
+    pub params: ActiveSetParams,
+    /// Frozen grains.
+    pub frozen: Vec<bool>,
+    /// Consecutive quiet checks of each awake grain.
+    quiet_checks: Vec<u8>,
+    /// Pairs (indices into the pair list) with at least one awake grain, in pair order.
+    pub pairs: Vec<u32>,
+    /// Pairs with exactly one frozen grain.
+    pub boundary: Vec<u32>,
+    /// Floor pairs of awake grains.
+    pub floor_pairs: Vec<u32>,
+    /// Awake grains still in the simulation, in order.
+    pub awake: Vec<u32>,
+    pub n_frozen: usize,
+    /// Scratch: quiet grains at this check, grains allowed to freeze.
+    quiet: Vec<bool>,
+    may_freeze: Vec<bool>,
+}
+
+impl ActiveSet {
+    pub fn new(params: ActiveSetParams, n: usize) -> ActiveSet {
+        ActiveSet {
+            params,
+            frozen: vec![false; n],
+            quiet_checks: vec![0; n],
+            pairs: Vec::new(),
+            boundary: Vec::new(),
+            floor_pairs: Vec::new(),
+            awake: Vec::new(),
+            n_frozen: 0,
+            quiet: Vec::new(),
+            may_freeze: Vec::new(),
+        }
+    }
+
+    /// Recompute the awake, boundary and floor pair lists for the grain pairs and floor pairs.
+    pub fn refresh_pairs(&mut self, pairs: &PairList, floor: &PairList) {
+        let (a, b) = (&pairs.a, &pairs.b);
+        self.pairs.clear();
+        self.boundary.clear();
+        self.floor_pairs.clear();
+        for k in 0..floor.len() {
+            if !self.frozen[floor.a[k] as usize] {
+                self.floor_pairs.push(k as u32);
+            }
+        }
+        for k in 0..a.len() {
+            let fa = self.frozen[a[k] as usize];
+            let fb = self.frozen[b[k] as usize];
+            if !(fa & fb) {
+                self.pairs.push(k as u32);
+            }
+            if fa != fb {
+                self.boundary.push(k as u32);
+            }
+        }
+    }
+
+    /// Recompute the list of awake grains (`removed`: grains out of the simulation).
+    pub fn refresh_awake(&mut self, removed: &[bool]) {
+        self.awake.clear();
+        for (i, (&f, &r)) in self.frozen.iter().zip(removed).enumerate() {
+            if !f && !r {
+                self.awake.push(i as u32);
+            }
+        }
+    }
+
+    /// The frozen grains listed with an awake grain that is not quiet (speeds and accelerations
+    /// of the grains given), sorted and without repeats.
+    pub fn to_wake(&self, a: &[u32], b: &[u32], v2: impl Fn(usize) -> (f64, f64)) -> Vec<usize> {
+        let p = self.params;
+        let (s2, a2) = (p.speed * p.speed, p.accel * p.accel);
+        let mut out = Vec::new();
+        for &k in &self.boundary {
+            let (i, j) = (a[k as usize] as usize, b[k as usize] as usize);
+            let (f, m) = if self.frozen[i] { (i, j) } else { (j, i) };
+            let (sv, sa) = v2(m);
+            if sv >= s2 || sa >= a2 {
+                out.push(f);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Note a freeze check: `slow(i)` (speed and acceleration under the thresholds) for every
+    /// awake grain, `live(i)` false for grains out of the simulation, the grain pairs and floor
+    /// pairs with their overlaps at the last evaluation (contact: >= 0); returns the grains to
+    /// freeze now (sorted).
+    pub fn to_freeze(
+        &mut self,
+        pairs: &PairList,
+        floor: &PairList,
+        live: impl Fn(usize) -> bool,
+        slow: impl Fn(usize) -> bool,
+    ) -> Vec<usize> {
+        let n = self.frozen.len();
+        let (a, b) = (&pairs.a, &pairs.b);
+        // Grains touching something (reuses `may_freeze` as scratch).
+        self.may_freeze.clear();
+        self.may_freeze.resize(n, false);
+        for k in 0..pairs.len() {
+            if pairs.ov[k] >= 0.0 {
+                self.may_freeze[a[k] as usize] = true;
+                self.may_freeze[b[k] as usize] = true;
+            }
+        }
+        for k in 0..floor.len() {
+            if floor.ov[k] >= 0.0 {
+                self.may_freeze[floor.a[k] as usize] = true;
+            }
+        }
+        self.quiet.clear();
+        for i in 0..n {
+            let q = self.frozen[i] || !live(i) || (self.may_freeze[i] && slow(i));
+            self.quiet.push(q);
+            if !self.frozen[i] && live(i) {
+                self.quiet_checks[i] = if q {
+                    self.quiet_checks[i].saturating_add(1)
+                } else {
+                    0
+                };
+            }
+            self.may_freeze[i] = !self.frozen[i] && live(i) && self.quiet_checks[i] >= QUIET_CHECKS;
+        }
+        for k in 0..a.len() {
+            let (i, j) = (a[k] as usize, b[k] as usize);
+            if !self.quiet[j] {
+                self.may_freeze[i] = false;
+            }
+            if !self.quiet[i] {
+                self.may_freeze[j] = false;
+            }
+        }
+        (0..n).filter(|&i| self.may_freeze[i]).collect()
+    }
+
+    pub fn mark_frozen(&mut self, i: usize) {
+        debug_assert!(!self.frozen[i]);
+        self.frozen[i] = true;
+        self.n_frozen += 1;
+    }
+
+    pub fn mark_awake(&mut self, i: usize) {
+        debug_assert!(self.frozen[i]);
+        self.frozen[i] = false;
+        self.quiet_checks[i] = 0;
+        self.n_frozen -= 1;
+    }
+}

@@ -1,0 +1,149 @@
+//! The optional active set (engine `active.rs`): a bed at rest freezes and then does not move at
+//! all; a grain in flight never freezes; an impact wakes the grains it disturbs, so that the
+//! rebound of a grain dropped on a frozen bed is that of the exact computation; and a frozen
+//! bed struck by a grain ends up frozen again. The statistical comparison with the exact
+//! computation over a whole sweep is in the README ("Validation").
+
+use splash::config::Config;
+use splash::dem::{ActiveSetParams, BedState, SimParams, Simulation};
+use splash::io::read_bed;
+use std::path::Path;
+
+const D: f64 = 240e-6;
+
+fn shipped() -> (Config, SimParams, BedState) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
+    let bed = read_bed(&path).unwrap();
+    let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
+    let p = cfg.sim_params();
+    (cfg, p, bed.state)
+}
+
+fn params(cfg: &Config) -> ActiveSetParams {
+    ActiveSetParams {
+        speed: cfg.sweep.sleep_speed,
+        accel: cfg.sweep.sleep_acceleration,
+    }
+}
+
+/// The shipped bed with a 240 um grain released `h` above the bed top at `x`, `vz`.
+fn with_grain(cfg: &Config, state: &BedState, x: f64, h: f64, vz: f64, p: &SimParams) -> BedState {
+    let mut s = state.clone();
+    let z = s.z_top() + h;
+    s.grains.push(x, z, 0.0, vz, p.gravity, D, cfg.mass(D));
+    s
+}
+
+#[test]
+fn a_bed_at_rest_freezes_and_then_does_not_move() {
+    let (cfg, p, state) = shipped();
+    let mut sim = Simulation::new(p, state).unwrap();
+    sim.enable_active_set(params(&cfg));
+    sim.run(500);
+    let n = sim.g.len();
+    assert_eq!(
+        sim.frozen_count(),
+        n,
+        "every grain of the resting bed froze"
+    );
+    assert_eq!(sim.awake().unwrap().len(), 0);
+    let before = sim.state();
+    sim.run(1000);
+    let after = sim.state();
+    assert_eq!(before.grains.x, after.grains.x);
+    assert_eq!(before.grains.z, after.grains.z);
+    assert_eq!(
+        before.contacts, after.contacts,
+        "contact history kept as it was"
+    );
+    assert!(after
+        .grains
+        .vx
+        .iter()
+        .chain(&after.grains.vz)
+        .all(|&v| v == 0.0));
+}
+
+#[test]
+fn a_grain_in_flight_never_freezes() {
+    let (cfg, p, state) = shipped();
+    // A grain far above the bed, launched upward so that it passes its apex (where it is
+    // slower than the sleep speed) during the run.
+    let mut s = state.clone();
+    let vz0 = 0.05;
+    let z0 = s.z_top() + 0.02;
+    s.grains.push(0.01, z0, 0.0, vz0, p.gravity, D, cfg.mass(D));
+    let i = s.grains.len() - 1;
+    let mut sim = Simulation::new(p, s).unwrap();
+    sim.enable_active_set(params(&cfg));
+    let steps = (2.0 * vz0 / p.gravity / p.dt) as u64;
+    for _ in 0..steps {
+        sim.step();
+        assert!(!sim.is_frozen(i), "the flying grain froze at t = {}", sim.t);
+    }
+    let t = steps as f64 * p.dt;
+    let z = z0 + vz0 * t - 0.5 * p.gravity * t * t;
+    assert!((sim.g.z[i] - z).abs() < 1e-9, "it followed its parabola");
+    assert_eq!(sim.frozen_count(), sim.g.len() - 1);
+}
+
+/// Vertical velocity of the dropped grain `steps` steps after it was released above the bed,
+/// exact and with the active set; and the fewest frozen grains seen with the active set once
+/// the bed had frozen (after 500 steps).
+fn drop_and_rebound(vz: f64, steps: u64) -> (f64, f64, usize, usize) {
+    let (cfg, p, state) = shipped();
+    let s = with_grain(&cfg, &state, 0.0123, 2e-3, vz, &p);
+    let i = s.grains.len() - 1;
+    let mut exact = Simulation::new(p, s.clone()).unwrap();
+    exact.run(steps);
+    let mut act = Simulation::new(p, s).unwrap();
+    act.enable_active_set(params(&cfg));
+    let mut least = usize::MAX;
+    for k in 0..steps {
+        act.step();
+        if k >= 500 {
+            least = least.min(act.frozen_count());
+        }
+    }
+    (exact.g.vz[i], act.g.vz[i], least, act.frozen_count())
+}
+
+#[test]
+fn an_impact_wakes_the_bed_it_disturbs_and_rebounds_as_in_the_exact_computation() {
+    // Released 2 mm above the bed top at 2 m/s downward: it hits the bed after about 1 ms,
+    // when the bed has long been frozen, and rebounds; 25,000 steps (2.2 ms) after the release
+    // it is in flight again.
+    let (vz_exact, vz_active, least, frozen_end) = drop_and_rebound(-2.0, 25_000);
+    eprintln!(
+        "rebound vz: exact {vz_exact:.6} m/s, active set {vz_active:.6} m/s; \
+         fewest frozen {least}, frozen at the end {frozen_end}"
+    );
+    assert!(
+        vz_exact > 0.05,
+        "the exact grain rebounded ({vz_exact} m/s)"
+    );
+    assert!(
+        (vz_active - vz_exact).abs() < 0.01 * vz_exact,
+        "rebound with the active set {vz_active} m/s, exact {vz_exact} m/s"
+    );
+    assert!(
+        least < 1900,
+        "the impact woke the grains around it ({least} frozen at least)"
+    );
+}
+
+#[test]
+fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
+    let (cfg, p, state) = shipped();
+    let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -0.2, &p);
+    let mut sim = Simulation::new(p, s).unwrap();
+    sim.enable_active_set(params(&cfg));
+    let steps = (0.05 / p.dt) as u64;
+    sim.run(steps);
+    let n = sim.g.len();
+    assert_eq!(
+        sim.frozen_count(),
+        n,
+        "every grain frozen 50 ms after a 0.2 m/s drop"
+    );
+}
