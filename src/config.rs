@@ -278,6 +278,10 @@ pub struct Sweep {
     /// ...whose net acceleration is below this (m/s^2) is quiet; quiet grains with quiet
     /// neighbours freeze.
     pub sleep_acceleration: f64,
+    /// With the active set: a frozen grain wakes when a neighbour moves faster than this (m/s)...
+    pub wake_speed: f64,
+    /// ...or is accelerated by more than this (m/s^2).
+    pub wake_acceleration: f64,
 }
 
 impl Default for Sweep {
@@ -295,6 +299,8 @@ impl Default for Sweep {
             active_set: false,
             sleep_speed: 1e-3,
             sleep_acceleration: 100.0,
+            wake_speed: 3e-3,
+            wake_acceleration: 300.0,
         }
     }
 }
@@ -691,6 +697,20 @@ impl Config {
             sw.sleep_acceleration,
             sw.sleep_acceleration > 0.0,
             pos,
+        )?;
+        check(
+            p,
+            "sweep.wake_speed",
+            sw.wake_speed,
+            sw.wake_speed >= sw.sleep_speed,
+            "must be at least sweep.sleep_speed",
+        )?;
+        check(
+            p,
+            "sweep.wake_acceleration",
+            sw.wake_acceleration,
+            sw.wake_acceleration >= sw.sleep_acceleration,
+            "must be at least sweep.sleep_acceleration",
         )?;
         let w = &self.weighting;
         let inv = |field: &str, value: String, allowed: &str| ConfigError::Invalid {

@@ -354,6 +354,8 @@ impl Injection {
             sim.enable_active_set(ActiveSetParams {
                 speed: cfg.sweep.sleep_speed,
                 accel: cfg.sweep.sleep_acceleration,
+                wake_speed: cfg.sweep.wake_speed,
+                wake_accel: cfg.sweep.wake_acceleration,
             });
         }
         let n = sim.g.len();

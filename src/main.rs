@@ -243,9 +243,15 @@ enum Cmd {
         /// The candidate ejecta file.
         #[arg(long, required = true)]
         candidate: Vec<PathBuf>,
-        /// Fits files of the reference and of the candidate (from `splash fit`).
+        /// Fits files of the reference and of the candidate (from `splash fit`): fitted
+        /// parameters compared with their independent bootstrap errors.
         #[arg(long, num_args = 2, value_names = ["REFERENCE_FITS", "CANDIDATE_FITS"])]
         fits: Option<Vec<PathBuf>>,
+        /// Weighted files of the reference and of the candidate (from `splash weight`): the
+        /// fitted B, exp(mu), sigma refitted on the same bootstrap resamples of both, so the
+        /// error is that of the paired difference (far smaller than with --fits).
+        #[arg(long, num_args = 2, value_names = ["REFERENCE_WEIGHTED", "CANDIDATE_WEIGHTED"])]
+        weighted: Option<Vec<PathBuf>>,
         /// Equivalence margin, a fraction of the reference value.
         #[arg(long, default_value_t = 0.05)]
         margin: f64,
@@ -389,11 +395,15 @@ fn main() -> ExitCode {
             reference,
             candidate,
             fits,
+            weighted,
             margin,
         } => stages::compare::run(&stages::compare::CompareOptions {
             reference: &reference,
             candidate: &candidate,
             fits: fits.as_deref().map(|f| (f[0].as_path(), f[1].as_path())),
+            weighted: weighted
+                .as_deref()
+                .map(|f| (f[0].as_path(), f[1].as_path())),
             margin,
         }),
         Cmd::CheckStop {

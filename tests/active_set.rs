@@ -23,6 +23,8 @@ fn params(cfg: &Config) -> ActiveSetParams {
     ActiveSetParams {
         speed: cfg.sweep.sleep_speed,
         accel: cfg.sweep.sleep_acceleration,
+        wake_speed: cfg.sweep.wake_speed,
+        wake_accel: cfg.sweep.wake_acceleration,
     }
 }
 

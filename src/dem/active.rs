@@ -11,8 +11,10 @@
 //!   consecutive checks whose listed neighbours (the Verlet list: every grain within the skin)
 //!   are all quiet or frozen now stops: velocity and acceleration zero, no gravity, no
 //!   integration. Every non-quiet grain so keeps a ring of awake neighbours.
-//! - **Wake**, checked every step before the drift: a frozen grain listed with a grain that is
-//!   awake and not quiet starts moving again, from rest. A grain flying in wakes what it is about
+//! - **Wake**, checked every step before the drift: a frozen grain listed with an awake grain
+//!   faster than `wake_speed` or accelerated by more than `wake_accel` (thresholds at or above
+//!   the quiet ones: the weak far field of an impact, below them, does not wake a frozen bed)
+//!   starts moving again, from rest. A grain flying in wakes what it is about
 //!   to hit as soon as the pair is listed (before they touch), and a disturbance spreading
 //!   through the bed wakes one ring of grains per step, faster than any elastic wave.
 //! - Contacts between two frozen grains keep their history untouched and are not evaluated;
@@ -33,6 +35,10 @@ pub struct ActiveSetParams {
     pub speed: f64,
     /// ...and its net acceleration below this (m/s^2).
     pub accel: f64,
+    /// A frozen grain wakes when a listed awake grain is faster than this (m/s)...
+    pub wake_speed: f64,
+    /// ...or accelerated by more than this (m/s^2).
+    pub wake_accel: f64,
 }
 
 /// The state of the active set.
@@ -51,6 +57,9 @@ pub struct ActiveSet {
     pub floor_pairs: Vec<u32>,
     /// Awake grains still in the simulation, in order.
     pub awake: Vec<u32>,
+    /// Grains awake at some time since the last neighbour-list build (the others have not
+    /// moved since, and keep their pairs at the next build).
+    pub moved_since_build: Vec<bool>,
     pub n_frozen: usize,
     /// Scratch: quiet grains at this check, grains allowed to freeze.
     quiet: Vec<bool>,
@@ -67,6 +76,7 @@ impl ActiveSet {
             boundary: Vec::new(),
             floor_pairs: Vec::new(),
             awake: Vec::new(),
+            moved_since_build: vec![true; n],
             n_frozen: 0,
             quiet: Vec::new(),
             may_freeze: Vec::new(),
@@ -102,15 +112,23 @@ impl ActiveSet {
         for (i, (&f, &r)) in self.frozen.iter().zip(removed).enumerate() {
             if !f && !r {
                 self.awake.push(i as u32);
+                self.moved_since_build[i] = true;
             }
         }
     }
 
-    /// The frozen grains listed with an awake grain that is not quiet (speeds and accelerations
-    /// of the grains given), sorted and without repeats.
+    /// Note a neighbour-list build: from now on only the awake grains move.
+    pub fn list_built(&mut self) {
+        for (m, &f) in self.moved_since_build.iter_mut().zip(&self.frozen) {
+            *m = !f;
+        }
+    }
+
+    /// The frozen grains listed with an awake grain above the wake thresholds (squared speed
+    /// and acceleration of the grains given), sorted and without repeats.
     pub fn to_wake(&self, a: &[u32], b: &[u32], v2: impl Fn(usize) -> (f64, f64)) -> Vec<usize> {
         let p = self.params;
-        let (s2, a2) = (p.speed * p.speed, p.accel * p.accel);
+        let (s2, a2) = (p.wake_speed * p.wake_speed, p.wake_accel * p.wake_accel);
         let mut out = Vec::new();
         for &k in &self.boundary {
             let (i, j) = (a[k as usize] as usize, b[k as usize] as usize);

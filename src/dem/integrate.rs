@@ -274,17 +274,20 @@ impl Simulation {
 
     fn rebuild(&mut self) {
         self.moved = 0.0;
+        // With an active set, grains frozen since the last build keep their pairs.
         self.nl.build(
             &self.g.x,
             &self.g.z,
             &self.g.d,
             &self.removed,
+            self.active.as_ref().map(|a| &a.moved_since_build[..]),
             &self.floor.x,
             self.floor.d,
             self.p.box_l,
         );
         if let Some(act) = &mut self.active {
             act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+            act.list_built();
         }
     }
 
@@ -1031,12 +1034,17 @@ impl Simulation {
     /// Number of contacts (grain–grain and floor) of every grain at the last evaluation.
     pub fn coordination(&self) -> Vec<u32> {
         let mut c = vec![0u32; self.g.len()];
-        for ct in self.contacts() {
-            c[ct.i as usize] += 1;
-            c[ct.j as usize] += 1;
+        let (pl, fl) = (&self.nl.pairs, &self.nl.floor);
+        for k in 0..pl.len() {
+            if pl.ov[k] >= 0.0 {
+                c[pl.a[k] as usize] += 1;
+                c[pl.b[k] as usize] += 1;
+            }
         }
-        for ct in self.floor_contacts() {
-            c[ct.i as usize] += 1;
+        for k in 0..fl.len() {
+            if fl.ov[k] >= 0.0 {
+                c[fl.a[k] as usize] += 1;
+            }
         }
         c
     }

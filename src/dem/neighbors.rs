@@ -137,7 +137,10 @@ impl NeighborList {
     }
 
     /// Rebuild both lists from the positions; grains with `removed[i]` are left out. The
-    /// history of pairs present before and after is carried over.
+    /// history of pairs present before and after is carried over. With `fresh`, only the grain
+    /// pairs with a grain marked fresh are searched anew: the caller guarantees that every other
+    /// grain has not moved since the last build, so its pairs with other such grains (and their
+    /// gaps) are still those of the old list, which are kept. The result is the same list.
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
@@ -145,6 +148,7 @@ impl NeighborList {
         z: &[f64],
         d: &[f64],
         removed: &[bool],
+        fresh: Option<&[bool]>,
         floor_x: &[f64],
         floor_d: f64,
         box_l: f64,
@@ -200,7 +204,12 @@ impl NeighborList {
         // Grain pairs, in (i, j) order.
         let mut new = std::mem::take(&mut self.spare);
         new.clear();
-        for i in 0..n {
+        if let Some(fresh) = fresh {
+            self.build_fresh(x, z, d, removed, fresh, box_l, ncols, nrows, &mut new);
+        }
+        // The full search (no grain is known not to have moved).
+        let all = if fresh.is_none() { n } else { 0 };
+        for i in 0..all {
             let cell = self.grain_cell[i];
             if cell == u32::MAX {
                 continue;
@@ -245,6 +254,108 @@ impl NeighborList {
         }
         new.carry_from(&self.pairs);
         self.spare = std::mem::replace(&mut self.pairs, new);
+        self.floor_pairs(x, z, d, removed, floor_x, floor_d, box_l);
+        self.builds += 1;
+    }
+
+    /// The grain pairs of a build with `fresh` grains (see `build`): the old pairs of two grains
+    /// not fresh, merged with the pairs of the fresh grains found in the cells; into `new`.
+    #[allow(clippy::too_many_arguments)]
+    fn build_fresh(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        d: &[f64],
+        removed: &[bool],
+        fresh: &[bool],
+        box_l: f64,
+        ncols: usize,
+        nrows: usize,
+        new: &mut PairList,
+    ) {
+        let n = x.len();
+        let hl = 0.5 * box_l;
+        let mut found: Vec<(u64, f64, f64)> = Vec::new();
+        for i in 0..n {
+            let cell = self.grain_cell[i];
+            if !fresh[i] || cell == u32::MAX {
+                continue;
+            }
+            let (r0, c0) = ((cell as usize) / ncols, (cell as usize) % ncols);
+            for dr in -1isize..=1 {
+                let r = r0 as isize + dr;
+                if r < 0 || r >= nrows as isize {
+                    continue;
+                }
+                for dc in -1isize..=1 {
+                    let c = (c0 as isize + dc).rem_euclid(ncols as isize) as usize;
+                    let cc = r as usize * ncols + c;
+                    let (a, b) = (
+                        self.cell_start[cc] as usize,
+                        self.cell_start[cc + 1] as usize,
+                    );
+                    for &j in &self.cell_items[a..b] {
+                        let ju = j as usize;
+                        // A pair of two fresh grains is taken from its first grain only.
+                        if ju == i || (fresh[ju] && ju < i) {
+                            continue;
+                        }
+                        let (p, q) = if i < ju { (i, ju) } else { (ju, i) };
+                        let dx = min_image(x[q] - x[p], box_l, hl);
+                        let dz = z[q] - z[p];
+                        let s = 0.5 * (d[p] + d[q]);
+                        let cut = s + self.skin;
+                        let r2 = dx * dx + dz * dz;
+                        if r2 < cut * cut {
+                            found.push((key(p as u32, q as u32), s, r2.sqrt() - s));
+                        }
+                    }
+                }
+            }
+        }
+        found.sort_unstable_by_key(|f| f.0);
+        found.dedup_by_key(|f| f.0);
+        let old = &self.pairs;
+        let keep = |k: usize| {
+            let (a, b) = (old.a[k] as usize, old.b[k] as usize);
+            !(fresh[a] || fresh[b] || removed[a] || removed[b])
+        };
+        let (mut p, mut q) = (0, 0);
+        loop {
+            while p < old.len() && !keep(p) {
+                p += 1;
+            }
+            let ko = (p < old.len()).then(|| key(old.a[p], old.b[p]));
+            let kf = found.get(q).map(|f| f.0);
+            match (ko, kf) {
+                (None, None) => break,
+                (Some(a), b) if b.is_none_or(|b| a < b) => {
+                    new.push(old.a[p], old.b[p], old.rsum[p], old.gap[p]);
+                    p += 1;
+                }
+                _ => {
+                    let (kk, s, gap) = found[q];
+                    new.push((kk >> 32) as u32, kk as u32, s, gap);
+                    q += 1;
+                }
+            }
+        }
+    }
+
+    /// Rebuild the floor pairs, in (i, k) order.
+    #[allow(clippy::too_many_arguments)]
+    fn floor_pairs(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        d: &[f64],
+        removed: &[bool],
+        floor_x: &[f64],
+        floor_d: f64,
+        box_l: f64,
+    ) {
+        let n = x.len();
+        let hl = 0.5 * box_l;
         // Floor pairs, in (i, k) order.
         let mut new = std::mem::take(&mut self.spare);
         new.clear();
@@ -278,6 +389,57 @@ impl NeighborList {
         }
         new.carry_from(&self.floor);
         self.spare = std::mem::replace(&mut self.floor, new);
-        self.builds += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn lists(nl: &NeighborList) -> (Vec<(u32, u32)>, Vec<f64>, Vec<f64>) {
+        let p = &nl.pairs;
+        (
+            p.a.iter().zip(&p.b).map(|(&a, &b)| (a, b)).collect(),
+            p.gap.clone(),
+            p.hist.clone(),
+        )
+    }
+
+    /// A build that searches only around the grains that moved gives the list (pairs, gaps,
+    /// history) of a full build.
+    #[test]
+    fn a_build_around_moved_grains_equals_a_full_build() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let (n, l) = (400, 0.01);
+        let mut x: Vec<f64> = (0..n).map(|_| rng.random::<f64>() * l).collect();
+        let mut z: Vec<f64> = (0..n).map(|_| rng.random::<f64>() * 0.004).collect();
+        let d: Vec<f64> = (0..n)
+            .map(|_| 160e-6 + rng.random::<f64>() * 160e-6)
+            .collect();
+        let removed = vec![false; n];
+        let floor_x: Vec<f64> = (0..100).map(|k| (k as f64 + 0.5) * l / 100.0).collect();
+        let build = |nl: &mut NeighborList, x: &[f64], z: &[f64], fresh: Option<&[bool]>| {
+            nl.build(x, z, &d, &removed, fresh, &floor_x, 1e-4, l);
+        };
+        let mut full = NeighborList::new(40e-6);
+        build(&mut full, &x, &z, None);
+        // Some history to carry.
+        for k in 0..full.pairs.len() {
+            full.pairs.hist[k] = k as f64;
+        }
+        let mut inc = full.clone();
+        for round in 0..5 {
+            let fresh: Vec<bool> = (0..n).map(|_| rng.random::<f64>() < 0.2).collect();
+            for i in (0..n).filter(|&i| fresh[i]) {
+                x[i] = (x[i] + (rng.random::<f64>() - 0.5) * 4e-5).rem_euclid(l);
+                z[i] += (rng.random::<f64>() - 0.5) * 4e-5;
+            }
+            build(&mut full, &x, &z, None);
+            build(&mut inc, &x, &z, Some(&fresh));
+            assert_eq!(lists(&inc), lists(&full), "round {round}");
+            assert!(!full.pairs.is_empty());
+        }
     }
 }

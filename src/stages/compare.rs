@@ -15,9 +15,15 @@
 //! a logarithm, is compared through exp(mu), the median of v*. A figure that is merely not
 //! significantly different does not pass: its interval must be narrow enough.
 
+use super::fit::{self, core_fits, core_values};
+use crate::config::Config;
 use crate::inject::{Estimate, InjectionRecord};
 use crate::io::analysis_file::{read_fits, FitsFile};
+use crate::io::analysis_file::{read_weighted, WeightedFile};
+use crate::stats::bootstrap_groups;
+use crate::weighting::{distributions, weigh, Impact, Population};
 use anyhow::{bail, Result};
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 /// z of the standard normal at 95% (one-sided 5%: the 90% two-sided interval).
@@ -29,6 +35,9 @@ pub struct CompareOptions<'a> {
     pub reference: &'a [PathBuf],
     pub candidate: &'a [PathBuf],
     pub fits: Option<(&'a Path, &'a Path)>,
+    /// Weighted files of the reference and of the candidate: fitted parameters compared by a
+    /// paired bootstrap (instead of the fits files' independent errors).
+    pub weighted: Option<(&'a Path, &'a Path)>,
     /// Equivalence margin, a fraction of the reference value.
     pub margin: f64,
 }
@@ -167,6 +176,77 @@ pub fn compare_records(a: &[InjectionRecord], b: &[InjectionRecord]) -> Vec<Comp
     out
 }
 
+/// B, exp(mu), sigma of the maximum-likelihood fits to all ejecta, per speed, from two weighted
+/// files of one plan, with the error of each difference from a paired bootstrap: the same
+/// resamples of whole injections (`[fit] bootstrap_resamples` of them, `[fit] seed`) refitted in
+/// both sweeps, so that the error is that of the difference itself, not of two independent
+/// samples.
+pub fn paired_fits(cfg: &Config, a: &WeightedFile, b: &WeightedFile) -> Result<Vec<Compared>> {
+    let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
+    // Indices into fit::BOOT of ML B, ML mu, ML sigma.
+    let pick = |name: &str| fit::BOOT.iter().position(|&x| x == name).unwrap();
+    let idx = [pick("ml:B"), pick("ml:mu"), pick("ml:sigma")];
+    let labels = ["fitted B (deg)", "fitted exp(mu)", "fitted sigma"];
+    let value = |v: &[f64], q: usize| if q == 1 { v[idx[q]].exp() } else { v[idx[q]] };
+    let mut out = Vec::new();
+    for (k, (sa, sb)) in a.speeds.iter().zip(&b.speeds).enumerate() {
+        if sa.speed != sb.speed || sa.impacts.len() != sb.impacts.len() {
+            bail!("the weighted files do not hold the same speeds and injections");
+        }
+        let fitted = |draw: &[&Impact], cw: &[f64]| {
+            let s = weigh(draw, cw, cfg.weighting.per_injection, Population::All);
+            core_values(&core_fits(&distributions(&cfg.weighting, &s), amin, amax))
+        };
+        let pairs: Vec<(&Impact, &Impact)> = sa.impacts.iter().zip(&sb.impacts).collect();
+        let reps: RefCell<Vec<(Vec<f64>, Vec<f64>)>> = RefCell::new(Vec::new());
+        bootstrap_groups(
+            &pairs,
+            |draw: &[&(&Impact, &Impact)]| {
+                let da: Vec<&Impact> = draw.iter().map(|p| p.0).collect();
+                let db: Vec<&Impact> = draw.iter().map(|p| p.1).collect();
+                reps.borrow_mut()
+                    .push((fitted(&da, &sa.cell_weights), fitted(&db, &sb.cell_weights)));
+                0.0
+            },
+            cfg.fit.bootstrap_resamples,
+            cfg.fit.seed ^ ((k as u64) << 8),
+        )
+        .map_err(|e| anyhow::anyhow!("paired bootstrap at v = {} m/s: {e}", sa.speed))?;
+        let reps = reps.into_inner();
+        // The first evaluation is on the original injections.
+        let (full_a, full_b) = &reps[0];
+        for (q, label) in labels.iter().enumerate() {
+            let d: Vec<f64> = reps[1..]
+                .iter()
+                .map(|(x, y)| value(y, q) - value(x, q))
+                .filter(|x| x.is_finite())
+                .collect();
+            let spread = |which: usize| {
+                let v: Vec<f64> = reps[1..]
+                    .iter()
+                    .map(|r| value(if which == 0 { &r.0 } else { &r.1 }, q))
+                    .filter(|x| x.is_finite())
+                    .collect();
+                Estimate::of(&v).se * (v.len() as f64).sqrt()
+            };
+            out.push(Compared {
+                quantity: label.to_string(),
+                speed: Some(sa.speed),
+                reference: Estimate {
+                    mean: value(full_a, q),
+                    se: spread(0),
+                },
+                candidate: Estimate {
+                    mean: value(full_b, q),
+                    se: spread(1),
+                },
+                paired_se: Some(Estimate::of(&d).se * (d.len() as f64).sqrt()),
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// B, exp(mu), sigma of the maximum-likelihood fits to all ejecta, per speed.
 fn fitted(f: &FitsFile) -> Vec<(f64, &'static str, Estimate)> {
     let mut out = Vec::new();
@@ -229,7 +309,14 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
         );
     }
     let mut rows = compare_records(&a.records, &b.records);
-    if let Some((fa, fb)) = opt.fits {
+    if let Some((wa, wb)) = opt.weighted {
+        let (wa_f, wb_f) = (read_weighted(wa)?, read_weighted(wb)?);
+        let cfg = Config::from_toml(
+            &wa_f.config_toml,
+            &format!("{} (stored config)", wa.display()),
+        )?;
+        rows.extend(paired_fits(&cfg, &wa_f, &wb_f)?);
+    } else if let Some((fa, fb)) = opt.fits {
         let (fa, fb) = (read_fits(fa)?, read_fits(fb)?);
         let (pa, pb) = (fitted(&fa), fitted(&fb));
         for (x, y) in pa.iter().zip(&pb) {
@@ -285,6 +372,76 @@ pub fn table(rows: &[Compared], margin: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::weighting::Eject;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn weighted(impacts: Vec<Impact>) -> WeightedFile {
+        WeightedFile {
+            config_toml: String::new(),
+            inputs: vec![],
+            weight_kind: String::new(),
+            per_injection: true,
+            speeds: vec![crate::io::analysis_file::WeightedSpeed {
+                speed: 3.0,
+                angles: vec![20.0, 60.0],
+                cell_weights: vec![0.6, 0.4],
+                ejecta_rows: (0..impacts.len() as u64).collect(),
+                impacts,
+                populations: vec![],
+            }],
+        }
+    }
+
+    /// A candidate whose every ejection angle is 1 % larger and every speed 1 % higher: the
+    /// paired bootstrap finds the ~+1 % in B with an error far below each fit's own, and no
+    /// change at all in exp(mu) and sigma (v* is renormalised by the mean speed), with zero
+    /// error: the resamples are the same injections in both.
+    #[test]
+    fn paired_bootstrap_of_the_fits_resolves_a_small_shift() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let impacts: Vec<Impact> = (0..300)
+            .map(|k| Impact {
+                cell: k % 2,
+                ejecta: (0..1 + k % 4)
+                    .map(|_| Eject {
+                        angle: -40.0 * (1.0 - rng.random::<f64>()).ln(),
+                        speed: 0.2 * (0.9 * (rng.random::<f64>() - 0.5) * 3.4).exp(),
+                        is_rebound: false,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let mut shifted = impacts.clone();
+        for i in &mut shifted {
+            for e in &mut i.ejecta {
+                e.speed *= 1.01;
+                e.angle *= 1.01;
+            }
+        }
+        let mut cfg = Config::default();
+        cfg.fit.bootstrap_resamples = 50;
+        let rows = paired_fits(&cfg, &weighted(impacts), &weighted(shifted)).unwrap();
+        assert_eq!(rows.len(), 3);
+        let by = |q: &str| rows.iter().find(|r| r.quantity.contains(q)).unwrap();
+        let emu = by("exp(mu)");
+        let rel = emu.difference().mean / emu.reference.mean;
+        // v* is renormalised by the mean speed: a uniform 1 % shift leaves v* unchanged.
+        assert!(rel.abs() < 1e-9, "exp(mu) moved by {rel}");
+        let sigma = by("sigma");
+        assert!(sigma.difference().mean.abs() < 1e-9 * sigma.reference.mean);
+        assert!(sigma.paired_se.unwrap() < 1e-6 * sigma.reference.se);
+        let b = by("B (deg)");
+        let rel = b.difference().mean / b.reference.mean;
+        assert!((0.005..0.015).contains(&rel), "B moved by {rel}");
+        assert!(
+            b.paired_se.unwrap() < 0.2 * b.reference.se,
+            "paired error {} vs {}",
+            b.paired_se.unwrap(),
+            b.reference.se
+        );
+        assert!(b.equivalent(0.05) && !b.equivalent(0.002));
+    }
 
     #[test]
     fn interval_and_equivalence() {

@@ -38,18 +38,18 @@ use std::path::{Path, PathBuf};
 pub const WIND_TUNNEL: [f64; 5] = [8.2, 40.6, 0.129, -0.084_469_156_448_542_04, 0.668];
 
 /// The parameters tracked by the bootstrap, in order.
-const BOOT: [&str; 8] = [
+pub(crate) const BOOT: [&str; 8] = [
     "ls:A", "ls:B", "ml:B", "ls:alpha", "ls:mu", "ls:sigma", "ml:mu", "ml:sigma",
 ];
 
-struct Core {
+pub(crate) struct Core {
     angle_ls: Option<FitResult>,
     angle_ml: Option<FitResult>,
     vstar_ls: Option<FitResult>,
     vstar_ml: Option<FitResult>,
 }
 
-fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
+pub(crate) fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
     let angle_ls = fit_ls_exponential(&d.angle, &LsOptions::with_range(amin, amax))
         .ok()
         .map(|f| f.result);
@@ -70,7 +70,7 @@ fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
     }
 }
 
-fn core_values(c: &Core) -> Vec<f64> {
+pub(crate) fn core_values(c: &Core) -> Vec<f64> {
     let v = |r: &Option<FitResult>, n: &str| r.as_ref().map_or(f64::NAN, |r| r.value(n));
     vec![
         v(&c.angle_ls, "A"),
