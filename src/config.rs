@@ -299,8 +299,8 @@ impl Default for Sweep {
             active_set: false,
             sleep_speed: 1e-3,
             sleep_acceleration: 100.0,
-            wake_speed: 3e-3,
-            wake_acceleration: 300.0,
+            wake_speed: 1e-3,
+            wake_acceleration: 100.0,
         }
     }
 }

@@ -12,9 +12,8 @@
 //!   are all quiet or frozen now stops: velocity and acceleration zero, no gravity, no
 //!   integration. Every non-quiet grain so keeps a ring of awake neighbours.
 //! - **Wake**, checked every step before the drift: a frozen grain listed with an awake grain
-//!   faster than `wake_speed` or accelerated by more than `wake_accel` (thresholds at or above
-//!   the quiet ones: the weak far field of an impact, below them, does not wake a frozen bed)
-//!   starts moving again, from rest. A grain flying in wakes what it is about
+//!   faster than `wake_speed` or accelerated by more than `wake_accel` (at or above the quiet
+//!   thresholds; equal by default) starts moving again, from rest. A grain flying in wakes what it is about
 //!   to hit as soon as the pair is listed (before they touch), and a disturbance spreading
 //!   through the bed wakes one ring of grains per step, faster than any elastic wave.
 //! - Contacts between two frozen grains keep their history untouched and are not evaluated;

@@ -80,13 +80,20 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
     let params = cfg.sim_params();
     let pool = super::thread_pool(opt.threads)?;
     let threads = pool.current_num_threads();
+    let computation = match (cfg.sweep.active_set, cfg.sweep.free_flight) {
+        (false, false) => "exact (every grain integrated every step)",
+        (true, false) => "active set",
+        (false, true) => "free-flight skip",
+        (true, true) => "active set and free-flight skip",
+    };
     println!(
-        "sweep sample: {} speeds x {} angles x {} injections = {} injections, mode {}, {} threads, dt = {:.4e} s",
+        "sweep sample: {} speeds x {} angles x {} injections = {} injections, mode {}, {}, {} threads, dt = {:.4e} s",
         sample.speeds.len(),
         sample.angles.len(),
         sample.injections_per_cell,
         planned.len(),
         cfg.sweep.mode.as_str(),
+        computation,
         threads,
         params.dt
     );
