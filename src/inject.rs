@@ -618,8 +618,7 @@ impl StopState {
 
 /// The free-flight skip (`sweep.free_flight`, off by default): when the grains in contact are
 /// at rest (frozen by the active set, or slower than the `[relax]` speed criterion) and some
-/// grains fly touching nothing, the flying
-/// grains' parabolas are followed exactly up to a margin before the first event that stepping
+/// grains fly touching nothing, the flying grains' parabolas are followed exactly up to a margin before the first event that stepping
 /// would have to resolve: a flying grain's bottom coming within d_max + skin of the bed's top, two
 /// flying grains coming within their contact distance plus the skin, an unrecorded grain
 /// reaching z0 on its way up, or the time cap. Returns the flying grains and the number of steps

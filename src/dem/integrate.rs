@@ -12,6 +12,9 @@
 //!    collision tests within 0.7 %;
 //! 3. a(t+dt) from the contact forces at r(t+dt), v*;
 //! 4. v(t+dt) = v + (a + a(t+dt)) dt / 2.
+//!
+//! With the optional active set (`active.rs`) a step first applies its freeze and wake rules,
+//! then runs the same loops over the awake grains and the pairs with an awake grain only.
 
 use super::active::{ActiveSet, ActiveSetParams, SLEEP_EVERY};
 use super::contact::{end_correction, onset_fraction, ContactLaw};

@@ -62,7 +62,8 @@ pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
         for r in &e.records {
             if !seeds.insert(r.seed) {
                 bail!(
-                    "{}: injection (v = {} m/s, theta = {} deg, k = {}) is in an earlier file too                      (same seed); pool sweeps of different master seeds",
+                    "{}: injection (v = {} m/s, theta = {} deg, k = {}) is in an earlier file too \
+                     (same seed); pool sweeps of different master seeds",
                     path.display(),
                     r.result.speed,
                     r.result.angle,
@@ -75,7 +76,8 @@ pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
             Some(p) => {
                 if e.bed_hash != p.bed_hash || e.mode != p.mode {
                     bail!(
-                        "{}: made on another bed or in another mode ({}) than {} ({}); pool only                          sweeps of one bed and mode",
+                        "{}: made on another bed or in another mode ({}) than {} ({}); pool only \
+                         sweeps of one bed and mode",
                         path.display(),
                         e.mode,
                         files[0].display(),
