@@ -458,6 +458,24 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("do not hold the same injections"), "{err}");
+    // Pooling a sweep with itself is refused (the same injections twice), and nothing is written.
+    let pooled = f.dir.join("pooled_twice.h5");
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "weight",
+            "--ejecta",
+            r.to_str().unwrap(),
+            "--ejecta",
+            r.to_str().unwrap(),
+            "--out",
+            pooled.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("in an earlier file too"), "{err}");
+    assert!(!pooled.exists());
 }
 
 /// Interoperability: an ejecta file (here of two beds) opens in h5py with its columns, units
