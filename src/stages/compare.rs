@@ -1,15 +1,18 @@
 //! `splash compare`: are two sweeps statistically the same? Compares a candidate ejecta file
-//! (a changed computation: another time step, the free-flight skip, another build) with a
-//! reference one: per impact speed and over all injections, the mean number of bed ejecta per
-//! impact, the rebound restitution (v_out / v_in) and the mean ejection speed of the bed ejecta;
-//! with two fits files also the fitted B (ejection-angle exponential), mu and sigma (log-normal
+//! (a changed computation: another time step, the free-flight skip, the active set, another
+//! build; several files of different master seeds are pooled) with a reference one: per impact
+//! speed and over all injections, the mean number of bed ejecta per impact, the rebound
+//! restitution (v_out / v_in) and the mean ejection speed of the bed ejecta; with two weighted
+//! (or two fits) files also the fitted B (ejection-angle exponential), mu and sigma (log-normal
 //! in v*), maximum likelihood, all ejecta.
 //!
 //! For each figure: the difference candidate - reference and its standard error. Both sweeps
 //! run the same plan (same seeds, same launch positions), so the error of a splash figure is
 //! that of the paired per-injection differences (for the mean ejection speed, a ratio, of the
-//! paired linearised contributions); for fitted parameters, which have no pairs, it is that of
-//! independent samples, sqrt(se_ref^2 + se_cand^2). Then the difference in units of that error
+//! paired linearised contributions); for fitted parameters it is that of a paired bootstrap
+//! (the same resampled injections refitted in both, from the weighted files), or, from two fits
+//! files, that of independent samples, sqrt(se_ref^2 + se_cand^2), far larger. Then the
+//! difference in units of that error
 //! and the 90% interval of the relative difference. The equivalence test (two one-sided
 //! tests at 5%) passes when that 90% interval lies inside +-margin of the reference value; mu,
 //! a logarithm, is compared through exp(mu), the median of v*. A figure that is merely not
