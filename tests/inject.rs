@@ -88,13 +88,16 @@ fn splash(args: &[&str]) -> Output {
 }
 
 fn run_inject(bed: &Path, out: &Path, extra: &[&str]) -> Output {
-    let f = fixture();
+    run_inject_with(&fixture().config, bed, out, extra)
+}
+
+fn run_inject_with(config: &Path, bed: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut a = vec![
         "inject",
         "--bed",
         bed.to_str().unwrap(),
         "--config",
-        f.config.to_str().unwrap(),
+        config.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ];
@@ -191,19 +194,7 @@ fn active_set_sweeps_are_deterministic() {
         SWEEP.replace("max_time = 0.02", "max_time = 0.02\nactive_set = true"),
     )
     .unwrap();
-    let run = |out: &Path, extra: &[&str]| {
-        let mut a = vec![
-            "inject",
-            "--bed",
-            f.bed.to_str().unwrap(),
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
-        splash(&a)
-    };
+    let run = |out: &Path, extra: &[&str]| run_inject_with(&cfg, &f.bed, out, extra);
     let one = f.dir.join("act1.h5");
     let two = f.dir.join("act2.h5");
     run(&one, &["--threads", "1"]);

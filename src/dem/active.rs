@@ -142,45 +142,32 @@ impl ActiveSet {
         out
     }
 
-    /// Note a freeze check: `slow(i)` (speed and acceleration under the thresholds) for every
-    /// awake grain, `live(i)` false for grains out of the simulation, the grain pairs and floor
-    /// pairs with their overlaps at the last evaluation (contact: >= 0); returns the grains to
-    /// freeze now (sorted).
+    /// Note a freeze check: `quiet(i)` (touching something, speed and acceleration under the
+    /// thresholds) for every awake grain, `live(i)` false for grains out of the simulation, the
+    /// pair list (a, b); returns the grains to freeze now (sorted).
     pub fn to_freeze(
         &mut self,
-        pairs: &PairList,
-        floor: &PairList,
+        a: &[u32],
+        b: &[u32],
         live: impl Fn(usize) -> bool,
-        slow: impl Fn(usize) -> bool,
+        quiet: impl Fn(usize) -> bool,
     ) -> Vec<usize> {
         let n = self.frozen.len();
-        let (a, b) = (&pairs.a, &pairs.b);
-        // Grains touching something (reuses `may_freeze` as scratch).
-        self.may_freeze.clear();
-        self.may_freeze.resize(n, false);
-        for k in 0..pairs.len() {
-            if pairs.ov[k] >= 0.0 {
-                self.may_freeze[a[k] as usize] = true;
-                self.may_freeze[b[k] as usize] = true;
-            }
-        }
-        for k in 0..floor.len() {
-            if floor.ov[k] >= 0.0 {
-                self.may_freeze[floor.a[k] as usize] = true;
-            }
-        }
         self.quiet.clear();
+        self.may_freeze.clear();
         for i in 0..n {
-            let q = self.frozen[i] || !live(i) || (self.may_freeze[i] && slow(i));
+            let awake = !self.frozen[i] && live(i);
+            let q = !awake || quiet(i);
             self.quiet.push(q);
-            if !self.frozen[i] && live(i) {
+            if awake {
                 self.quiet_checks[i] = if q {
                     self.quiet_checks[i].saturating_add(1)
                 } else {
                     0
                 };
             }
-            self.may_freeze[i] = !self.frozen[i] && live(i) && self.quiet_checks[i] >= QUIET_CHECKS;
+            self.may_freeze
+                .push(awake && self.quiet_checks[i] >= QUIET_CHECKS);
         }
         for k in 0..a.len() {
             let (i, j) = (a[k] as usize, b[k] as usize);

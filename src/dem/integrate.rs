@@ -361,6 +361,8 @@ impl Simulation {
 
     /// The active set's freeze rule, every `SLEEP_EVERY` steps.
     fn freeze_quiet(&mut self) {
+        // Quiet grains touch something: a grain at the top of a hop is slow but flying.
+        let coord = self.coordination();
         let Some(act) = &mut self.active else { return };
         let (s2, a2) = (
             act.params.speed * act.params.speed,
@@ -369,11 +371,12 @@ impl Simulation {
         let g = &self.g;
         let removed = &self.removed;
         let freeze = act.to_freeze(
-            &self.nl.pairs,
-            &self.nl.floor,
+            &self.nl.pairs.a,
+            &self.nl.pairs.b,
             |i| !removed[i],
             |i| {
-                g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
+                coord[i] > 0
+                    && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
                     && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
             },
         );
@@ -685,29 +688,34 @@ impl Simulation {
         sc.fxp.resize(np, 0.0);
         sc.fzp.resize(np, 0.0);
         let (mut nc, mut nq) = (0, 0);
-        if let Some(act) = &self.active {
-            // Only the pairs with an awake grain (the same loop over a sublist).
+        {
+            // Local slices of length np: the counters never pass the position p in the loop,
+            // so `c.min(p)` (= c) lets the compiler drop the bounds checks, and the Vec fields
+            // are not reloaded. The body is expanded in both loops below.
             let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
-            for (p, &k) in act.pairs.iter().enumerate() {
-                let k = k as usize;
-                let was = ovs[k] >= 0.0;
-                let maybe = !was & (gaps[k] < reach);
-                cont[nc.min(p)] = k as u32;
-                nc += was as usize;
-                cand[nq.min(p)] = k as u32;
-                nq += maybe as usize;
+            macro_rules! compact {
+                ($p:expr, $k:expr) => {{
+                    let (p, k): (usize, usize) = ($p, $k);
+                    let was = ovs[k] >= 0.0;
+                    let maybe = !was & (gaps[k] < reach);
+                    cont[nc.min(p)] = k as u32;
+                    nc += was as usize;
+                    cand[nq.min(p)] = k as u32;
+                    nq += maybe as usize;
+                }};
             }
-        } else {
-            // Local slices of length np: the counters never pass k, so `c.min(k)` (= c) lets
-            // the compiler drop the bounds checks, and the Vec fields are not reloaded.
-            let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
-            for k in 0..np {
-                let was = ovs[k] >= 0.0;
-                let maybe = !was & (gaps[k] < reach);
-                cont[nc.min(k)] = k as u32;
-                nc += was as usize;
-                cand[nq.min(k)] = k as u32;
-                nq += maybe as usize;
+            match &self.active {
+                // Only the pairs with an awake grain.
+                Some(act) => {
+                    for (p, &k) in act.pairs.iter().enumerate() {
+                        compact!(p, k as usize);
+                    }
+                }
+                None => {
+                    for k in 0..np {
+                        compact!(k, k);
+                    }
+                }
             }
         }
         let mut sliding = 0;

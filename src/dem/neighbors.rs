@@ -109,6 +109,35 @@ impl PairList {
     }
 }
 
+/// Call `f(j)` for every grain j of the 3 x 3 cells around cell `cell` of a grid of `ncols`
+/// (periodic) by `nrows` cells, listed by `cell_start` / `cell_items` (with fewer than 3
+/// columns a cell comes more than once).
+#[inline]
+fn around(
+    cell_start: &[u32],
+    cell_items: &[u32],
+    cell: u32,
+    ncols: usize,
+    nrows: usize,
+    mut f: impl FnMut(u32),
+) {
+    let (r0, c0) = ((cell as usize) / ncols, (cell as usize) % ncols);
+    for dr in -1isize..=1 {
+        let r = r0 as isize + dr;
+        if r < 0 || r >= nrows as isize {
+            continue;
+        }
+        for dc in -1isize..=1 {
+            let c = (c0 as isize + dc).rem_euclid(ncols as isize) as usize;
+            let cc = r as usize * ncols + c;
+            let (a, b) = (cell_start[cc] as usize, cell_start[cc + 1] as usize);
+            for &j in &cell_items[a..b] {
+                f(j);
+            }
+        }
+    }
+}
+
 /// The Verlet lists: grain pairs and floor pairs.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
@@ -214,34 +243,26 @@ impl NeighborList {
             if cell == u32::MAX {
                 continue;
             }
-            let (r0, c0) = ((cell as usize) / ncols, (cell as usize) % ncols);
             self.row_buf.clear();
-            for dr in -1isize..=1 {
-                let r = r0 as isize + dr;
-                if r < 0 || r >= nrows as isize {
-                    continue;
-                }
-                for dc in -1isize..=1 {
-                    let c = (c0 as isize + dc).rem_euclid(ncols as isize) as usize;
-                    let cc = r as usize * ncols + c;
-                    let (a, b) = (
-                        self.cell_start[cc] as usize,
-                        self.cell_start[cc + 1] as usize,
-                    );
-                    for &j in &self.cell_items[a..b] {
-                        let ju = j as usize;
-                        if ju <= i {
-                            continue;
-                        }
+            let row = &mut self.row_buf;
+            around(
+                &self.cell_start,
+                &self.cell_items,
+                cell,
+                ncols,
+                nrows,
+                |j| {
+                    let ju = j as usize;
+                    if ju > i {
                         let dx = min_image(x[ju] - x[i], box_l, hl);
                         let dz = z[ju] - z[i];
                         let cut = 0.5 * (d[i] + d[ju]) + self.skin;
                         if dx * dx + dz * dz < cut * cut {
-                            self.row_buf.push(j);
+                            row.push(j);
                         }
                     }
-                }
-            }
+                },
+            );
             self.row_buf.sort_unstable();
             self.row_buf.dedup();
             for &j in &self.row_buf {
@@ -281,37 +302,29 @@ impl NeighborList {
             if !fresh[i] || cell == u32::MAX {
                 continue;
             }
-            let (r0, c0) = ((cell as usize) / ncols, (cell as usize) % ncols);
-            for dr in -1isize..=1 {
-                let r = r0 as isize + dr;
-                if r < 0 || r >= nrows as isize {
-                    continue;
-                }
-                for dc in -1isize..=1 {
-                    let c = (c0 as isize + dc).rem_euclid(ncols as isize) as usize;
-                    let cc = r as usize * ncols + c;
-                    let (a, b) = (
-                        self.cell_start[cc] as usize,
-                        self.cell_start[cc + 1] as usize,
-                    );
-                    for &j in &self.cell_items[a..b] {
-                        let ju = j as usize;
-                        // A pair of two fresh grains is taken from its first grain only.
-                        if ju == i || (fresh[ju] && ju < i) {
-                            continue;
-                        }
-                        let (p, q) = if i < ju { (i, ju) } else { (ju, i) };
-                        let dx = min_image(x[q] - x[p], box_l, hl);
-                        let dz = z[q] - z[p];
-                        let s = 0.5 * (d[p] + d[q]);
-                        let cut = s + self.skin;
-                        let r2 = dx * dx + dz * dz;
-                        if r2 < cut * cut {
-                            found.push((key(p as u32, q as u32), s, r2.sqrt() - s));
-                        }
+            around(
+                &self.cell_start,
+                &self.cell_items,
+                cell,
+                ncols,
+                nrows,
+                |j| {
+                    let ju = j as usize;
+                    // A pair of two fresh grains is taken from its first grain only.
+                    if ju == i || (fresh[ju] && ju < i) {
+                        return;
                     }
-                }
-            }
+                    let (p, q) = if i < ju { (i, ju) } else { (ju, i) };
+                    let dx = min_image(x[q] - x[p], box_l, hl);
+                    let dz = z[q] - z[p];
+                    let s = 0.5 * (d[p] + d[q]);
+                    let cut = s + self.skin;
+                    let r2 = dx * dx + dz * dz;
+                    if r2 < cut * cut {
+                        found.push((key(p as u32, q as u32), s, r2.sqrt() - s));
+                    }
+                },
+            );
         }
         found.sort_unstable_by_key(|f| f.0);
         found.dedup_by_key(|f| f.0);

@@ -21,8 +21,7 @@
 use super::fit::{self, core_fits, core_values};
 use crate::config::Config;
 use crate::inject::{Estimate, InjectionRecord};
-use crate::io::analysis_file::{read_fits, FitsFile};
-use crate::io::analysis_file::{read_weighted, WeightedFile};
+use crate::io::analysis_file::{read_fits, read_weighted, FitsFile, WeightedFile};
 use crate::stats::bootstrap_groups;
 use crate::weighting::{distributions, weigh, Impact, Population};
 use anyhow::{bail, Result};
@@ -179,6 +178,9 @@ pub fn compare_records(a: &[InjectionRecord], b: &[InjectionRecord]) -> Vec<Comp
     out
 }
 
+/// The core fit values (`fit::BOOT` order) of one bootstrap resample: reference, candidate.
+type Replicate = (Vec<f64>, Vec<f64>);
+
 /// B, exp(mu), sigma of the maximum-likelihood fits to all ejecta, per speed, from two weighted
 /// files of one plan, with the error of each difference from a paired bootstrap: the same
 /// resamples of whole injections (`[fit] bootstrap_resamples` of them, `[fit] seed`) refitted in
@@ -201,7 +203,7 @@ pub fn paired_fits(cfg: &Config, a: &WeightedFile, b: &WeightedFile) -> Result<V
             core_values(&core_fits(&distributions(&cfg.weighting, &s), amin, amax))
         };
         let pairs: Vec<(&Impact, &Impact)> = sa.impacts.iter().zip(&sb.impacts).collect();
-        let reps: RefCell<Vec<(Vec<f64>, Vec<f64>)>> = RefCell::new(Vec::new());
+        let reps: RefCell<Vec<Replicate>> = RefCell::new(Vec::new());
         bootstrap_groups(
             &pairs,
             |draw: &[&(&Impact, &Impact)]| {
@@ -218,32 +220,24 @@ pub fn paired_fits(cfg: &Config, a: &WeightedFile, b: &WeightedFile) -> Result<V
         let reps = reps.into_inner();
         // The first evaluation is on the original injections.
         let (full_a, full_b) = &reps[0];
+        // Bootstrap standard error: the spread of the finite replicates.
+        let spread = |f: &dyn Fn(&Replicate) -> f64| {
+            let v: Vec<f64> = reps[1..].iter().map(f).filter(|x| x.is_finite()).collect();
+            Estimate::of(&v).se * (v.len() as f64).sqrt()
+        };
         for (q, label) in labels.iter().enumerate() {
-            let d: Vec<f64> = reps[1..]
-                .iter()
-                .map(|(x, y)| value(y, q) - value(x, q))
-                .filter(|x| x.is_finite())
-                .collect();
-            let spread = |which: usize| {
-                let v: Vec<f64> = reps[1..]
-                    .iter()
-                    .map(|r| value(if which == 0 { &r.0 } else { &r.1 }, q))
-                    .filter(|x| x.is_finite())
-                    .collect();
-                Estimate::of(&v).se * (v.len() as f64).sqrt()
-            };
             out.push(Compared {
                 quantity: label.to_string(),
                 speed: Some(sa.speed),
                 reference: Estimate {
                     mean: value(full_a, q),
-                    se: spread(0),
+                    se: spread(&|r| value(&r.0, q)),
                 },
                 candidate: Estimate {
                     mean: value(full_b, q),
-                    se: spread(1),
+                    se: spread(&|r| value(&r.1, q)),
                 },
-                paired_se: Some(Estimate::of(&d).se * (d.len() as f64).sqrt()),
+                paired_se: Some(spread(&|r| value(&r.1, q) - value(&r.0, q))),
             });
         }
     }
