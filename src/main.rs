@@ -229,6 +229,11 @@ enum Cmd {
         /// With --sweep: worker threads.
         #[arg(long)]
         threads: Option<usize>,
+        /// With --sweep: also write the sample's injections to this ejecta file (the file
+        /// `splash inject` writes for the config with injections_per_cell = --per-cell), so a
+        /// benchmark's hours of computing serve as data too.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Compare two sweeps of the same plan statistically (e.g. dt against dt/2, or the
     /// free-flight skip against the exact computation): bed ejecta per impact, rebound
@@ -436,8 +441,13 @@ fn main() -> ExitCode {
             config,
             mode,
             threads,
+            out,
         } => {
-            if sweep {
+            if out.is_some() && !sweep {
+                Err(anyhow::anyhow!(
+                    "bench: --out needs --sweep (the engine benchmark writes no file)"
+                ))
+            } else if sweep {
                 stages::bench::sweep(
                     &bed,
                     &stages::bench::SweepBench {
@@ -445,6 +455,7 @@ fn main() -> ExitCode {
                         config: config.as_deref(),
                         mode: mode.as_deref(),
                         threads,
+                        out: out.as_deref(),
                     },
                 )
             } else {

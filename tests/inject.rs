@@ -224,6 +224,43 @@ fn active_set_sweeps_are_deterministic() {
     assert_eq!(rebounds(&a), rebounds(&e));
 }
 
+/// `bench --sweep --out` keeps the benchmark's injections: the file is the one `inject` writes
+/// for the config with injections_per_cell = --per-cell.
+#[test]
+fn sweep_benchmark_writes_the_inject_file() {
+    let f = fixture();
+    let one = f.dir.join("one_per_cell.toml");
+    std::fs::write(
+        &one,
+        SWEEP.replace("injections_per_cell = 2", "injections_per_cell = 1"),
+    )
+    .unwrap();
+    let by_inject = f.dir.join("inject_1.h5");
+    run_inject_with(&one, &f.bed, &by_inject, &["--threads", "1"]);
+    let by_bench = f.dir.join("bench_1.h5");
+    let o = splash(&[
+        "bench",
+        "--sweep",
+        "--bed",
+        f.bed.to_str().unwrap(),
+        "--config",
+        f.config.to_str().unwrap(),
+        "--per-cell",
+        "1",
+        "--threads",
+        "2",
+        "--out",
+        by_bench.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("projected full study"), "{text}");
+    assert_eq!(content(&by_bench), content(&by_inject));
+    assert_eq!(
+        read_ejecta(&by_bench).unwrap(),
+        read_ejecta(&by_inject).unwrap()
+    );
+}
+
 #[test]
 fn killed_run_resumes_identically() {
     let f = fixture();

@@ -59,23 +59,30 @@ pub struct SweepBench<'a> {
     pub config: Option<&'a Path>,
     pub mode: Option<&'a str>,
     pub threads: Option<usize>,
+    /// Also write the sample's injections as an ejecta file: the file `splash inject` writes
+    /// for the same config with `injections_per_cell` = `per_cell`.
+    pub out: Option<&'a Path>,
 }
 
 /// Run `per_cell` injections of every cell of the sweep, in parallel as `splash inject` does,
 /// and project the full study's wall time (x injections_per_cell / per_cell).
 pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
-    use crate::inject::{inject, plan};
+    use crate::inject::{inject, plan, InjectionRecord};
+    use crate::io::ejecta_file::{write_ejecta, EjectaFile};
     use rayon::prelude::*;
+    if let Some(out) = opt.out {
+        super::check_distinct(bed_path, out)?;
+    }
     let bed = read_bed(bed_path)?;
-    let cfg = super::config_for_bed(
+    let mut cfg = super::config_for_bed(
         opt.config,
         &bed.config_toml,
         &bed_path.display().to_string(),
         opt.mode,
     )?;
     let full = cfg.sweep.injections_per_cell;
-    let mut sample = cfg.sweep.clone();
-    sample.injections_per_cell = opt.per_cell.max(1);
+    cfg.sweep.injections_per_cell = opt.per_cell.max(1);
+    let sample = cfg.sweep.clone();
     let planned = plan(&sample, cfg.box_.length);
     let params = cfg.sim_params();
     let pool = super::thread_pool(opt.threads)?;
@@ -102,10 +109,10 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         "bench [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta})",
     );
     let t0 = Instant::now();
-    let results: Vec<(f64, u64, f64)> = pool.install(|| {
+    let results: Vec<(InjectionRecord, f64)> = pool.install(|| {
         planned
             .par_iter()
-            .map(|p| -> Result<(f64, u64, f64)> {
+            .map(|p| -> Result<(InjectionRecord, f64)> {
                 let t = Instant::now();
                 let r = inject(
                     &params,
@@ -118,7 +125,14 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
                 )
                 .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
-                Ok((p.speed, r.steps, t.elapsed().as_secs_f64()))
+                let rec = InjectionRecord {
+                    index: p.index,
+                    cell: p.cell,
+                    k: p.k,
+                    seed: p.seed,
+                    result: r,
+                };
+                Ok((rec, t.elapsed().as_secs_f64()))
             })
             .collect::<Result<Vec<_>>>()
     })?;
@@ -130,17 +144,18 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         "impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)"
     );
     for v in speeds {
-        let rows: Vec<&(f64, u64, f64)> = results.iter().filter(|r| r.0 == v).collect();
+        let rows: Vec<&(InjectionRecord, f64)> =
+            results.iter().filter(|r| r.0.result.speed == v).collect();
         let n = rows.len().max(1) as f64;
         println!(
             "{v:>18.2}  {:>10}  {:>10.0}  {:>10.2}",
             rows.len(),
-            rows.iter().map(|r| r.1 as f64).sum::<f64>() / n,
-            rows.iter().map(|r| r.2).sum::<f64>() / n
+            rows.iter().map(|r| r.0.result.steps as f64).sum::<f64>() / n,
+            rows.iter().map(|r| r.1).sum::<f64>() / n
         );
     }
     let n = results.len() as f64;
-    let steps: u64 = results.iter().map(|r| r.1).sum();
+    let steps: u64 = results.iter().map(|r| r.0.result.steps).sum();
     println!(
         "{} injections in {:.1} s: {:.3} injections per second, {:.0} injections per hour, {:.0} steps per injection",
         results.len(),
@@ -150,6 +165,19 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         steps as f64 / n
     );
     let factor = full as f64 / sample.injections_per_cell as f64;
+    if let Some(out) = opt.out {
+        let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
+        let file = EjectaFile {
+            config_toml: cfg.to_toml(),
+            bed_hash,
+            mode: cfg.sweep.mode.as_str().to_string(),
+            total: results.len() as u64,
+            shard: None,
+            records: results.into_iter().map(|r| r.0).collect(),
+        };
+        write_ejecta(out, &file)?;
+        eprintln!("bench: the sample's ejecta -> {}", out.display());
+    }
     println!("projected full study: {:.0} s", wall * factor);
     Ok(())
 }
