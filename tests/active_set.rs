@@ -149,3 +149,29 @@ fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
         "every grain frozen 50 ms after a 0.2 m/s drop"
     );
 }
+
+/// With an active set, a step's drift and kick run over the list of awake grains or over all
+/// grains (packed), depending on how many are awake: the two give bit-identical runs.
+#[test]
+fn the_packed_and_listed_loops_give_identical_runs() {
+    let (cfg, p, state) = shipped();
+    let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -2.0, &p);
+    let run = |k: usize| {
+        let mut sim = Simulation::new(p, s.clone()).unwrap();
+        sim.enable_active_set(params(&cfg));
+        sim.set_packed_above(k);
+        let mut frozen = Vec::new();
+        for _ in 0..40 {
+            sim.run(200);
+            frozen.push(sim.frozen_count());
+        }
+        (sim.state(), frozen)
+    };
+    let n = s.grains.len();
+    let (listed, f1) = run(0);
+    let (packed, f2) = run(n);
+    assert_eq!(f1, f2);
+    assert!(f1.iter().any(|&f| f > n / 2), "frozen counts {f1:?}");
+    assert!(f1.iter().any(|&f| f < n), "frozen counts {f1:?}");
+    assert_eq!(listed, packed);
+}

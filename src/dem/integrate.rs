@@ -14,7 +14,8 @@
 //! 4. v(t+dt) = v + (a + a(t+dt)) dt / 2.
 //!
 //! With the optional active set (`active.rs`) a step first applies its freeze and wake rules,
-//! then runs the same loops over the awake grains and the pairs with an awake grain only.
+//! then runs the same loops over the awake grains and the pairs with an awake grain only (the
+//! drift and kick over all grains while many are awake: on a frozen grain they change nothing).
 
 use super::active::{ActiveSet, ActiveSetParams, SLEEP_EVERY};
 use super::contact::{end_correction, onset_fraction, ContactLaw};
@@ -94,6 +95,10 @@ impl Energy {
 
 /// Contacts computed side by side in the force loop.
 const LANES: usize = 4;
+
+/// With an active set, the drift and kick loops run over the list of awake grains while fewer
+/// than 1 / PACKED_ABOVE of the grains are awake, and over all grains (packed) otherwise.
+const PACKED_ABOVE: usize = 3;
 
 /// Scratch of the force loop: compacted pair lists and per-pair forces.
 #[derive(Clone, Debug, Default)]
@@ -205,6 +210,9 @@ pub struct Simulation {
     pub counts: StepCounts,
     /// The optional active set (None: every grain integrated every step, the exact computation).
     active: Option<ActiveSet>,
+    /// With an active set: the packed drift and kick loops run while more than 1/this of the
+    /// grains are awake (see `step`).
+    packed_above: usize,
 }
 
 impl Simulation {
@@ -235,6 +243,7 @@ impl Simulation {
             dropped_tangential: 0.0,
             counts: StepCounts::default(),
             active: None,
+            packed_above: PACKED_ABOVE,
         };
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
@@ -301,6 +310,12 @@ impl Simulation {
         act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
         act.refresh_awake(&self.removed);
         self.active = Some(act);
+    }
+
+    /// With an active set, run the packed drift and kick loops while more than 1/`k` of the
+    /// grains are awake (default 3; 0: never). The results do not depend on it, only the speed.
+    pub fn set_packed_above(&mut self, k: usize) {
+        self.packed_above = k;
     }
 
     /// Number of frozen grains (0 without an active set).
@@ -529,8 +544,15 @@ impl Simulation {
             self.wake_moving_neighbours();
         }
         // With an active set only the awake grains move (a frozen grain has zero velocity,
-        // acceleration and displacement); without, every grain, in loops the compiler packs.
+        // acceleration, displacement, inverse mass and gravity); without, every grain, in loops
+        // the compiler packs. The packed loops leave a frozen grain exactly as it is (they add
+        // zeros; its force sum, cleared anyway when it wakes, is cleared every step), so they
+        // also serve an active set while many grains are awake: the same results, faster than
+        // the loops over the list of awake grains.
         let awake = self.active.as_mut().map(|a| std::mem::take(&mut a.awake));
+        let list = awake
+            .as_deref()
+            .filter(|l| self.packed_above * l.len() < self.g.x.len());
         let dt = self.p.dt;
         let half_dt2 = 0.5 * dt * dt;
         let l = self.p.box_l;
@@ -563,7 +585,7 @@ impl Simulation {
                     vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
                 }};
             }
-            match &awake {
+            match list {
                 None => {
                     for i in 0..n {
                         drift!(i);
@@ -571,15 +593,14 @@ impl Simulation {
                     s2max = max_square(sxs, szs);
                 }
                 Some(list) => {
+                    let mut m = 0.0;
                     for &i in list {
-                        drift!(i as usize);
+                        let i = i as usize;
+                        drift!(i);
+                        let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
+                        m = if s2 > m { s2 } else { m };
                     }
-                    s2max = list
-                        .iter()
-                        .map(|&i| {
-                            sxs[i as usize] * sxs[i as usize] + szs[i as usize] * szs[i as usize]
-                        })
-                        .fold(0.0, f64::max);
+                    s2max = m;
                 }
             }
         }
@@ -618,7 +639,7 @@ impl Simulation {
                     fz[i] = 0.0;
                 }};
             }
-            match &awake {
+            match list {
                 None => {
                     for i in 0..n {
                         kick!(i);
@@ -1046,16 +1067,14 @@ impl Simulation {
     pub fn coordination(&self) -> Vec<u32> {
         let mut c = vec![0u32; self.g.len()];
         let (pl, fl) = (&self.nl.pairs, &self.nl.floor);
+        // Branch-free: which pairs touch has no pattern a branch predictor could learn.
         for k in 0..pl.len() {
-            if pl.ov[k] >= 0.0 {
-                c[pl.a[k] as usize] += 1;
-                c[pl.b[k] as usize] += 1;
-            }
+            let touch = (pl.ov[k] >= 0.0) as u32;
+            c[pl.a[k] as usize] += touch;
+            c[pl.b[k] as usize] += touch;
         }
         for k in 0..fl.len() {
-            if fl.ov[k] >= 0.0 {
-                c[fl.a[k] as usize] += 1;
-            }
+            c[fl.a[k] as usize] += (fl.ov[k] >= 0.0) as u32;
         }
         c
     }
