@@ -63,6 +63,15 @@ pub struct ActiveSet {
     /// Scratch: quiet grains at this check, grains allowed to freeze.
     quiet: Vec<bool>,
     may_freeze: Vec<bool>,
+    /// The pairs of each grain (compressed rows: the pairs of grain i are
+    /// `adj[adj_start[i]..adj_start[i + 1]]`), made when first needed after a list build.
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    adj_fresh: bool,
+    /// Scratch of [`ActiveSet::woken`].
+    add: Vec<u32>,
+    drop: Vec<u32>,
+    merged: Vec<u32>,
 }
 
 impl ActiveSet {
@@ -79,6 +88,12 @@ impl ActiveSet {
             n_frozen: 0,
             quiet: Vec::new(),
             may_freeze: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            adj_fresh: false,
+            add: Vec::new(),
+            drop: Vec::new(),
+            merged: Vec::new(),
         }
     }
 
@@ -120,6 +135,79 @@ impl ActiveSet {
     pub fn list_built(&mut self) {
         for (m, &f) in self.moved_since_build.iter_mut().zip(&self.frozen) {
             *m = !f;
+        }
+        self.adj_fresh = false;
+    }
+
+    /// Update the lists after the grains `woken` (sorted, without repeats, all frozen until
+    /// now) were marked awake: the same lists as [`ActiveSet::refresh_pairs`] and
+    /// [`ActiveSet::refresh_awake`] make, in time proportional to the lists' lengths and the
+    /// woken grains' pairs rather than to the whole bed.
+    pub fn woken(&mut self, woken: &[usize], pairs: &PairList, floor: &PairList) {
+        let n = self.frozen.len();
+        if !self.adj_fresh {
+            self.adj_start.clear();
+            self.adj_start.resize(n + 1, 0);
+            for (&a, &b) in pairs.a.iter().zip(&pairs.b) {
+                self.adj_start[a as usize + 1] += 1;
+                self.adj_start[b as usize + 1] += 1;
+            }
+            for i in 0..n {
+                self.adj_start[i + 1] += self.adj_start[i];
+            }
+            self.adj.clear();
+            self.adj.resize(2 * pairs.len(), 0);
+            let mut next: Vec<u32> = self.adj_start[..n].to_vec();
+            for (k, (&a, &b)) in pairs.a.iter().zip(&pairs.b).enumerate() {
+                for g in [a as usize, b as usize] {
+                    self.adj[next[g] as usize] = k as u32;
+                    next[g] += 1;
+                }
+            }
+            self.adj_fresh = true;
+        }
+        let is_woken = |g: usize| woken.binary_search(&g).is_ok();
+        // Pairs of a woken grain: new in `pairs` if the other grain is frozen or woken too
+        // (both were frozen); in `boundary` from now on if the other is frozen; out of it if
+        // the other was awake already.
+        self.add.clear();
+        self.drop.clear();
+        let mut new_boundary = Vec::new();
+        for &w in woken {
+            let (s, e) = (self.adj_start[w] as usize, self.adj_start[w + 1] as usize);
+            for &k in &self.adj[s..e] {
+                let (a, b) = (pairs.a[k as usize] as usize, pairs.b[k as usize] as usize);
+                let other = if a == w { b } else { a };
+                if self.frozen[other] {
+                    self.add.push(k);
+                    new_boundary.push(k);
+                } else if is_woken(other) {
+                    self.add.push(k);
+                } else {
+                    self.drop.push(k);
+                }
+            }
+        }
+        self.add.sort_unstable();
+        self.add.dedup();
+        merge_into(&mut self.pairs, &self.add, &mut self.merged);
+        new_boundary.sort_unstable();
+        self.drop.sort_unstable();
+        let drop = &self.drop;
+        self.boundary.retain(|k| drop.binary_search(k).is_err());
+        merge_into(&mut self.boundary, &new_boundary, &mut self.merged);
+        // Floor pairs come sorted by grain.
+        self.add.clear();
+        for &w in woken {
+            let s = floor.a.partition_point(|&a| (a as usize) < w);
+            let e = floor.a.partition_point(|&a| (a as usize) <= w);
+            self.add.extend(s as u32..e as u32);
+        }
+        merge_into(&mut self.floor_pairs, &self.add, &mut self.merged);
+        let add: Vec<u32> = woken.iter().map(|&w| w as u32).collect();
+        merge_into(&mut self.awake, &add, &mut self.merged);
+        for &w in woken {
+            self.moved_since_build[w] = true;
         }
     }
 
@@ -169,8 +257,9 @@ impl ActiveSet {
             self.may_freeze
                 .push(awake && self.quiet_checks[i] >= QUIET_CHECKS);
         }
-        for k in 0..a.len() {
-            let (i, j) = (a[k] as usize, b[k] as usize);
+        // Pairs of two frozen grains veto nothing (frozen grains count as quiet).
+        for &k in &self.pairs {
+            let (i, j) = (a[k as usize] as usize, b[k as usize] as usize);
             if !self.quiet[j] {
                 self.may_freeze[i] = false;
             }
@@ -193,4 +282,24 @@ impl ActiveSet {
         self.quiet_checks[i] = 0;
         self.n_frozen -= 1;
     }
+}
+
+/// Merge the sorted `add` (disjoint from `list`) into the sorted `list`.
+fn merge_into(list: &mut Vec<u32>, add: &[u32], scratch: &mut Vec<u32>) {
+    if add.is_empty() {
+        return;
+    }
+    scratch.clear();
+    scratch.reserve(list.len() + add.len());
+    let (mut p, mut q) = (0, 0);
+    while p < list.len() || q < add.len() {
+        if q == add.len() || (p < list.len() && list[p] < add[q]) {
+            scratch.push(list[p]);
+            p += 1;
+        } else {
+            scratch.push(add[q]);
+            q += 1;
+        }
+    }
+    std::mem::swap(list, scratch);
 }

@@ -370,8 +370,18 @@ impl Simulation {
             // Forces from awake neighbours were summed into it while frozen.
             (self.fx[i], self.fz[i]) = (0.0, 0.0);
         }
-        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
-        act.refresh_awake(&self.removed);
+        act.woken(&wake, &self.nl.pairs, &self.nl.floor);
+        #[cfg(debug_assertions)]
+        {
+            let mut full = act.clone();
+            full.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+            full.refresh_awake(&self.removed);
+            assert_eq!(
+                (&act.pairs, &act.boundary, &act.floor_pairs, &act.awake),
+                (&full.pairs, &full.boundary, &full.floor_pairs, &full.awake),
+                "incremental wake lists differ from a full refresh"
+            );
+        }
     }
 
     /// The active set's freeze rule, every `SLEEP_EVERY` steps.
@@ -1063,18 +1073,26 @@ impl Simulation {
         (ke, v2max.sqrt())
     }
 
-    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation.
+    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation. With an
+    /// active set, the count of an awake grain is exact and that of a frozen grain covers only
+    /// its contacts with awake grains (contacts between frozen grains are not evaluated).
     pub fn coordination(&self) -> Vec<u32> {
         let mut c = vec![0u32; self.g.len()];
         let (pl, fl) = (&self.nl.pairs, &self.nl.floor);
         // Branch-free: which pairs touch has no pattern a branch predictor could learn.
-        for k in 0..pl.len() {
+        let mut pair = |k: usize| {
             let touch = (pl.ov[k] >= 0.0) as u32;
             c[pl.a[k] as usize] += touch;
             c[pl.b[k] as usize] += touch;
+        };
+        match &self.active {
+            Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
+            None => (0..pl.len()).for_each(&mut pair),
         }
-        for k in 0..fl.len() {
-            c[fl.a[k] as usize] += (fl.ov[k] >= 0.0) as u32;
+        let mut floor = |k: usize| c[fl.a[k] as usize] += (fl.ov[k] >= 0.0) as u32;
+        match &self.active {
+            Some(act) => act.floor_pairs.iter().for_each(|&k| floor(k as usize)),
+            None => (0..fl.len()).for_each(&mut floor),
         }
         c
     }
