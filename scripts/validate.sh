@@ -5,8 +5,17 @@
 #              spread over the 216) and 50 study-mode injections, each run on to twice its stop
 #              time and at least 50 ms more
 #   dt         time-step convergence: 216 single-impact injections at dt and at dt/2, compared
-#   bench      the sweep benchmark, single-impact and study mode, on 1 and 2 threads
-# Usage: scripts/validate.sh [stop|dt|bench|all] [OUT]
+#   bench      the sweep benchmark, single-impact and study mode, on 1 and 2 threads; the
+#              study-mode run on 1 thread keeps its 144 injections (bench_study_1.h5) for
+#              active-study
+#   active     the active set against the exact computation, single-impact mode: 1,008
+#              injections (12 per cell with master seed 1, 2 per cell with seed 2), paired
+#              comparison with a +-5 % margin
+#   active-study  the active set with the free-flight skip against the exact computation,
+#              study mode: 360 injections (2 per cell with seeds 1 and 2, 1 per cell with seed
+#              3), paired comparison with a +-10 % margin
+# Every stage's output is kept: a rerun skips what exists and resumes an interrupted inject.
+# Usage: scripts/validate.sh [stop|dt|bench|active|active-study|all] [OUT]
 set -euo pipefail
 what=${1:-all}
 out=${2:-validation}
@@ -26,6 +35,55 @@ derive() {
         sed -i "s|^$k = [^#]*|$k = $v |" "$dst"
     done
 }
+
+# A copy of a preset with [sweep] keys set (replaced, or added when absent):
+# derive_sweep SRC OUT key=value...
+derive_sweep() {
+    local src=$1 dst=$2
+    shift 2
+    cp "$src" "$dst"
+    for kv in "$@"; do
+        local k=${kv%%=*} v=${kv#*=}
+        if sed -n '/^\[sweep\]/,/^\[/p' "$dst" | grep -q "^$k = "; then
+            sed -i "/^\[sweep\]/,/^\[/ s|^$k = [^#]*|$k = $v |" "$dst"
+        else
+            sed -i "/^\[sweep\]/a $k = $v" "$dst"
+        fi
+    done
+}
+
+# inject CONFIG OUT, unless OUT exists (an interrupted run resumes from its journal).
+inject() {
+    [[ -f $2 ]] || "$splash" inject --bed "$bed" --config "$1" --out "$2"
+}
+
+# Exact and candidate sweeps of several master seeds, pooled, weighted and compared:
+# equivalence NAME PRESET MARGIN "CANDIDATE_KEYS" SEED:PER_CELL...
+# (CANDIDATE_KEYS: the [sweep] keys that make the candidate, e.g. "active_set=true")
+equivalence() {
+    local name=$1 preset=$2 margin=$3 flags=$4
+    shift 4
+    local exact=() active=() args=()
+    for sk in "$@"; do
+        local seed=${sk%%:*} per=${sk##*:}
+        local e="$out/${name}_exact_$seed" c="$out/${name}_active_$seed"
+        derive_sweep "$preset" "$e.toml" seed=$seed injections_per_cell=$per
+        # shellcheck disable=SC2086
+        derive_sweep "$e.toml" "$c.toml" $flags
+        if [[ ! -f $e.h5 && -f ${reuse[$sk]:-} ]]; then cp "${reuse[$sk]}" "$e.h5"; fi
+        inject "$e.toml" "$e.h5"
+        inject "$c.toml" "$c.h5"
+        exact+=(--ejecta "$e.h5")
+        active+=(--ejecta "$c.h5")
+        args+=(--reference "$e.h5" --candidate "$c.h5")
+    done
+    "$splash" weight "${exact[@]}" --out "$out/${name}_exact_w.h5"
+    "$splash" weight "${active[@]}" --out "$out/${name}_active_w.h5"
+    "$splash" compare "${args[@]}" \
+        --weighted "$out/${name}_exact_w.h5" "$out/${name}_active_w.h5" --margin "$margin" |
+        tee "$out/${name}.md"
+}
+declare -A reuse=()
 
 if [[ $what == stop || $what == all ]]; then
     "$splash" check-stop --bed "$bed" --config "$root/data/single-impact.toml" \
@@ -47,8 +105,21 @@ fi
 if [[ $what == bench || $what == all ]]; then
     for mode in single-impact study; do
         for threads in 1 2; do
+            keep=()
+            [[ $mode == study && $threads == 1 ]] && keep=(--out "$out/bench_study_1.h5")
             "$splash" bench --sweep --bed "$bed" --config "$root/data/paper.toml" \
-                --mode "$mode" --per-cell 2 --threads "$threads" | tee "$out/bench_${mode}_${threads}.txt"
+                --mode "$mode" --per-cell 2 --threads "$threads" "${keep[@]}" |
+                tee "$out/bench_${mode}_${threads}.txt"
         done
     done
+fi
+
+if [[ $what == active || $what == all ]]; then
+    equivalence single_impact "$root/data/single-impact.toml" 0.05 "active_set=true" 1:12 2:2
+fi
+
+if [[ $what == active-study || $what == all ]]; then
+    # The exact 2-per-cell sweep of seed 1 is the study-mode benchmark's sample.
+    reuse[1:2]="$out/bench_study_1.h5"
+    equivalence study "$root/data/paper.toml" 0.10 "active_set=true free_flight=true" 1:2 2:2 3:1
 fi
