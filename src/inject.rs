@@ -329,6 +329,8 @@ struct Injection {
     ejecta: Vec<Ejectum>,
     /// 0, 1, ..., n - 1.
     all_grains: Vec<u32>,
+    /// The bed's index of each simulated grain (the bed is simulated in spatial order).
+    bed_index: Vec<u32>,
 }
 
 impl Injection {
@@ -346,9 +348,12 @@ impl Injection {
         let th = angle_deg.to_radians();
         let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
         let m_inc = cfg.mass(D_INCIDENT);
-        let mut state = bed.clone();
+        // Simulated in spatial order (faster); records name the grains by their bed index.
+        let mut bed_index = bed.spatial_order(D_INCIDENT);
+        let mut state = bed.permuted(&bed_index);
         state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
         let inc = state.grains.len() - 1;
+        bed_index.push(inc as u32);
         let mut sim = Simulation::new(*params, state)?;
         if cfg.sweep.active_set {
             sim.enable_active_set(ActiveSetParams {
@@ -373,6 +378,7 @@ impl Injection {
             rebound_done: false,
             ejecta: Vec::new(),
             all_grains: (0..n as u32).collect(),
+            bed_index,
             sim,
         })
     }
@@ -413,7 +419,7 @@ impl Injection {
             self.recorded[i] = true;
             let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
             self.ejecta.push(Ejectum {
-                grain: i as u32,
+                grain: self.bed_index[i],
                 d: sim.g.d[i],
                 m: sim.g.m[i],
                 is_rebound,

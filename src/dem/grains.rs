@@ -124,11 +124,164 @@ impl BedState {
             .sum()
     }
 
+    /// The grains in spatial order: by column of width `width` (m) across x, and by z within a
+    /// column (ties by index), as a list of grain indices. Neighbours in space are then near
+    /// each other in memory too, which makes every loop over pairs faster.
+    pub fn spatial_order(&self, width: f64) -> Vec<u32> {
+        let g = &self.grains;
+        let col = |i: usize| (g.x[i] / width).floor() as i64;
+        let mut order: Vec<u32> = (0..g.len() as u32).collect();
+        order.sort_by(|&a, &b| {
+            let (a, b) = (a as usize, b as usize);
+            col(a)
+                .cmp(&col(b))
+                .then(g.z[a].total_cmp(&g.z[b]))
+                .then(a.cmp(&b))
+        });
+        order
+    }
+
+    /// The same state with the grains renumbered: new grain n is old grain `order[n]` (a
+    /// permutation). Contacts follow their grains, kept as (i < j) and sorted; the tangential
+    /// history does not depend on which grain of a pair comes first.
+    pub fn permuted(&self, order: &[u32]) -> BedState {
+        let g = &self.grains;
+        assert_eq!(order.len(), g.len(), "a permutation of every grain");
+        let mut new_index = vec![u32::MAX; g.len()];
+        for (n, &o) in order.iter().enumerate() {
+            new_index[o as usize] = n as u32;
+        }
+        let pick = |v: &[f64]| order.iter().map(|&o| v[o as usize]).collect::<Vec<f64>>();
+        let grains = Grains {
+            x: pick(&g.x),
+            z: pick(&g.z),
+            vx: pick(&g.vx),
+            vz: pick(&g.vz),
+            ax: pick(&g.ax),
+            az: pick(&g.az),
+            ax_prev: pick(&g.ax_prev),
+            az_prev: pick(&g.az_prev),
+            d: pick(&g.d),
+            m: pick(&g.m),
+        };
+        let mut contacts: Vec<Contact> = self
+            .contacts
+            .iter()
+            .map(|c| {
+                let (a, b) = (new_index[c.i as usize], new_index[c.j as usize]);
+                Contact {
+                    i: a.min(b),
+                    j: a.max(b),
+                    ..*c
+                }
+            })
+            .collect();
+        contacts.sort_by_key(|c| (c.i, c.j));
+        let mut floor_contacts: Vec<FloorContact> = self
+            .floor_contacts
+            .iter()
+            .map(|c| FloorContact {
+                i: new_index[c.i as usize],
+                ..*c
+            })
+            .collect();
+        floor_contacts.sort_by_key(|c| (c.i, c.k));
+        BedState {
+            grains,
+            floor: self.floor.clone(),
+            contacts,
+            floor_contacts,
+            t: self.t,
+            steps: self.steps,
+        }
+    }
+
     /// The largest grain speed (m/s).
     pub fn max_speed(&self) -> f64 {
         let g = &self.grains;
         (0..g.len())
             .map(|i| (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt())
             .fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> BedState {
+        let mut grains = Grains::default();
+        // A 3 x 2 block of grains numbered row by row, with contacts between row neighbours
+        // and to the floor.
+        for (n, (x, z)) in [
+            (1.0, 1.0),
+            (2.0, 1.0),
+            (3.0, 1.0),
+            (1.0, 2.0),
+            (2.0, 2.0),
+            (3.0, 2.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            grains.push(
+                x,
+                z,
+                n as f64,
+                -(n as f64),
+                9.81,
+                1.0 + n as f64,
+                2.0 + n as f64,
+            );
+        }
+        let c = |i, j, h: f64| Contact {
+            i,
+            j,
+            delta_t: h,
+            f_damp: 2.0 * h,
+            f_t: 3.0 * h,
+        };
+        BedState {
+            grains,
+            floor: Floor::uniform(4, 1.0, 4.0),
+            contacts: vec![c(0, 1, 0.1), c(1, 2, 0.2), c(3, 4, 0.3), c(4, 5, 0.4)],
+            floor_contacts: vec![
+                FloorContact {
+                    i: 0,
+                    k: 1,
+                    f_damp: 1.0,
+                },
+                FloorContact {
+                    i: 2,
+                    k: 3,
+                    f_damp: 2.0,
+                },
+            ],
+            t: 1.5,
+            steps: 7,
+        }
+    }
+
+    #[test]
+    fn spatial_order_runs_up_each_column_and_permuting_back_restores_the_state() {
+        let s = state();
+        let order = s.spatial_order(1.0);
+        assert_eq!(order, vec![0, 3, 1, 4, 2, 5]);
+        let p = s.permuted(&order);
+        assert_eq!(p.grains.x, vec![1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
+        assert_eq!(p.grains.m, vec![2.0, 5.0, 3.0, 6.0, 4.0, 7.0]);
+        // (0, 1) -> (0, 2), (1, 2) -> (2, 4), (3, 4) -> (1, 3), (4, 5) -> (3, 5): sorted.
+        let pairs: Vec<(u32, u32, f64)> =
+            p.contacts.iter().map(|c| (c.i, c.j, c.delta_t)).collect();
+        assert_eq!(
+            pairs,
+            vec![(0, 2, 0.1), (1, 3, 0.3), (2, 4, 0.2), (3, 5, 0.4)]
+        );
+        assert_eq!(p.floor_contacts[1].i, 4);
+        let mut inverse = vec![0u32; order.len()];
+        for (n, &o) in order.iter().enumerate() {
+            inverse[o as usize] = n as u32;
+        }
+        assert_eq!(p.permuted(&inverse), s);
     }
 }
