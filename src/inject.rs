@@ -309,6 +309,14 @@ pub fn launch_x(seed: u64, box_l: f64) -> f64 {
     rng.random::<f64>() * box_l
 }
 
+/// The bed as injections simulate it: its grains renumbered in spatial order (columns one
+/// incident-grain diameter wide, by height within a column), so that neighbours in space are
+/// neighbours in memory; with the bed index of each simulated grain.
+pub fn in_spatial_order(bed: &BedState) -> (BedState, Vec<u32>) {
+    let order = bed.spatial_order(D_INCIDENT);
+    (bed.permuted(&order), order)
+}
+
 /// An injection in progress: the simulation of bed + incident grain and the crossing
 /// bookkeeping of the module doc. [`inject`] steps it under the stopping rule; [`probe_stop`]
 /// steps it past the rule's stop to check what the rule would have missed.
@@ -349,8 +357,7 @@ impl Injection {
         let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
         let m_inc = cfg.mass(D_INCIDENT);
         // Simulated in spatial order (faster); records name the grains by their bed index.
-        let mut bed_index = bed.spatial_order(D_INCIDENT);
-        let mut state = bed.permuted(&bed_index);
+        let (mut state, mut bed_index) = in_spatial_order(bed);
         state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
         let inc = state.grains.len() - 1;
         bed_index.push(inc as u32);

@@ -1,6 +1,7 @@
 //! `splash bench`: the engine's speed on a bed, one thread, the exact computation (every grain
-//! integrated every step) at the bed config's time step; and with `--sweep`, the cost of the
-//! injection sweep measured on a sample of every cell and projected to the full study.
+//! integrated every step) at the bed config's time step, in the grain order injections use; and
+//! with `--sweep`, the cost of the injection sweep measured on a sample of every cell and
+//! projected to the full study.
 
 use crate::config::Config;
 use crate::dem::Simulation;
@@ -29,9 +30,11 @@ pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
         steps,
         repeats
     );
+    // The grain order injections use (spatial).
+    let (state, _) = crate::inject::in_spatial_order(&bed.state);
     let mut per = Vec::new();
     for r in 0..repeats.max(1) {
-        let mut sim = Simulation::new(params, bed.state.clone()).map_err(anyhow::Error::msg)?;
+        let mut sim = Simulation::new(params, state.clone()).map_err(anyhow::Error::msg)?;
         let t0 = Instant::now();
         sim.run(steps);
         let secs = t0.elapsed().as_secs_f64();
