@@ -289,17 +289,22 @@ fn merge_into(list: &mut Vec<u32>, add: &[u32], scratch: &mut Vec<u32>) {
     if add.is_empty() {
         return;
     }
-    scratch.clear();
-    scratch.reserve(list.len() + add.len());
+    merge_sorted(list, add, scratch);
+    std::mem::swap(list, scratch);
+}
+
+/// `out` = the sorted, disjoint `a` and `b` merged in order.
+pub(super) fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
+    out.clear();
+    out.reserve(a.len() + b.len());
     let (mut p, mut q) = (0, 0);
-    while p < list.len() || q < add.len() {
-        if q == add.len() || (p < list.len() && list[p] < add[q]) {
-            scratch.push(list[p]);
+    while p < a.len() || q < b.len() {
+        if q == b.len() || (p < a.len() && a[p] < b[q]) {
+            out.push(a[p]);
             p += 1;
         } else {
-            scratch.push(add[q]);
+            out.push(b[q]);
             q += 1;
         }
     }
-    std::mem::swap(list, scratch);
 }

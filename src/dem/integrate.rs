@@ -17,7 +17,7 @@
 //! then runs the same loops over the awake grains and the pairs with an awake grain only (the
 //! drift and kick over all grains while many are awake: on a frozen grain they change nothing).
 
-use super::active::{ActiveSet, ActiveSetParams, SLEEP_EVERY};
+use super::active::{merge_sorted, ActiveSet, ActiveSetParams, SLEEP_EVERY};
 use super::contact::{end_correction, onset_fraction, ContactLaw};
 use super::grains::{BedState, Contact, Floor, FloorContact, Grains};
 use super::neighbors::{min_image, NeighborList};
@@ -913,17 +913,7 @@ impl Simulation {
             cont
         } else {
             let merged = &mut sc.live;
-            merged.clear();
-            let (mut p, mut q) = (0, 0);
-            while p < cont.len() || q < onset_list.len() {
-                if q == onset_list.len() || (p < cont.len() && cont[p] < onset_list[q]) {
-                    merged.push(cont[p]);
-                    p += 1;
-                } else {
-                    merged.push(onset_list[q]);
-                    q += 1;
-                }
-            }
+            merge_sorted(cont, onset_list, merged);
             merged
         };
         let mut cur = usize::MAX;
