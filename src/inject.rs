@@ -120,7 +120,8 @@ impl InjectionResult {
             .iter()
             .filter(|e| !e.is_rebound)
             .map(|e| 0.5 * e.m * e.speed * e.speed)
-            .sum()
+            // A fold from +0: `sum` of no ejecta gives -0.0.
+            .fold(0.0, |a, b| a + b)
     }
 }
 
@@ -265,7 +266,8 @@ pub fn cell_summary(records: &[InjectionRecord]) -> Vec<CellSummary> {
                         .iter()
                         .filter(|e| !e.is_rebound)
                         .map(q)
-                        .sum()
+                        // A fold from +0: `sum` of no ejecta gives -0.0.
+                        .fold(0.0, |a, b| a + b)
                 })
                 .collect()
         };
@@ -805,6 +807,13 @@ mod tests {
         assert_eq!(c[0].restitution.mean, 0.5);
         assert!((c[0].ejecta_speed.mean - 0.4).abs() < 1e-12);
         assert!((c[0].ejected_mass.mean - 1.5e-8).abs() < 1e-20);
+        // No bed ejecta: zero mass and energy, +0 (not the -0.0 of an empty `sum`).
+        let none = cell_summary(&[rec(0, vec![ej(1.0, true)]), rec(1, vec![])]);
+        assert_eq!(none[0].ejected_mass.mean.to_bits(), 0.0f64.to_bits());
+        assert!(recs[1].result.ejecta_energy() > 0.0);
+        assert_eq!(none[0].bed_ejecta.mean.to_bits(), 0.0f64.to_bits());
+        let empty = rec(2, vec![]).result;
+        assert_eq!(empty.ejecta_energy().to_bits(), 0.0f64.to_bits());
     }
 
     #[test]
