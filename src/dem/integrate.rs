@@ -52,19 +52,23 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     ))
 }
 
-/// max_i (a_i^2 + b_i^2), written as two lanes of selects so that it compiles to packed
-/// instructions.
+/// max_i (a_i^2 + b_i^2), written as eight lanes of selects so that it compiles to packed
+/// instructions with independent accumulators (a maximum does not depend on the order).
 fn max_square(a: &[f64], b: &[f64]) -> f64 {
-    let mut m = [0.0f64; 2];
-    let (ca, cb) = (a.chunks_exact(2), b.chunks_exact(2));
+    const W: usize = 8;
+    let mut m = [0.0f64; W];
+    let (ca, cb) = (a.chunks_exact(W), b.chunks_exact(W));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (pa, pb) in ca.zip(cb) {
-        for l in 0..2 {
+        for l in 0..W {
             let s2 = pa[l] * pa[l] + pb[l] * pb[l];
             m[l] = if s2 > m[l] { s2 } else { m[l] };
         }
     }
-    let mut best = if m[0] > m[1] { m[0] } else { m[1] };
+    let mut best = 0.0;
+    for v in m {
+        best = if v > best { v } else { best };
+    }
     for (x, y) in ra.iter().zip(rb) {
         let s2 = x * x + y * y;
         best = if s2 > best { s2 } else { best };
@@ -633,7 +637,6 @@ impl Simulation {
             let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
             let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
             let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
-            // The loop body, expanded in both loops below (a closure would not always be inlined).
             macro_rules! kick {
                 ($i:expr) => {{
                     let i: usize = $i;
@@ -651,9 +654,21 @@ impl Simulation {
             }
             match list {
                 None => {
+                    // Over every grain the new accelerations go to the previous ones' arrays,
+                    // which then trade places with the current ones: two stores fewer per
+                    // grain, the same values.
                     for i in 0..n {
-                        kick!(i);
+                        let axi = fx[i] * inv_m[i];
+                        let azi = fz[i] * inv_m[i] - grav[i];
+                        vx[i] += (ax[i] + axi) * half_dt;
+                        vz[i] += (az[i] + azi) * half_dt;
+                        apx[i] = axi;
+                        apz[i] = azi;
+                        fx[i] = 0.0;
+                        fz[i] = 0.0;
                     }
+                    std::mem::swap(&mut g.ax, &mut g.ax_prev);
+                    std::mem::swap(&mut g.az, &mut g.az_prev);
                 }
                 Some(list) => {
                     for &i in list {
@@ -1085,5 +1100,31 @@ impl Simulation {
             None => (0..fl.len()).for_each(&mut floor),
         }
         c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::max_square;
+
+    #[test]
+    fn max_square_is_the_plain_maximum_for_any_length() {
+        // A deterministic scramble of magnitudes over several decades, signs mixed.
+        let v = |k: usize, s: u64| {
+            let h = (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
+            let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
+            let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
+            sign * mant * 10f64.powi((h % 7) as i32 - 9)
+        };
+        for n in 0..40 {
+            let a: Vec<f64> = (0..n).map(|k| v(k, 1)).collect();
+            let b: Vec<f64> = (0..n).map(|k| v(k, 2)).collect();
+            let plain = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| x * x + y * y)
+                .fold(0.0, f64::max);
+            assert_eq!(max_square(&a, &b).to_bits(), plain.to_bits(), "n = {n}");
+        }
     }
 }
