@@ -5,9 +5,10 @@
 #              spread over the 216) and 50 study-mode injections, each run on to twice its stop
 #              time and at least 50 ms more
 #   dt         time-step convergence: 216 single-impact injections at dt and at dt/2, compared
-#   bench      the sweep benchmark, single-impact and study mode, on 1 and 2 threads; the
-#              study-mode run on 1 thread keeps its 144 injections (bench_study_1.h5) for
-#              active-study
+#   bench      the sweep benchmark, single-impact and study mode, exact and with the presets'
+#              computation (active set; in study mode with the free-flight skip), on 1 and 2
+#              threads; the exact study-mode run on 1 thread keeps its 144 injections
+#              (bench_study_1.h5) for active-study
 #   active     the active set against the exact computation, single-impact mode: 1,008
 #              injections (12 per cell with master seed 1, 2 per cell with seed 2), paired
 #              comparison with a +-5 % margin
@@ -67,7 +68,8 @@ equivalence() {
     for sk in "$@"; do
         local seed=${sk%%:*} per=${sk##*:}
         local e="$out/${name}_exact_$seed" c="$out/${name}_active_$seed"
-        derive_sweep "$preset" "$e.toml" seed=$seed injections_per_cell=$per
+        derive_sweep "$preset" "$e.toml" seed=$seed injections_per_cell=$per \
+            active_set=false free_flight=false
         # shellcheck disable=SC2086
         derive_sweep "$e.toml" "$c.toml" $flags
         if [[ ! -f $e.h5 && -f ${reuse[$sk]:-} ]]; then cp "${reuse[$sk]}" "$e.h5"; fi
@@ -85,15 +87,18 @@ equivalence() {
 }
 declare -A reuse=()
 
+# The validations of the stopping rule and the time step run the exact computation.
 if [[ $what == stop || $what == all ]]; then
-    "$splash" check-stop --bed "$bed" --config "$root/data/single-impact.toml" \
+    derive_sweep "$root/data/single-impact.toml" "$out/stop_si.toml" active_set=false free_flight=false
+    derive_sweep "$root/data/paper.toml" "$out/stop_study.toml" active_set=false free_flight=false
+    "$splash" check-stop --bed "$bed" --config "$out/stop_si.toml" \
         --per-cell 3 --sample 200 --out "$out/stop_single_impact.csv" | tee "$out/stop_single_impact.md"
-    "$splash" check-stop --bed "$bed" --config "$root/data/paper.toml" \
+    "$splash" check-stop --bed "$bed" --config "$out/stop_study.toml" \
         --per-cell 1 --sample 50 --out "$out/stop_study.csv" | tee "$out/stop_study.md"
 fi
 
 if [[ $what == dt || $what == all ]]; then
-    derive "$root/data/single-impact.toml" "$out/dt.toml" injections_per_cell=3
+    derive "$root/data/single-impact.toml" "$out/dt.toml" injections_per_cell=3 active_set=false
     derive "$out/dt.toml" "$out/dt_half.toml" steps_per_contact=40.0
     "$splash" inject --bed "$bed" --config "$out/dt.toml" --out "$out/dt.h5"
     # The bed was relaxed at dt; at rest, it is a valid start at dt/2 too.
@@ -104,11 +109,16 @@ fi
 
 if [[ $what == bench || $what == all ]]; then
     for mode in single-impact study; do
+        preset="$root/data/paper.toml"
+        [[ $mode == single-impact ]] && preset="$root/data/single-impact.toml"
         for threads in 1 2; do
             keep=()
             [[ $mode == study && $threads == 1 ]] && keep=(--out "$out/bench_study_1.h5")
-            "$splash" bench --sweep --bed "$bed" --config "$root/data/paper.toml" \
+            "$splash" bench --sweep --bed "$bed" --config "$preset" --exact \
                 --mode "$mode" --per-cell 2 --threads "$threads" "${keep[@]}" |
+                tee "$out/bench_${mode}_exact_${threads}.txt"
+            "$splash" bench --sweep --bed "$bed" --config "$preset" \
+                --mode "$mode" --per-cell 2 --threads "$threads" |
                 tee "$out/bench_${mode}_${threads}.txt"
         done
     done

@@ -264,14 +264,16 @@ pub struct Sweep {
     pub energy_fraction: f64,
     /// Airborne grains allowed at the stop: "below-z0" or "none".
     pub airborne: Airborne,
-    /// Free-flight skip (off by default until shown statistically equivalent to the exact
-    /// computation): while the bed is at rest by the `[relax]` criterion and the only moving
-    /// grains fly touching nothing, advance them along their parabolas to just before the first
-    /// comes within reach of the bed, another flying grain, or z0 on its way up.
+    /// Free-flight skip (off by default until shown, with the active set, statistically
+    /// equivalent to the exact computation in study mode; README "Validation"): while the bed is
+    /// at rest by the `[relax]` criterion and the only moving grains fly touching nothing,
+    /// advance them along their parabolas to just before the first comes within reach of the
+    /// bed, another flying grain, or z0 on its way up.
     pub free_flight: bool,
-    /// Active set (off by default until shown statistically equivalent to the exact
-    /// computation): grains at rest far from moving ones are frozen, and woken when a neighbour
-    /// moves (see the engine's `active.rs`).
+    /// Active set (off by default; on in the single-impact presets, where it is shown
+    /// statistically equivalent to the exact computation; README "Validation"): grains at rest
+    /// far from moving ones are frozen, and woken when a neighbour moves (see the engine's
+    /// `active.rs`). Both off: the exact computation, every grain integrated every step.
     pub active_set: bool,
     /// With the active set: a grain slower than this (m/s)...
     pub sleep_speed: f64,

@@ -229,6 +229,10 @@ enum Cmd {
         /// With --sweep: worker threads.
         #[arg(long)]
         threads: Option<usize>,
+        /// With --sweep: the exact computation (every grain integrated every step), whatever
+        /// the config's active_set and free_flight say.
+        #[arg(long)]
+        exact: bool,
         /// With --sweep: also write the sample's injections to this ejecta file (the file
         /// `splash inject` writes for the config with injections_per_cell = --per-cell), so a
         /// benchmark's hours of computing serve as data too.
@@ -441,11 +445,13 @@ fn main() -> ExitCode {
             config,
             mode,
             threads,
+            exact,
             out,
         } => {
-            if out.is_some() && !sweep {
+            if (out.is_some() || exact) && !sweep {
                 Err(anyhow::anyhow!(
-                    "bench: --out needs --sweep (the engine benchmark writes no file)"
+                    "bench: --out and --exact need --sweep (the engine benchmark writes no file \
+                     and always runs the exact computation)"
                 ))
             } else if sweep {
                 stages::bench::sweep(
@@ -455,6 +461,7 @@ fn main() -> ExitCode {
                         config: config.as_deref(),
                         mode: mode.as_deref(),
                         threads,
+                        exact,
                         out: out.as_deref(),
                     },
                 )

@@ -25,6 +25,8 @@ angles = [30.0, 60.0]
 injections_per_cell = 2
 mode = "single-impact"
 max_time = 0.02
+active_set = false        # the exact computation (the default is the validated active set)
+free_flight = false
 "#;
 
 struct Fixture {
@@ -191,7 +193,7 @@ fn active_set_sweeps_are_deterministic() {
     let cfg = f.dir.join("active.toml");
     std::fs::write(
         &cfg,
-        SWEEP.replace("max_time = 0.02", "max_time = 0.02\nactive_set = true"),
+        SWEEP.replace("active_set = false", "active_set = true"),
     )
     .unwrap();
     let run = |out: &Path, extra: &[&str]| run_inject_with(&cfg, &f.bed, out, extra);
@@ -258,6 +260,33 @@ fn sweep_benchmark_writes_the_inject_file() {
     assert_eq!(
         read_ejecta(&by_bench).unwrap(),
         read_ejecta(&by_inject).unwrap()
+    );
+    // --exact: a config with the active set, run exactly, gives the exact injections.
+    let active = f.dir.join("active_for_exact.toml");
+    std::fs::write(
+        &active,
+        SWEEP.replace("active_set = false", "active_set = true"),
+    )
+    .unwrap();
+    let by_exact = f.dir.join("bench_exact_1.h5");
+    let o = splash(&[
+        "bench",
+        "--sweep",
+        "--exact",
+        "--bed",
+        f.bed.to_str().unwrap(),
+        "--config",
+        active.to_str().unwrap(),
+        "--per-cell",
+        "1",
+        "--out",
+        by_exact.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("exact (every grain"), "{text}");
+    assert_eq!(
+        read_ejecta(&by_exact).unwrap().records,
+        read_ejecta(&by_inject).unwrap().records
     );
 }
 

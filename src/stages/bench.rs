@@ -62,6 +62,8 @@ pub struct SweepBench<'a> {
     pub config: Option<&'a Path>,
     pub mode: Option<&'a str>,
     pub threads: Option<usize>,
+    /// Run the exact computation whatever the config says (active set and free-flight skip off).
+    pub exact: bool,
     /// Also write the sample's injections as an ejecta file: the file `splash inject` writes
     /// for the same config with `injections_per_cell` = `per_cell`.
     pub out: Option<&'a Path>,
@@ -83,6 +85,10 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         &bed_path.display().to_string(),
         opt.mode,
     )?;
+    if opt.exact {
+        cfg.sweep.active_set = false;
+        cfg.sweep.free_flight = false;
+    }
     let full = cfg.sweep.injections_per_cell;
     cfg.sweep.injections_per_cell = opt.per_cell.max(1);
     let sample = cfg.sweep.clone();
