@@ -239,22 +239,24 @@ fn sweep_benchmark_writes_the_inject_file() {
     .unwrap();
     let by_inject = f.dir.join("inject_1.h5");
     run_inject_with(&one, &f.bed, &by_inject, &["--threads", "1"]);
+    // bench --sweep --per-cell 1 on 2 threads with CONFIG, keeping the sample in OUT.
+    let bench = |config: &Path, out: &Path, extra: &[&str]| -> String {
+        let (bed, config, out) = (f.bed.to_str(), config.to_str(), out.to_str());
+        let mut args = vec!["bench", "--sweep", "--bed", bed.unwrap()];
+        args.extend([
+            "--config",
+            config.unwrap(),
+            "--per-cell",
+            "1",
+            "--threads",
+            "2",
+        ]);
+        args.extend(["--out", out.unwrap()]);
+        args.extend(extra);
+        String::from_utf8_lossy(&splash(&args).stdout).into_owned()
+    };
     let by_bench = f.dir.join("bench_1.h5");
-    let o = splash(&[
-        "bench",
-        "--sweep",
-        "--bed",
-        f.bed.to_str().unwrap(),
-        "--config",
-        f.config.to_str().unwrap(),
-        "--per-cell",
-        "1",
-        "--threads",
-        "2",
-        "--out",
-        by_bench.to_str().unwrap(),
-    ]);
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = bench(&f.config, &by_bench, &[]);
     assert!(text.contains("projected full study"), "{text}");
     assert_eq!(content(&by_bench), content(&by_inject));
     assert_eq!(
@@ -269,20 +271,7 @@ fn sweep_benchmark_writes_the_inject_file() {
     )
     .unwrap();
     let by_exact = f.dir.join("bench_exact_1.h5");
-    let o = splash(&[
-        "bench",
-        "--sweep",
-        "--exact",
-        "--bed",
-        f.bed.to_str().unwrap(),
-        "--config",
-        active.to_str().unwrap(),
-        "--per-cell",
-        "1",
-        "--out",
-        by_exact.to_str().unwrap(),
-    ]);
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = bench(&active, &by_exact, &["--exact"]);
     assert!(text.contains("exact (every grain"), "{text}");
     assert_eq!(
         read_ejecta(&by_exact).unwrap().records,
