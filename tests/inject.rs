@@ -76,6 +76,14 @@ fn fixture() -> &'static Fixture {
     })
 }
 
+/// The test sweep with one line changed, written to the fixture's folder as `name`.
+fn sweep_variant(name: &str, from: &str, to: &str) -> PathBuf {
+    assert!(SWEEP.contains(from), "the test sweep has no `{from}`");
+    let path = fixture().dir.join(name);
+    std::fs::write(&path, SWEEP.replace(from, to)).unwrap();
+    path
+}
+
 fn splash(args: &[&str]) -> Output {
     let o = Command::new(env!("CARGO_BIN_EXE_splash"))
         .args(args)
@@ -190,12 +198,7 @@ fn threads_shards_and_merge_agree() {
 #[test]
 fn active_set_sweeps_are_deterministic() {
     let f = fixture();
-    let cfg = f.dir.join("active.toml");
-    std::fs::write(
-        &cfg,
-        SWEEP.replace("active_set = false", "active_set = true"),
-    )
-    .unwrap();
+    let cfg = sweep_variant("active.toml", "active_set = false", "active_set = true");
     let run = |out: &Path, extra: &[&str]| run_inject_with(&cfg, &f.bed, out, extra);
     let one = f.dir.join("act1.h5");
     let two = f.dir.join("act2.h5");
@@ -231,12 +234,11 @@ fn active_set_sweeps_are_deterministic() {
 #[test]
 fn sweep_benchmark_writes_the_inject_file() {
     let f = fixture();
-    let one = f.dir.join("one_per_cell.toml");
-    std::fs::write(
-        &one,
-        SWEEP.replace("injections_per_cell = 2", "injections_per_cell = 1"),
-    )
-    .unwrap();
+    let one = sweep_variant(
+        "one_per_cell.toml",
+        "injections_per_cell = 2",
+        "injections_per_cell = 1",
+    );
     let by_inject = f.dir.join("inject_1.h5");
     run_inject_with(&one, &f.bed, &by_inject, &["--threads", "1"]);
     // bench --sweep --per-cell 1 on 2 threads with CONFIG, keeping the sample in OUT.
@@ -264,12 +266,11 @@ fn sweep_benchmark_writes_the_inject_file() {
         read_ejecta(&by_inject).unwrap()
     );
     // --exact: a config with the active set, run exactly, gives the exact injections.
-    let active = f.dir.join("active_for_exact.toml");
-    std::fs::write(
-        &active,
-        SWEEP.replace("active_set = false", "active_set = true"),
-    )
-    .unwrap();
+    let active = sweep_variant(
+        "active_for_exact.toml",
+        "active_set = false",
+        "active_set = true",
+    );
     let by_exact = f.dir.join("bench_exact_1.h5");
     let text = bench(&active, &by_exact, &["--exact"]);
     assert!(text.contains("exact (every grain"), "{text}");
