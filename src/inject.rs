@@ -410,6 +410,23 @@ impl Injection {
             self.touched = true;
         }
         let mut leaving = Vec::new();
+        // Every grain moved: a packed pass finds whether any crossed z0 upward; in most steps
+        // none did, and the bookkeeping is a copy of the heights.
+        if sim.awake().is_none() {
+            let n = sim.g.z.len();
+            let (z, zp) = (&sim.g.z[..n], &mut self.z_prev[..n]);
+            let crossed = z
+                .iter()
+                .zip(zp.iter())
+                .fold(false, |c, (&z, &zp)| c | ((zp < z0) & (z0 <= z)));
+            if !crossed {
+                for (a, &z) in self.above[..n].iter_mut().zip(z) {
+                    *a |= z >= z0;
+                }
+                zp.copy_from_slice(z);
+                return;
+            }
+        }
         // Only the grains that moved in this step can have crossed z0.
         let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
         for &i in moved {

@@ -52,28 +52,35 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     ))
 }
 
-/// max_i (a_i^2 + b_i^2), written as eight lanes of selects so that it compiles to packed
-/// instructions with independent accumulators (a maximum does not depend on the order).
-fn max_square(a: &[f64], b: &[f64]) -> f64 {
+/// The two largest of a_i^2 + b_i^2 (largest first; 0 where there are fewer than two
+/// values), written as eight lanes of selects so that it compiles to packed instructions with
+/// independent accumulators (the two largest do not depend on the order).
+fn two_largest_squares(a: &[f64], b: &[f64]) -> (f64, f64) {
     const W: usize = 8;
-    let mut m = [0.0f64; W];
+    let (mut m1, mut m2) = ([0.0f64; W], [0.0f64; W]);
     let (ca, cb) = (a.chunks_exact(W), b.chunks_exact(W));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (pa, pb) in ca.zip(cb) {
         for l in 0..W {
             let s2 = pa[l] * pa[l] + pb[l] * pb[l];
-            m[l] = if s2 > m[l] { s2 } else { m[l] };
+            let lo = if s2 < m1[l] { s2 } else { m1[l] };
+            m2[l] = if lo > m2[l] { lo } else { m2[l] };
+            m1[l] = if s2 > m1[l] { s2 } else { m1[l] };
         }
     }
-    let mut best = 0.0;
-    for v in m {
-        best = if v > best { v } else { best };
+    let (mut b1, mut b2) = (0.0, 0.0);
+    let rest = ra.iter().zip(rb).map(|(x, y)| x * x + y * y);
+    for v in m1.into_iter().chain(m2).chain(rest) {
+        (b1, b2) = top_two(b1, b2, v);
     }
-    for (x, y) in ra.iter().zip(rb) {
-        let s2 = x * x + y * y;
-        best = if s2 > best { s2 } else { best };
-    }
-    best
+    (b1, b2)
+}
+
+/// The two largest of (m1 >= m2) and v.
+#[inline(always)]
+fn top_two(m1: f64, m2: f64, v: f64) -> (f64, f64) {
+    let lo = if v < m1 { v } else { m1 };
+    (if v > m1 { v } else { m1 }, if lo > m2 { lo } else { m2 })
 }
 
 /// Energy bookkeeping of the current state (J).
@@ -196,8 +203,10 @@ pub struct Simulation {
     inv_m: Vec<f64>,
     /// Gravity of each grain (m/s^2): g, or 0 for a removed grain.
     grav: Vec<f64>,
-    /// Upper bound of any grain's displacement since the last neighbour-list build (m).
-    moved: f64,
+    /// Sums over the steps since the last neighbour-list build of the largest and of the
+    /// second largest step displacement (m): no two grains have together moved more than
+    /// `moved.0 + moved.1` since (in every step the two moved at most the two largest).
+    moved: (f64, f64),
     vxe: Vec<f64>,
     vze: Vec<f64>,
     /// Scratch of the force loop.
@@ -229,7 +238,7 @@ impl Simulation {
             p,
             inv_m: state.grains.m.iter().map(|m| 1.0 / m).collect(),
             grav: vec![p.gravity; n],
-            moved: 0.0,
+            moved: (0.0, 0.0),
             g: state.grains,
             floor: state.floor,
             t: state.t,
@@ -289,7 +298,7 @@ impl Simulation {
     }
 
     fn rebuild(&mut self) {
-        self.moved = 0.0;
+        self.moved = (0.0, 0.0);
         // With an active set, grains frozen since the last build keep their pairs.
         self.nl.build(
             &self.g.x,
@@ -572,7 +581,7 @@ impl Simulation {
         let l = self.p.box_l;
         // 1–2: drift and predicted velocity. Removed grains have zero velocity and
         // acceleration and no gravity, so the loops need no branch for them.
-        let s2max;
+        let (s2max, s2next);
         {
             let g = &mut self.g;
             let n = g.x.len();
@@ -604,24 +613,24 @@ impl Simulation {
                     for i in 0..n {
                         drift!(i);
                     }
-                    s2max = max_square(sxs, szs);
+                    (s2max, s2next) = two_largest_squares(sxs, szs);
                 }
                 Some(list) => {
-                    let mut m = 0.0;
+                    let (mut m1, mut m2) = (0.0, 0.0);
                     for &i in list {
                         let i = i as usize;
                         drift!(i);
-                        let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
-                        m = if s2 > m { s2 } else { m };
+                        (m1, m2) = top_two(m1, m2, sxs[i] * sxs[i] + szs[i] * szs[i]);
                     }
-                    s2max = m;
+                    (s2max, s2next) = (m1, m2);
                 }
             }
         }
-        // Every grain has moved at most `moved` since the last build; listed pairs are
-        // complete while that is under half the skin.
-        self.moved += s2max.sqrt();
-        if self.moved > 0.5 * self.p.skin {
+        // Listed pairs are complete while no two grains can have closed the skin between them
+        // (and no grain a floor grain's: it is fixed).
+        self.moved.0 += s2max.sqrt();
+        self.moved.1 += s2next.sqrt();
+        if self.moved.0 + self.moved.1 > self.p.skin {
             self.rebuild();
         }
         // 3: forces.
@@ -710,9 +719,9 @@ impl Simulation {
         let l = self.p.box_l;
         let hl = 0.5 * l;
         // A pair apart at the last evaluation can touch only if its grains came closer by
-        // more than its gap at the list build: by at most 2 x `moved` (plus a margin far
-        // above round-off).
-        let reach = 2.0 * self.moved + 1e-6 * self.p.skin;
+        // more than its gap at the list build: by at most the bound `moved` (plus a margin
+        // far above round-off).
+        let reach = self.moved.0 + self.moved.1 + 1e-6 * self.p.skin;
         let n = self.g.x.len();
         let (x, z) = (&self.g.x[..n], &self.g.z[..n]);
         let (vxe, vze) = (&self.vxe[..n], &self.vze[..n]);
@@ -1105,26 +1114,33 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
-    use super::max_square;
+    use super::two_largest_squares;
 
     #[test]
-    fn max_square_is_the_plain_maximum_for_any_length() {
-        // A deterministic scramble of magnitudes over several decades, signs mixed.
+    fn two_largest_squares_are_those_of_a_sort_for_any_length() {
+        // A deterministic scramble of magnitudes over several decades, signs mixed, with
+        // repeats (a largest value held by two grains counts twice).
         let v = |k: usize, s: u64| {
-            let h = (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
+            let h = ((k % 23) as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
             let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
             let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
             sign * mant * 10f64.powi((h % 7) as i32 - 9)
         };
-        for n in 0..40 {
+        for n in 0..60 {
             let a: Vec<f64> = (0..n).map(|k| v(k, 1)).collect();
             let b: Vec<f64> = (0..n).map(|k| v(k, 2)).collect();
-            let plain = a
-                .iter()
-                .zip(&b)
-                .map(|(x, y)| x * x + y * y)
-                .fold(0.0, f64::max);
-            assert_eq!(max_square(&a, &b).to_bits(), plain.to_bits(), "n = {n}");
+            let mut sq: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x * x + y * y).collect();
+            sq.sort_by(|x, y| y.total_cmp(x));
+            let want = (
+                sq.first().copied().unwrap_or(0.0),
+                sq.get(1).copied().unwrap_or(0.0),
+            );
+            let got = two_largest_squares(&a, &b);
+            assert_eq!(
+                (got.0.to_bits(), got.1.to_bits()),
+                (want.0.to_bits(), want.1.to_bits()),
+                "n = {n}"
+            );
         }
     }
 }
