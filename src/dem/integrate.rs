@@ -52,28 +52,28 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     ))
 }
 
-/// The two largest of a_i^2 + b_i^2 (largest first; 0 where there are fewer than two
-/// values), written as eight lanes of selects so that it compiles to packed instructions with
-/// independent accumulators (the two largest do not depend on the order).
-fn two_largest_squares(a: &[f64], b: &[f64]) -> (f64, f64) {
+/// max_i (a_i^2 + b_i^2), written as eight lanes of selects so that it compiles to packed
+/// instructions with independent accumulators (a maximum does not depend on the order).
+fn max_square(a: &[f64], b: &[f64]) -> f64 {
     const W: usize = 8;
-    let (mut m1, mut m2) = ([0.0f64; W], [0.0f64; W]);
+    let mut m = [0.0f64; W];
     let (ca, cb) = (a.chunks_exact(W), b.chunks_exact(W));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (pa, pb) in ca.zip(cb) {
         for l in 0..W {
             let s2 = pa[l] * pa[l] + pb[l] * pb[l];
-            let lo = if s2 < m1[l] { s2 } else { m1[l] };
-            m2[l] = if lo > m2[l] { lo } else { m2[l] };
-            m1[l] = if s2 > m1[l] { s2 } else { m1[l] };
+            m[l] = if s2 > m[l] { s2 } else { m[l] };
         }
     }
-    let (mut b1, mut b2) = (0.0, 0.0);
-    let rest = ra.iter().zip(rb).map(|(x, y)| x * x + y * y);
-    for v in m1.into_iter().chain(m2).chain(rest) {
-        (b1, b2) = top_two(b1, b2, v);
+    let mut best = 0.0;
+    for v in m {
+        best = if v > best { v } else { best };
     }
-    (b1, b2)
+    for (x, y) in ra.iter().zip(rb) {
+        let s2 = x * x + y * y;
+        best = if s2 > best { s2 } else { best };
+    }
+    best
 }
 
 /// The two largest of (m1 >= m2) and v.
@@ -613,7 +613,10 @@ impl Simulation {
                     for i in 0..n {
                         drift!(i);
                     }
-                    (s2max, s2next) = two_largest_squares(sxs, szs);
+                    // The second largest bounded by the largest: tracking both would cost
+                    // the settled bed more than the rebuilds it saves.
+                    s2max = max_square(sxs, szs);
+                    s2next = s2max;
                 }
                 Some(list) => {
                     let (mut m1, mut m2) = (0.0, 0.0);
@@ -1114,33 +1117,43 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
-    use super::two_largest_squares;
+    use super::{max_square, top_two};
+
+    /// A deterministic scramble of magnitudes over several decades, signs mixed, with repeats.
+    fn scramble(k: usize, s: u64) -> f64 {
+        let h = ((k % 23) as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
+        let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
+        let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
+        sign * mant * 10f64.powi((h % 7) as i32 - 9)
+    }
 
     #[test]
-    fn two_largest_squares_are_those_of_a_sort_for_any_length() {
-        // A deterministic scramble of magnitudes over several decades, signs mixed, with
-        // repeats (a largest value held by two grains counts twice).
-        let v = |k: usize, s: u64| {
-            let h = ((k % 23) as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
-            let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
-            let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
-            sign * mant * 10f64.powi((h % 7) as i32 - 9)
-        };
+    fn max_square_is_the_plain_maximum_for_any_length() {
+        for n in 0..40 {
+            let a: Vec<f64> = (0..n).map(|k| scramble(k, 1)).collect();
+            let b: Vec<f64> = (0..n).map(|k| scramble(k, 2)).collect();
+            let plain = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| x * x + y * y)
+                .fold(0.0, f64::max);
+            assert_eq!(max_square(&a, &b).to_bits(), plain.to_bits(), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn top_two_keeps_the_two_largest_with_repeats() {
         for n in 0..60 {
-            let a: Vec<f64> = (0..n).map(|k| v(k, 1)).collect();
-            let b: Vec<f64> = (0..n).map(|k| v(k, 2)).collect();
-            let mut sq: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x * x + y * y).collect();
+            let mut sq: Vec<f64> = (0..n).map(|k| scramble(k, 3).abs()).collect();
+            let got = sq
+                .iter()
+                .fold((0.0, 0.0), |(m1, m2), &v| top_two(m1, m2, v));
             sq.sort_by(|x, y| y.total_cmp(x));
             let want = (
                 sq.first().copied().unwrap_or(0.0),
                 sq.get(1).copied().unwrap_or(0.0),
             );
-            let got = two_largest_squares(&a, &b);
-            assert_eq!(
-                (got.0.to_bits(), got.1.to_bits()),
-                (want.0.to_bits(), want.1.to_bits()),
-                "n = {n}"
-            );
+            assert_eq!(got, want, "n = {n}");
         }
     }
 }
