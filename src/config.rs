@@ -284,6 +284,15 @@ pub struct Sweep {
     pub wake_speed: f64,
     /// ...or is accelerated by more than this (m/s^2).
     pub wake_acceleration: f64,
+    /// With the active set: consecutive quiet checks, 100 steps apart, before a grain may
+    /// freeze (1 to 255). Written only when not the default, so that the configs (and the
+    /// content hashes) of files made before it existed are unchanged.
+    #[serde(skip_serializing_if = "is_default_quiet_checks")]
+    pub quiet_checks: u32,
+}
+
+fn is_default_quiet_checks(q: &u32) -> bool {
+    *q == crate::dem::active::QUIET_CHECKS as u32
 }
 
 impl Default for Sweep {
@@ -303,6 +312,7 @@ impl Default for Sweep {
             sleep_acceleration: 100.0,
             wake_speed: 1e-3,
             wake_acceleration: 100.0,
+            quiet_checks: crate::dem::active::QUIET_CHECKS as u32,
         }
     }
 }
@@ -714,6 +724,14 @@ impl Config {
             sw.wake_acceleration >= sw.sleep_acceleration,
             "must be at least sweep.sleep_acceleration",
         )?;
+        if !(1..=255).contains(&sw.quiet_checks) {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "sweep.quiet_checks".into(),
+                value: sw.quiet_checks.to_string(),
+                allowed: "must be an integer from 1 to 255".into(),
+            });
+        }
         let w = &self.weighting;
         let inv = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
             path: p.into(),
@@ -846,6 +864,19 @@ impl Config {
             skin: self.integration.skin_fraction * dmin,
         }
     }
+
+    /// The active set's rules (used when `sweep.active_set` is on).
+    pub fn active_set_params(&self) -> crate::dem::ActiveSetParams {
+        let sw = &self.sweep;
+        crate::dem::ActiveSetParams {
+            speed: sw.sleep_speed,
+            accel: sw.sleep_acceleration,
+            wake_speed: sw.wake_speed,
+            wake_accel: sw.wake_acceleration,
+            // Checked by `validate` to be 1 to 255.
+            quiet_checks: sw.quiet_checks.clamp(1, 255) as u8,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -876,6 +907,8 @@ mod tests {
         assert!(e.to_string().contains("sweep.angles[1]"), "{e}");
         let e = Config::from_toml("[sweep]\nmode = \"both\"\n", "t.toml").unwrap_err();
         assert!(e.to_string().contains("t.toml"), "{e}");
+        let e = Config::from_toml("[sweep]\nquiet_checks = 0\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("sweep.quiet_checks"), "{e}");
         let c = Config::from_toml("[sweep]\nmode = \"single-impact\"\n", "t.toml").unwrap();
         assert_eq!(c.sweep.mode, SweepMode::SingleImpact);
         assert_eq!(Config::default().sweep.total(), 7200);
@@ -908,8 +941,13 @@ mod tests {
 
     #[test]
     fn round_trip() {
-        let c = Config::default();
+        let mut c = Config::default();
         let back = Config::from_toml(&c.to_toml(), "rt").unwrap();
         assert_eq!(c, back);
+        // The default number of quiet checks is not written (configs of older files).
+        assert!(!c.to_toml().contains("quiet_checks"));
+        c.sweep.quiet_checks = 2;
+        assert!(c.to_toml().contains("quiet_checks = 2"));
+        assert_eq!(c, Config::from_toml(&c.to_toml(), "rt").unwrap());
     }
 }

@@ -28,7 +28,7 @@
 //! far past the stop and counts what came up to z0 after it, for this rule and its variants.
 
 use crate::config::{Airborne, Config, Sweep, SweepMode};
-use crate::dem::{ActiveSetParams, BedState, SimParams, Simulation};
+use crate::dem::{BedState, SimParams, Simulation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -365,12 +365,7 @@ impl Injection {
         bed_index.push(inc as u32);
         let mut sim = Simulation::new(*params, state)?;
         if cfg.sweep.active_set {
-            sim.enable_active_set(ActiveSetParams {
-                speed: cfg.sweep.sleep_speed,
-                accel: cfg.sweep.sleep_acceleration,
-                wake_speed: cfg.sweep.wake_speed,
-                wake_accel: cfg.sweep.wake_acceleration,
-            });
+            sim.enable_active_set(cfg.active_set_params());
         }
         let n = sim.g.len();
         Ok(Injection {

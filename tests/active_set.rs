@@ -1,10 +1,11 @@
-//! The optional active set (engine `active.rs`): a bed at rest freezes and then does not move at
-//! all; a grain in flight never freezes; an impact wakes the grains it disturbs, so that the
+//! The optional active set (engine `active.rs`): a bed at rest freezes (after the quiet checks
+//! asked) and then does not move at all; a grain in flight never freezes; an impact wakes the grains it disturbs, so that the
 //! rebound of a grain dropped on a frozen bed is that of the exact computation; and a frozen
 //! bed struck by a grain ends up frozen again. The statistical comparison with the exact
 //! computation over a whole sweep is in the README ("Validation").
 
 use splash::config::Config;
+use splash::dem::active::SLEEP_EVERY;
 use splash::dem::{ActiveSetParams, BedState, SimParams, Simulation};
 use splash::io::read_bed;
 use std::path::Path;
@@ -20,12 +21,7 @@ fn shipped() -> (Config, SimParams, BedState) {
 }
 
 fn params(cfg: &Config) -> ActiveSetParams {
-    ActiveSetParams {
-        speed: cfg.sweep.sleep_speed,
-        accel: cfg.sweep.sleep_acceleration,
-        wake_speed: cfg.sweep.wake_speed,
-        wake_accel: cfg.sweep.wake_acceleration,
-    }
+    cfg.active_set_params()
 }
 
 /// The shipped bed with a 240 um grain released `h` above the bed top at `x`, `vz`.
@@ -64,6 +60,31 @@ fn a_bed_at_rest_freezes_and_then_does_not_move() {
         .iter()
         .chain(&after.grains.vz)
         .all(|&v| v == 0.0));
+}
+
+#[test]
+fn each_quiet_check_asked_makes_a_resting_bed_wait_one_check_longer_to_freeze() {
+    let (cfg, p, state) = shipped();
+    let steps_to_first_freeze = |q: u8| {
+        let mut sim = Simulation::new(p, state.clone()).unwrap();
+        sim.enable_active_set(ActiveSetParams {
+            quiet_checks: q,
+            ..params(&cfg)
+        });
+        let mut k = 0;
+        while sim.frozen_count() == 0 {
+            sim.step();
+            k += 1;
+            assert!(k < 10 * SLEEP_EVERY, "quiet_checks = {q}: nothing froze");
+        }
+        k
+    };
+    let k: Vec<u64> = (1..=3).map(steps_to_first_freeze).collect();
+    assert_eq!(
+        [k[1] - k[0], k[2] - k[1]],
+        [SLEEP_EVERY, SLEEP_EVERY],
+        "{k:?}"
+    );
 }
 
 #[test]

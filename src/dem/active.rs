@@ -7,8 +7,8 @@
 //! - **Quiet**: a grain touching a grain or the floor, slower than `speed`, whose net
 //!   acceleration (contacts and gravity) is below `accel`. A flying grain is never quiet, not
 //!   even at the top of a hop.
-//! - **Freeze**, checked every [`SLEEP_EVERY`] steps: a grain quiet at [`QUIET_CHECKS`]
-//!   consecutive checks whose listed neighbours (the Verlet list: every grain within the skin)
+//! - **Freeze**, checked every [`SLEEP_EVERY`] steps: a grain quiet at
+//!   [`ActiveSetParams::quiet_checks`] (default [`QUIET_CHECKS`]) consecutive checks whose listed neighbours (the Verlet list: every grain within the skin)
 //!   are all quiet or frozen now stops: velocity and acceleration zero, no gravity, no
 //!   integration. Every non-quiet grain so keeps a ring of awake neighbours.
 //! - **Wake**, checked every step before the drift: a frozen grain listed with an awake grain
@@ -24,7 +24,7 @@ use super::neighbors::PairList;
 
 /// Steps between freeze checks.
 pub const SLEEP_EVERY: u64 = 100;
-/// Consecutive quiet checks before a grain may freeze.
+/// Consecutive quiet checks before a grain may freeze, by default.
 pub const QUIET_CHECKS: u8 = 3;
 
 /// Thresholds of the active set (SI units).
@@ -38,6 +38,8 @@ pub struct ActiveSetParams {
     pub wake_speed: f64,
     /// ...or accelerated by more than this (m/s^2).
     pub wake_accel: f64,
+    /// Consecutive quiet checks ([`SLEEP_EVERY`] steps apart) before a grain may freeze (>= 1).
+    pub quiet_checks: u8,
 }
 
 /// The state of the active set.
@@ -255,7 +257,7 @@ impl ActiveSet {
                 };
             }
             self.may_freeze
-                .push(awake && self.quiet_checks[i] >= QUIET_CHECKS);
+                .push(awake && self.quiet_checks[i] >= self.params.quiet_checks);
         }
         // Pairs of two frozen grains veto nothing (frozen grains count as quiet).
         for &k in &self.pairs {
