@@ -76,13 +76,6 @@ fn max_square(a: &[f64], b: &[f64]) -> f64 {
     best
 }
 
-/// The two largest of (m1 >= m2) and v.
-#[inline(always)]
-fn top_two(m1: f64, m2: f64, v: f64) -> (f64, f64) {
-    let lo = if v < m1 { v } else { m1 };
-    (if v > m1 { v } else { m1 }, if lo > m2 { lo } else { m2 })
-}
-
 /// Energy bookkeeping of the current state (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
@@ -203,10 +196,8 @@ pub struct Simulation {
     inv_m: Vec<f64>,
     /// Gravity of each grain (m/s^2): g, or 0 for a removed grain.
     grav: Vec<f64>,
-    /// Sums over the steps since the last neighbour-list build of the largest and of the
-    /// second largest step displacement (m): no two grains have together moved more than
-    /// `moved.0 + moved.1` since (in every step the two moved at most the two largest).
-    moved: (f64, f64),
+    /// Upper bound of any grain's displacement since the last neighbour-list build (m).
+    moved: f64,
     vxe: Vec<f64>,
     vze: Vec<f64>,
     /// Scratch of the force loop.
@@ -238,7 +229,7 @@ impl Simulation {
             p,
             inv_m: state.grains.m.iter().map(|m| 1.0 / m).collect(),
             grav: vec![p.gravity; n],
-            moved: (0.0, 0.0),
+            moved: 0.0,
             g: state.grains,
             floor: state.floor,
             t: state.t,
@@ -298,7 +289,7 @@ impl Simulation {
     }
 
     fn rebuild(&mut self) {
-        self.moved = (0.0, 0.0);
+        self.moved = 0.0;
         // With an active set, grains frozen since the last build keep their pairs.
         self.nl.build(
             &self.g.x,
@@ -581,7 +572,7 @@ impl Simulation {
         let l = self.p.box_l;
         // 1–2: drift and predicted velocity. Removed grains have zero velocity and
         // acceleration and no gravity, so the loops need no branch for them.
-        let (s2max, s2next);
+        let s2max;
         {
             let g = &mut self.g;
             let n = g.x.len();
@@ -613,27 +604,26 @@ impl Simulation {
                     for i in 0..n {
                         drift!(i);
                     }
-                    // The second largest bounded by the largest: tracking both would cost
-                    // the settled bed more than the rebuilds it saves.
                     s2max = max_square(sxs, szs);
-                    s2next = s2max;
                 }
                 Some(list) => {
-                    let (mut m1, mut m2) = (0.0, 0.0);
+                    let mut m = 0.0;
                     for &i in list {
                         let i = i as usize;
                         drift!(i);
-                        (m1, m2) = top_two(m1, m2, sxs[i] * sxs[i] + szs[i] * szs[i]);
+                        let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
+                        m = if s2 > m { s2 } else { m };
                     }
-                    (s2max, s2next) = (m1, m2);
+                    s2max = m;
                 }
             }
         }
-        // Listed pairs are complete while no two grains can have closed the skin between them
-        // (and no grain a floor grain's: it is fixed).
-        self.moved.0 += s2max.sqrt();
-        self.moved.1 += s2next.sqrt();
-        if self.moved.0 + self.moved.1 > self.p.skin {
+        // Every grain has moved at most `moved` since the last build; listed pairs are
+        // complete while that is under half the skin. (A bound from the two largest
+        // displacements would rebuild less often, but the active set's wake rule acts on
+        // listed pairs: rebuilding later wakes grains later and changes the computation.)
+        self.moved += s2max.sqrt();
+        if self.moved > 0.5 * self.p.skin {
             self.rebuild();
         }
         // 3: forces.
@@ -722,9 +712,9 @@ impl Simulation {
         let l = self.p.box_l;
         let hl = 0.5 * l;
         // A pair apart at the last evaluation can touch only if its grains came closer by
-        // more than its gap at the list build: by at most the bound `moved` (plus a margin
-        // far above round-off).
-        let reach = self.moved.0 + self.moved.1 + 1e-6 * self.p.skin;
+        // more than its gap at the list build: by at most 2 x `moved` (plus a margin far
+        // above round-off).
+        let reach = 2.0 * self.moved + 1e-6 * self.p.skin;
         let n = self.g.x.len();
         let (x, z) = (&self.g.x[..n], &self.g.z[..n]);
         let (vxe, vze) = (&self.vxe[..n], &self.vze[..n]);
@@ -1117,43 +1107,26 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
-    use super::{max_square, top_two};
-
-    /// A deterministic scramble of magnitudes over several decades, signs mixed, with repeats.
-    fn scramble(k: usize, s: u64) -> f64 {
-        let h = ((k % 23) as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
-        let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
-        let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
-        sign * mant * 10f64.powi((h % 7) as i32 - 9)
-    }
+    use super::max_square;
 
     #[test]
     fn max_square_is_the_plain_maximum_for_any_length() {
+        // A deterministic scramble of magnitudes over several decades, signs mixed.
+        let v = |k: usize, s: u64| {
+            let h = (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
+            let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
+            let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
+            sign * mant * 10f64.powi((h % 7) as i32 - 9)
+        };
         for n in 0..40 {
-            let a: Vec<f64> = (0..n).map(|k| scramble(k, 1)).collect();
-            let b: Vec<f64> = (0..n).map(|k| scramble(k, 2)).collect();
+            let a: Vec<f64> = (0..n).map(|k| v(k, 1)).collect();
+            let b: Vec<f64> = (0..n).map(|k| v(k, 2)).collect();
             let plain = a
                 .iter()
                 .zip(&b)
                 .map(|(x, y)| x * x + y * y)
                 .fold(0.0, f64::max);
             assert_eq!(max_square(&a, &b).to_bits(), plain.to_bits(), "n = {n}");
-        }
-    }
-
-    #[test]
-    fn top_two_keeps_the_two_largest_with_repeats() {
-        for n in 0..60 {
-            let mut sq: Vec<f64> = (0..n).map(|k| scramble(k, 3).abs()).collect();
-            let got = sq
-                .iter()
-                .fold((0.0, 0.0), |(m1, m2), &v| top_two(m1, m2, v));
-            sq.sort_by(|x, y| y.total_cmp(x));
-            let want = (
-                sq.first().copied().unwrap_or(0.0),
-                sq.get(1).copied().unwrap_or(0.0),
-            );
-            assert_eq!(got, want, "n = {n}");
         }
     }
 }

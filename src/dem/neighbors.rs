@@ -1,6 +1,6 @@
 //! Neighbour search: a cell grid builds a Verlet half list of grain pairs (i < j) within their
 //! contact distance plus a skin, and a list of (grain, floor grain) pairs; the simulation
-//! rebuilds both only when two grains may together have closed the skin between them since the last build. Each pair slot carries
+//! rebuilds both only when some grain may have moved more than half the skin since the last build. Each pair slot carries
 //! that contact's history (tangential elongation, last overlap, last dashpot and tangential forces), so
 //! the hot loop touches no map, and the pair's gap at the build, so that the force loop tests a pair
 //! apart only once its grains may have closed that gap. Pairs are kept sorted: the order in which forces are summed is
