@@ -1,7 +1,7 @@
 //! The optional active set (engine `active.rs`): a bed at rest freezes (after the quiet checks
-//! asked) and then does not move at all; a grain in flight never freezes; an impact wakes the grains it disturbs, so that the
-//! rebound of a grain dropped on a frozen bed is that of the exact computation; and a frozen
-//! bed struck by a grain ends up frozen again. The statistical comparison with the exact
+//! asked) and then does not move at all; a grain in flight never freezes; an impact wakes the
+//! grains it disturbs, so that the rebound of a grain dropped on a frozen bed is that of the
+//! exact computation; and a frozen bed struck by a grain ends up frozen again. The statistical comparison with the exact
 //! computation over a whole sweep is in the README ("Validation").
 
 use splash::config::Config;

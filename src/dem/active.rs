@@ -8,9 +8,10 @@
 //!   acceleration (contacts and gravity) is below `accel`. A flying grain is never quiet, not
 //!   even at the top of a hop.
 //! - **Freeze**, checked every [`SLEEP_EVERY`] steps: a grain quiet at
-//!   [`ActiveSetParams::quiet_checks`] (default [`QUIET_CHECKS`]) consecutive checks whose listed neighbours (the Verlet list: every grain within the skin)
-//!   are all quiet or frozen now stops: velocity and acceleration zero, no gravity, no
-//!   integration. Every non-quiet grain so keeps a ring of awake neighbours.
+//!   [`ActiveSetParams::quiet_checks`] (default [`QUIET_CHECKS`]) consecutive checks whose
+//!   listed neighbours (the Verlet list: every grain within the skin) are all quiet or frozen
+//!   now stops: velocity and acceleration zero, no gravity, no integration. Every non-quiet
+//!   grain so keeps a ring of awake neighbours.
 //! - **Wake**, checked every step before the drift: a frozen grain listed with an awake grain
 //!   faster than `wake_speed` or accelerated by more than `wake_accel` (at or above the quiet
 //!   thresholds; equal by default) starts moving again, from rest. A grain flying in wakes what it is about
