@@ -59,17 +59,20 @@ inject() {
 }
 
 # Exact and candidate sweeps of several master seeds, pooled, weighted and compared:
-# equivalence NAME PRESET MARGIN "CANDIDATE_KEYS" SEED:PER_CELL...
-# (CANDIDATE_KEYS: the [sweep] keys that make the candidate, e.g. "active_set=true")
+# equivalence NAME PRESET MARGIN "CANDIDATE_KEYS" SEED:PER_CELL[:SPEEDS]...
+# (CANDIDATE_KEYS: the [sweep] keys that make the candidate, e.g. "active_set=true"; SPEEDS:
+# the impact speeds of that seed's sample if not the preset's, comma-separated, e.g. 1.5,2.0)
 equivalence() {
     local name=$1 preset=$2 margin=$3 flags=$4
     shift 4
     local exact=() active=() args=()
     for sk in "$@"; do
-        local seed=${sk%%:*} per=${sk##*:}
+        local seed per list speeds=()
+        IFS=: read -r seed per list <<<"$sk"
+        if [[ -n $list ]]; then speeds=("speeds=[${list//,/, }]"); fi
         local e="$out/${name}_exact_$seed" c="$out/${name}_active_$seed"
         derive_sweep "$preset" "$e.toml" seed=$seed injections_per_cell=$per \
-            active_set=false free_flight=false
+            active_set=false free_flight=false "${speeds[@]}"
         # shellcheck disable=SC2086
         derive_sweep "$e.toml" "$c.toml" $flags
         if [[ ! -f $e.h5 && -f ${reuse[$sk]:-} ]]; then cp "${reuse[$sk]}" "$e.h5"; fi

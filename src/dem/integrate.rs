@@ -100,6 +100,10 @@ impl Energy {
 /// Contacts computed side by side in the force loop.
 const LANES: usize = 4;
 
+/// Without an active set, a step that opens or closes more contacts than this makes the next
+/// step sort every listed pair into those in contact and apart again (see `PairScratch`).
+const MAX_LIST_EDITS: usize = 32;
+
 /// With an active set, the drift and kick loops run over the list of awake grains while fewer
 /// than 1 / PACKED_ABOVE of the grains are awake, and over all grains (packed) otherwise.
 const PACKED_ABOVE: usize = 3;
@@ -118,6 +122,12 @@ struct PairScratch {
     /// Force on the pair's first grain (N).
     fxp: Vec<f64>,
     fzp: Vec<f64>,
+    /// Without an active set, kept from step to step until the next list build: the pairs in
+    /// contact (`cont[..n_cont]`) and apart (`apart`) at the last evaluation, in pair order, so
+    /// that a step scans the pairs apart for candidates instead of sorting every listed pair.
+    lists_valid: bool,
+    n_cont: usize,
+    apart: Vec<u32>,
 }
 
 /// What an established contact's force needs: separation (j - i), contact distance, stored
@@ -290,6 +300,7 @@ impl Simulation {
 
     fn rebuild(&mut self) {
         self.moved = 0.0;
+        self.scratch.lists_valid = false;
         // With an active set, grains frozen since the last build keep their pairs.
         self.nl.build(
             &self.g.x,
@@ -759,10 +770,35 @@ impl Simulation {
                         compact!(p, k as usize);
                     }
                 }
+                // The pairs in contact as kept from the last step; the candidates from the
+                // pairs apart then.
+                None if sc.lists_valid => {
+                    nc = sc.n_cont;
+                    #[cfg(debug_assertions)]
+                    {
+                        let (touch, apart): (Vec<u32>, Vec<u32>) =
+                            (0..np as u32).partition(|&k| ovs[k as usize] >= 0.0);
+                        assert_eq!(
+                            (&sc.cont[..nc], &sc.apart[..]),
+                            (&touch[..], &apart[..]),
+                            "kept contact lists differ from a full sort"
+                        );
+                    }
+                    let apart = &sc.apart[..];
+                    for (p, &k) in apart.iter().enumerate() {
+                        cand[nq.min(p)] = k;
+                        nq += (gaps[k as usize] < reach) as usize;
+                    }
+                }
                 None => {
                     for k in 0..np {
                         compact!(k, k);
                     }
+                    sc.n_cont = nc;
+                    sc.apart.clear();
+                    sc.apart
+                        .extend((0..np as u32).filter(|&k| ovs[k as usize] < 0.0));
+                    sc.lists_valid = true;
                 }
             }
         }
@@ -955,6 +991,34 @@ impl Simulation {
         if cur != usize::MAX {
             fx[cur] = sum_x;
             fz[cur] = sum_z;
+        }
+        // Without an active set, the lists of the next step: the pairs in contact now and
+        // apart now. Most steps open or close no contact or a few: those move between the two
+        // sorted lists; after many, the next step sorts every listed pair again.
+        if self.active.is_none() && nb > 0 {
+            let opened = &edge[..n_open];
+            if nb > MAX_LIST_EDITS {
+                sc.lists_valid = false;
+            } else {
+                sc.cont.truncate(nc);
+                for k in opened {
+                    if let Ok(p) = sc.cont.binary_search(k) {
+                        sc.cont.remove(p);
+                    }
+                    if let Err(p) = sc.apart.binary_search(k) {
+                        sc.apart.insert(p, *k);
+                    }
+                }
+                for k in onset_list {
+                    if let Ok(p) = sc.apart.binary_search(k) {
+                        sc.apart.remove(p);
+                    }
+                    if let Err(p) = sc.cont.binary_search(k) {
+                        sc.cont.insert(p, *k);
+                    }
+                }
+                sc.n_cont = sc.cont.len();
+            }
         }
         let contacts = ne + onsets;
         self.dropped_tangential += dropped;
