@@ -100,8 +100,8 @@ impl Energy {
 /// Contacts computed side by side in the force loop.
 const LANES: usize = 4;
 
-/// Without an active set, a step that opens or closes more contacts than this makes the next
-/// step sort every listed pair into those in contact and apart again (see `PairScratch`).
+/// A step that opens or closes more contacts than this makes the next step sort the pairs into
+/// those in contact and apart again (see `PairScratch`).
 const MAX_LIST_EDITS: usize = 32;
 
 /// With an active set, the drift and kick loops run over the list of awake grains while fewer
@@ -122,9 +122,10 @@ struct PairScratch {
     /// Force on the pair's first grain (N).
     fxp: Vec<f64>,
     fzp: Vec<f64>,
-    /// Without an active set, kept from step to step until the next list build: the pairs in
-    /// contact (`cont[..n_cont]`) and apart (`apart`) at the last evaluation, in pair order, so
-    /// that a step scans the pairs apart for candidates instead of sorting every listed pair.
+    /// Kept from step to step until the next list build (or, with an active set, until grains
+    /// freeze or wake): the pairs evaluated (all, or those with an awake grain) that were in
+    /// contact (`cont[..n_cont]`) and apart (`apart`) at the last evaluation, in pair order,
+    /// so that a step scans the pairs apart for candidates instead of sorting every pair.
     lists_valid: bool,
     n_cont: usize,
     apart: Vec<u32>,
@@ -325,6 +326,7 @@ impl Simulation {
         act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
         act.refresh_awake(&self.removed);
         self.active = Some(act);
+        self.scratch.lists_valid = false;
     }
 
     /// With an active set, run the packed drift and kick loops while more than 1/`k` of the
@@ -378,6 +380,7 @@ impl Simulation {
         if wake.is_empty() {
             return;
         }
+        self.scratch.lists_valid = false;
         for &i in &wake {
             act.mark_awake(i);
             self.inv_m[i] = 1.0 / self.g.m[i];
@@ -423,6 +426,7 @@ impl Simulation {
         if freeze.is_empty() {
             return;
         }
+        self.scratch.lists_valid = false;
         for &i in &freeze {
             act.mark_frozen(i);
         }
@@ -763,43 +767,49 @@ impl Simulation {
                     nq += maybe as usize;
                 }};
             }
-            match &self.active {
-                // Only the pairs with an awake grain.
-                Some(act) => {
-                    for (p, &k) in act.pairs.iter().enumerate() {
-                        compact!(p, k as usize);
-                    }
-                }
+            if sc.lists_valid {
                 // The pairs in contact as kept from the last step; the candidates from the
                 // pairs apart then.
-                None if sc.lists_valid => {
-                    nc = sc.n_cont;
-                    #[cfg(debug_assertions)]
-                    {
-                        let (touch, apart): (Vec<u32>, Vec<u32>) =
-                            (0..np as u32).partition(|&k| ovs[k as usize] >= 0.0);
-                        assert_eq!(
-                            (&sc.cont[..nc], &sc.apart[..]),
-                            (&touch[..], &apart[..]),
-                            "kept contact lists differ from a full sort"
-                        );
+                nc = sc.n_cont;
+                #[cfg(debug_assertions)]
+                {
+                    let listed: Vec<u32> = match &self.active {
+                        Some(act) => act.pairs.clone(),
+                        None => (0..np as u32).collect(),
+                    };
+                    let (touch, apart): (Vec<u32>, Vec<u32>) =
+                        listed.iter().partition(|&&k| ovs[k as usize] >= 0.0);
+                    assert_eq!(
+                        (&sc.cont[..nc], &sc.apart[..]),
+                        (&touch[..], &apart[..]),
+                        "kept contact lists differ from a full sort"
+                    );
+                }
+                for (p, &k) in sc.apart.iter().enumerate() {
+                    cand[nq.min(p)] = k;
+                    nq += (gaps[k as usize] < reach) as usize;
+                }
+            } else {
+                sc.apart.clear();
+                match &self.active {
+                    // Only the pairs with an awake grain.
+                    Some(act) => {
+                        for (p, &k) in act.pairs.iter().enumerate() {
+                            compact!(p, k as usize);
+                        }
+                        let apart = act.pairs.iter().filter(|&&k| ovs[k as usize] < 0.0);
+                        sc.apart.extend(apart);
                     }
-                    let apart = &sc.apart[..];
-                    for (p, &k) in apart.iter().enumerate() {
-                        cand[nq.min(p)] = k;
-                        nq += (gaps[k as usize] < reach) as usize;
+                    None => {
+                        for k in 0..np {
+                            compact!(k, k);
+                        }
+                        sc.apart
+                            .extend((0..np as u32).filter(|&k| ovs[k as usize] < 0.0));
                     }
                 }
-                None => {
-                    for k in 0..np {
-                        compact!(k, k);
-                    }
-                    sc.n_cont = nc;
-                    sc.apart.clear();
-                    sc.apart
-                        .extend((0..np as u32).filter(|&k| ovs[k as usize] < 0.0));
-                    sc.lists_valid = true;
-                }
+                sc.n_cont = nc;
+                sc.lists_valid = true;
             }
         }
         let mut sliding = 0;
@@ -992,18 +1002,21 @@ impl Simulation {
             fx[cur] = sum_x;
             fz[cur] = sum_z;
         }
-        // Without an active set, the lists of the next step: the pairs in contact now and
-        // apart now. Most steps open or close no contact or a few: those move between the two
-        // sorted lists; after many, the next step sorts every listed pair again.
-        if self.active.is_none() && nb > 0 {
+        // The lists of the next step: the pairs in contact now and apart now. Most steps open
+        // or close no contact or a few: those move between the two sorted lists; after many,
+        // the next step sorts every listed pair again.
+        if nb > 0 {
             let opened = &edge[..n_open];
             if nb > MAX_LIST_EDITS {
                 sc.lists_valid = false;
             } else {
-                sc.cont.truncate(nc);
+                // `cont` keeps its length (the pairs evaluated); its first `nc` are the list.
+                let mut nc = nc;
+                let cont = &mut sc.cont;
                 for k in opened {
-                    if let Ok(p) = sc.cont.binary_search(k) {
-                        sc.cont.remove(p);
+                    if let Ok(p) = cont[..nc].binary_search(k) {
+                        cont.copy_within(p + 1..nc, p);
+                        nc -= 1;
                     }
                     if let Err(p) = sc.apart.binary_search(k) {
                         sc.apart.insert(p, *k);
@@ -1013,11 +1026,13 @@ impl Simulation {
                     if let Ok(p) = sc.apart.binary_search(k) {
                         sc.apart.remove(p);
                     }
-                    if let Err(p) = sc.cont.binary_search(k) {
-                        sc.cont.insert(p, *k);
+                    if let Err(p) = cont[..nc].binary_search(k) {
+                        cont.copy_within(p..nc, p + 1);
+                        cont[p] = *k;
+                        nc += 1;
                     }
                 }
-                sc.n_cont = sc.cont.len();
+                sc.n_cont = nc;
             }
         }
         let contacts = ne + onsets;
