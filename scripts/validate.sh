@@ -13,8 +13,9 @@
 #              injections (12 per cell with master seed 1, 2 per cell with seed 2), paired
 #              comparison with a +-5 % margin
 #   active-study  the active set with the free-flight skip against the exact computation,
-#              study mode: 432 injections (2 per cell with seeds 1 and 2, 1 per cell with
-#              seeds 3 and 4), paired comparison with a +-10 % margin
+#              study mode: 576 injections (2 per cell with seeds 1 and 2, 1 per cell with
+#              seeds 3 and 4, and 2 per cell of the 1.5 and 2 m/s cells only with seeds 5
+#              and 6), paired comparison with a +-10 % margin
 # Every stage's output is kept: a rerun skips what exists and resumes an interrupted inject.
 # Usage: scripts/validate.sh [stop|dt|bench|active|active-study|all] [OUT]
 set -euo pipefail
@@ -134,5 +135,6 @@ fi
 if [[ $what == active-study || $what == all ]]; then
     # The exact 2-per-cell sweep of seed 1 is the study-mode benchmark's sample.
     reuse[1:2]="$out/bench_study_1.h5"
-    equivalence study "$root/data/paper.toml" 0.10 "active_set=true free_flight=true" 1:2 2:2 3:1 4:1
+    equivalence study "$root/data/paper.toml" 0.10 "active_set=true free_flight=true" \
+        1:2 2:2 3:1 4:1 5:2:1.5,2.0 6:2:1.5,2.0
 fi
