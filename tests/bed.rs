@@ -19,6 +19,11 @@ fn shipped_bed_is_at_rest_and_carried_by_the_floor() {
     paper.run = Default::default();
     let mut made_with = cfg.clone();
     made_with.run = Default::default();
+    // The study's fast computation (`[sweep]`, which a bed does not depend on) was turned on in
+    // data/paper.toml after the bed was made.
+    assert!(!made_with.sweep.active_set && !made_with.sweep.free_flight);
+    made_with.sweep.active_set = paper.sweep.active_set;
+    made_with.sweep.free_flight = paper.sweep.free_flight;
     assert_eq!(made_with, paper);
     assert!(bed.info.at_rest);
     assert_eq!(bed.state.grains.len(), 2048);
