@@ -20,10 +20,6 @@ fn shipped() -> (Config, SimParams, BedState) {
     (cfg, p, bed.state)
 }
 
-fn params(cfg: &Config) -> ActiveSetParams {
-    cfg.active_set_params()
-}
-
 /// The shipped bed with a 240 um grain released `h` above the bed top at `x`, `vz`.
 fn with_grain(cfg: &Config, state: &BedState, x: f64, h: f64, vz: f64, p: &SimParams) -> BedState {
     let mut s = state.clone();
@@ -36,7 +32,7 @@ fn with_grain(cfg: &Config, state: &BedState, x: f64, h: f64, vz: f64, p: &SimPa
 fn a_bed_at_rest_freezes_and_then_does_not_move() {
     let (cfg, p, state) = shipped();
     let mut sim = Simulation::new(p, state).unwrap();
-    sim.enable_active_set(params(&cfg));
+    sim.enable_active_set(cfg.active_set_params());
     sim.run(500);
     let n = sim.g.len();
     assert_eq!(
@@ -69,7 +65,7 @@ fn each_quiet_check_asked_makes_a_resting_bed_wait_one_check_longer_to_freeze() 
         let mut sim = Simulation::new(p, state.clone()).unwrap();
         sim.enable_active_set(ActiveSetParams {
             quiet_checks: q,
-            ..params(&cfg)
+            ..cfg.active_set_params()
         });
         let mut k = 0;
         while sim.frozen_count() == 0 {
@@ -98,7 +94,7 @@ fn a_grain_in_flight_never_freezes() {
     s.grains.push(0.01, z0, 0.0, vz0, p.gravity, D, cfg.mass(D));
     let i = s.grains.len() - 1;
     let mut sim = Simulation::new(p, s).unwrap();
-    sim.enable_active_set(params(&cfg));
+    sim.enable_active_set(cfg.active_set_params());
     let steps = (2.0 * vz0 / p.gravity / p.dt) as u64;
     for _ in 0..steps {
         sim.step();
@@ -120,7 +116,7 @@ fn drop_and_rebound(vz: f64, steps: u64) -> (f64, f64, usize, usize) {
     let mut exact = Simulation::new(p, s.clone()).unwrap();
     exact.run(steps);
     let mut act = Simulation::new(p, s).unwrap();
-    act.enable_active_set(params(&cfg));
+    act.enable_active_set(cfg.active_set_params());
     let mut least = usize::MAX;
     for k in 0..steps {
         act.step();
@@ -160,7 +156,7 @@ fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
     let (cfg, p, state) = shipped();
     let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -0.2, &p);
     let mut sim = Simulation::new(p, s).unwrap();
-    sim.enable_active_set(params(&cfg));
+    sim.enable_active_set(cfg.active_set_params());
     let steps = (0.05 / p.dt) as u64;
     sim.run(steps);
     let n = sim.g.len();
@@ -179,7 +175,7 @@ fn the_packed_and_listed_loops_give_identical_runs() {
     let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -2.0, &p);
     let run = |k: usize| {
         let mut sim = Simulation::new(p, s.clone()).unwrap();
-        sim.enable_active_set(params(&cfg));
+        sim.enable_active_set(cfg.active_set_params());
         sim.set_packed_above(k);
         let mut frozen = Vec::new();
         for _ in 0..40 {

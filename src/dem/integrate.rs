@@ -752,21 +752,10 @@ impl Simulation {
         sc.fzp.resize(np, 0.0);
         let (mut nc, mut nq) = (0, 0);
         {
-            // Local slices of length np: the counters never pass the position p in the loop,
+            // Local slices of length np: the counters never pass the position p in the loops,
             // so `c.min(p)` (= c) lets the compiler drop the bounds checks, and the Vec fields
-            // are not reloaded. The body is expanded in both loops below.
+            // are not reloaded.
             let (cont, cand) = (&mut sc.cont[..np], &mut sc.cand[..np]);
-            macro_rules! compact {
-                ($p:expr, $k:expr) => {{
-                    let (p, k): (usize, usize) = ($p, $k);
-                    let was = ovs[k] >= 0.0;
-                    let maybe = !was & (gaps[k] < reach);
-                    cont[nc.min(p)] = k as u32;
-                    nc += was as usize;
-                    cand[nq.min(p)] = k as u32;
-                    nq += maybe as usize;
-                }};
-            }
             if sc.lists_valid {
                 // The pairs in contact as kept from the last step; the candidates from the
                 // pairs apart then.
@@ -790,24 +779,38 @@ impl Simulation {
                     nq += (gaps[k as usize] < reach) as usize;
                 }
             } else {
-                sc.apart.clear();
+                // Every evaluated pair into those in contact and apart, and the candidates.
+                sc.apart.resize(np, 0);
+                let apart = &mut sc.apart[..np];
+                let mut na = 0;
+                // The loop body, expanded in both loops below.
+                macro_rules! split {
+                    ($p:expr, $k:expr) => {{
+                        let (p, k): (usize, usize) = ($p, $k);
+                        let was = ovs[k] >= 0.0;
+                        let maybe = !was & (gaps[k] < reach);
+                        cont[nc.min(p)] = k as u32;
+                        nc += was as usize;
+                        apart[na.min(p)] = k as u32;
+                        na += !was as usize;
+                        cand[nq.min(p)] = k as u32;
+                        nq += maybe as usize;
+                    }};
+                }
                 match &self.active {
                     // Only the pairs with an awake grain.
                     Some(act) => {
                         for (p, &k) in act.pairs.iter().enumerate() {
-                            compact!(p, k as usize);
+                            split!(p, k as usize);
                         }
-                        let apart = act.pairs.iter().filter(|&&k| ovs[k as usize] < 0.0);
-                        sc.apart.extend(apart);
                     }
                     None => {
                         for k in 0..np {
-                            compact!(k, k);
+                            split!(k, k);
                         }
-                        sc.apart
-                            .extend((0..np as u32).filter(|&k| ovs[k as usize] < 0.0));
                     }
                 }
+                sc.apart.truncate(na);
                 sc.n_cont = nc;
                 sc.lists_valid = true;
             }
