@@ -75,6 +75,28 @@ impl PairList {
         self.gap.push(gap);
     }
 
+    /// Append the pairs `old[range]`, history and gaps included.
+    fn extend_from(&mut self, old: &PairList, range: std::ops::Range<usize>) {
+        self.a.extend_from_slice(&old.a[range.clone()]);
+        self.b.extend_from_slice(&old.b[range.clone()]);
+        self.rsum.extend_from_slice(&old.rsum[range.clone()]);
+        self.hist.extend_from_slice(&old.hist[range.clone()]);
+        self.ov.extend_from_slice(&old.ov[range.clone()]);
+        self.fd.extend_from_slice(&old.fd[range.clone()]);
+        self.ft.extend_from_slice(&old.ft[range.clone()]);
+        self.gap.extend_from_slice(&old.gap[range]);
+    }
+
+    /// Append pair (a, b) with the history of `old`'s pair `k` (the same pair).
+    fn push_carried(&mut self, a: u32, b: u32, rsum: f64, gap: f64, old: &PairList, k: usize) {
+        self.push(a, b, rsum, gap);
+        let last = self.len() - 1;
+        self.hist[last] = old.hist[k];
+        self.ov[last] = old.ov[k];
+        self.fd[last] = old.fd[k];
+        self.ft[last] = old.ft[k];
+    }
+
     /// Copy the history of the pairs that `old` also lists.
     fn carry_from(&mut self, old: &PairList) {
         let mut k_old = 0;
@@ -154,7 +176,9 @@ pub struct NeighborList {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     grain_cell: Vec<u32>,
+    fill: Vec<u32>,
     row_buf: Vec<u32>,
+    found: Vec<(u64, f64, f64)>,
 }
 
 impl NeighborList {
@@ -200,7 +224,10 @@ impl NeighborList {
             zmin = 0.0;
             zmax = 0.0;
         }
-        let nrows = (((zmax - zmin) / cw).floor() as usize) + 1;
+        // Grains far above the others (in flight) share the top row, at most about two cells
+        // per grain: a pair within reach is at most one row apart after the clamp as before it,
+        // so the 3 x 3 search still finds it.
+        let nrows = ((((zmax - zmin) / cw).floor() as usize) + 1).min((2 * n / ncols).max(1));
         let ncell = ncols * nrows;
         // Counting sort of grains into cells.
         self.cell_start.clear();
@@ -211,18 +238,23 @@ impl NeighborList {
             if removed[i] {
                 continue;
             }
-            let c = ((x[i] / cw).floor() as isize).clamp(0, ncols as isize - 1) as usize;
-            let r = (((z[i] - zmin) / cw).floor() as usize).min(nrows - 1);
+            // Truncation is the floor here: a negative quotient ends in cell 0 either way.
+            let c = ((x[i] / cw) as isize).clamp(0, ncols as isize - 1) as usize;
+            let r = (((z[i] - zmin) / cw) as usize).min(nrows - 1);
             let cell = r * ncols + c;
             self.grain_cell[i] = cell as u32;
             self.cell_start[cell + 1] += 1;
         }
-        for c in 0..ncell {
-            self.cell_start[c + 1] += self.cell_start[c];
+        let mut sum = 0;
+        for c in &mut self.cell_start {
+            sum += *c;
+            *c = sum;
         }
         self.cell_items.clear();
         self.cell_items.resize(self.cell_start[ncell] as usize, 0);
-        let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.cell_start[..ncell]);
         for i in 0..n {
             let cell = self.grain_cell[i];
             if cell != u32::MAX {
@@ -235,10 +267,13 @@ impl NeighborList {
         new.clear();
         if let Some(fresh) = fresh {
             self.build_fresh(x, z, d, removed, fresh, box_l, ncols, nrows, &mut new);
+            self.spare = std::mem::replace(&mut self.pairs, new);
+            self.floor_pairs(x, z, d, removed, Some(fresh), floor_x, floor_d, box_l);
+            self.builds += 1;
+            return;
         }
         // The full search (no grain is known not to have moved).
-        let all = if fresh.is_none() { n } else { 0 };
-        for i in 0..all {
+        for i in 0..n {
             let cell = self.grain_cell[i];
             if cell == u32::MAX {
                 continue;
@@ -275,12 +310,13 @@ impl NeighborList {
         }
         new.carry_from(&self.pairs);
         self.spare = std::mem::replace(&mut self.pairs, new);
-        self.floor_pairs(x, z, d, removed, floor_x, floor_d, box_l);
+        self.floor_pairs(x, z, d, removed, None, floor_x, floor_d, box_l);
         self.builds += 1;
     }
 
     /// The grain pairs of a build with `fresh` grains (see `build`): the old pairs of two grains
-    /// not fresh, merged with the pairs of the fresh grains found in the cells; into `new`.
+    /// not fresh (copied in runs, history included), merged with the pairs of the fresh grains
+    /// found in the cells (with the history of the same pair in the old list, if any); into `new`.
     #[allow(clippy::too_many_arguments)]
     fn build_fresh(
         &mut self,
@@ -296,7 +332,8 @@ impl NeighborList {
     ) {
         let n = x.len();
         let hl = 0.5 * box_l;
-        let mut found: Vec<(u64, f64, f64)> = Vec::new();
+        let mut found = std::mem::take(&mut self.found);
+        found.clear();
         for i in 0..n {
             let cell = self.grain_cell[i];
             if !fresh[i] || cell == u32::MAX {
@@ -333,29 +370,40 @@ impl NeighborList {
             let (a, b) = (old.a[k] as usize, old.b[k] as usize);
             !(fresh[a] || fresh[b] || removed[a] || removed[b])
         };
+        let okey = |k: usize| key(old.a[k], old.b[k]);
         let (mut p, mut q) = (0, 0);
         loop {
-            while p < old.len() && !keep(p) {
+            // The run of kept old pairs before the next found pair.
+            let kf = found.get(q).map_or(u64::MAX, |f| f.0);
+            let start = p;
+            while p < old.len() && okey(p) < kf && keep(p) {
                 p += 1;
             }
-            let ko = (p < old.len()).then(|| key(old.a[p], old.b[p]));
-            let kf = found.get(q).map(|f| f.0);
-            match (ko, kf) {
-                (None, None) => break,
-                (Some(a), b) if b.is_none_or(|b| a < b) => {
-                    new.push(old.a[p], old.b[p], old.rsum[p], old.gap[p]);
-                    p += 1;
-                }
-                _ => {
-                    let (kk, s, gap) = found[q];
-                    new.push((kk >> 32) as u32, kk as u32, s, gap);
-                    q += 1;
-                }
+            new.extend_from(old, start..p);
+            if p < old.len() && okey(p) < kf {
+                // A pair of a fresh or removed grain: dropped (or found again below).
+                p += 1;
+                continue;
             }
+            let Some(&(kk, s, gap)) = found.get(q) else {
+                break;
+            };
+            // A found pair has a fresh grain, so an old pair of the same key was not kept.
+            let (a, b) = ((kk >> 32) as u32, kk as u32);
+            if p < old.len() && okey(p) == kk {
+                new.push_carried(a, b, s, gap, old, p);
+                p += 1;
+            } else {
+                new.push(a, b, s, gap);
+            }
+            q += 1;
         }
+        self.found = found;
     }
 
-    /// Rebuild the floor pairs, in (i, k) order.
+    /// Rebuild the floor pairs, in (i, k) order, carrying the history over. With `fresh` (see
+    /// `build`) only the fresh grains' floor pairs are searched anew: the floor does not move,
+    /// so a grain that did not move keeps its floor pairs.
     #[allow(clippy::too_many_arguments)]
     fn floor_pairs(
         &mut self,
@@ -363,6 +411,7 @@ impl NeighborList {
         z: &[f64],
         d: &[f64],
         removed: &[bool],
+        fresh: Option<&[bool]>,
         floor_x: &[f64],
         floor_d: f64,
         box_l: f64,
@@ -373,9 +422,22 @@ impl NeighborList {
         let mut new = std::mem::take(&mut self.spare);
         new.clear();
         let nf = floor_x.len();
+        let old = &self.floor;
+        let mut p = 0;
         if nf > 0 {
             let spacing = box_l / nf as f64;
             for i in 0..n {
+                // The old floor pairs of grain i: old[p..e].
+                let start = p;
+                while p < old.len() && old.a[p] as usize == i {
+                    p += 1;
+                }
+                if fresh.is_some_and(|f| !f[i]) && !removed[i] {
+                    if start < p {
+                        new.extend_from(old, start..p);
+                    }
+                    continue;
+                }
                 let cut = 0.5 * (d[i] + floor_d) + self.skin;
                 if removed[i] || z[i] >= cut {
                     continue;
@@ -396,11 +458,14 @@ impl NeighborList {
                 for &k in &self.row_buf {
                     let dx = min_image(floor_x[k as usize] - x[i], box_l, hl);
                     let s = 0.5 * (d[i] + floor_d);
-                    new.push(i as u32, k, s, (dx * dx + z[i] * z[i]).sqrt() - s);
+                    let gap = (dx * dx + z[i] * z[i]).sqrt() - s;
+                    match (start..p).find(|&q| old.b[q] == k) {
+                        Some(q) => new.push_carried(i as u32, k, s, gap, old, q),
+                        None => new.push(i as u32, k, s, gap),
+                    }
                 }
             }
         }
-        new.carry_from(&self.floor);
         self.spare = std::mem::replace(&mut self.floor, new);
     }
 }
@@ -411,8 +476,9 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn lists(nl: &NeighborList) -> (Vec<(u32, u32)>, Vec<f64>, Vec<f64>) {
-        let p = &nl.pairs;
+    type Listed = (Vec<(u32, u32)>, Vec<f64>, Vec<f64>);
+
+    fn listed(p: &PairList) -> Listed {
         (
             p.a.iter().zip(&p.b).map(|(&a, &b)| (a, b)).collect(),
             p.gap.clone(),
@@ -420,14 +486,40 @@ mod tests {
         )
     }
 
-    /// A build that searches only around the grains that moved gives the list (pairs, gaps,
-    /// history) of a full build.
+    fn lists(nl: &NeighborList) -> (Listed, Listed) {
+        (listed(&nl.pairs), listed(&nl.floor))
+    }
+
+    /// Every pair within reach, by brute force (no cell grid).
+    fn brute_force(x: &[f64], z: &[f64], d: &[f64], skin: f64, l: f64) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                let dx = min_image(x[j] - x[i], l, 0.5 * l);
+                let dz = z[j] - z[i];
+                let cut = 0.5 * (d[i] + d[j]) + skin;
+                if dx * dx + dz * dz < cut * cut {
+                    out.push((i as u32, j as u32));
+                }
+            }
+        }
+        out
+    }
+
+    /// A build that searches only around the grains that moved gives the lists (grain and
+    /// floor pairs, gaps, history) of a full build, and both list every pair within reach,
+    /// grains far above the others (sharing the grid's top row) included.
     #[test]
     fn a_build_around_moved_grains_equals_a_full_build() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (n, l) = (400, 0.01);
         let mut x: Vec<f64> = (0..n).map(|_| rng.random::<f64>() * l).collect();
         let mut z: Vec<f64> = (0..n).map(|_| rng.random::<f64>() * 0.004).collect();
+        // Grains in flight, some close to each other, high above the top row's floor.
+        for (k, i) in (0..n).step_by(40).enumerate() {
+            z[i] = 0.03 + 0.01 * (k / 2) as f64 + 1e-4 * (k % 2) as f64;
+            x[i] = (x[i - i % 80] + 1e-4 * (k % 2) as f64).rem_euclid(l);
+        }
         let d: Vec<f64> = (0..n)
             .map(|_| 160e-6 + rng.random::<f64>() * 160e-6)
             .collect();
@@ -442,6 +534,10 @@ mod tests {
         for k in 0..full.pairs.len() {
             full.pairs.hist[k] = k as f64;
         }
+        for k in 0..full.floor.len() {
+            full.floor.hist[k] = -(k as f64);
+        }
+        assert!(!full.floor.is_empty());
         let mut inc = full.clone();
         for round in 0..5 {
             let fresh: Vec<bool> = (0..n).map(|_| rng.random::<f64>() < 0.2).collect();
@@ -452,7 +548,15 @@ mod tests {
             build(&mut full, &x, &z, None);
             build(&mut inc, &x, &z, Some(&fresh));
             assert_eq!(lists(&inc), lists(&full), "round {round}");
+            assert_eq!(lists(&full).0 .0, brute_force(&x, &z, &d, 40e-6, l));
             assert!(!full.pairs.is_empty());
+            let high = full
+                .pairs
+                .a
+                .iter()
+                .filter(|&&a| z[a as usize] > 0.02)
+                .count();
+            assert!(high > 0, "a pair of grains in flight");
         }
     }
 }
