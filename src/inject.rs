@@ -330,7 +330,9 @@ struct Injection {
     e_inc: f64,
     t_start: f64,
     s_start: u64,
-    z_prev: Vec<f64>,
+    /// Grain at or above z0 after the last step: a grain crossed z0 upward in a step when
+    /// this changes from false to true (z_prev < z0 <= z_now).
+    up: Vec<bool>,
     recorded: Vec<bool>,
     /// Grain has been at or above z0 since the launch (the incident grain from the start).
     above: Vec<bool>,
@@ -375,7 +377,7 @@ impl Injection {
             e_inc: 0.5 * m_inc * speed * speed,
             t_start: sim.t,
             s_start: sim.steps,
-            z_prev: sim.g.z.clone(),
+            up: sim.g.z.iter().map(|&z| z >= z0).collect(),
             recorded: vec![false; n],
             above: sim.g.z.iter().map(|&z| z >= z0).collect(),
             touched: false,
@@ -405,20 +407,16 @@ impl Injection {
             self.touched = true;
         }
         let mut leaving = Vec::new();
-        // Every grain moved: a packed pass finds whether any crossed z0 upward; in most steps
-        // none did, and the bookkeeping is a copy of the heights.
+        // Only a grain that went to the other side of z0 in this step can have crossed it
+        // upward; in most steps none did. Every grain moved: a packed pass finds whether any did.
         if sim.awake().is_none() {
             let n = sim.g.z.len();
-            let (z, zp) = (&sim.g.z[..n], &mut self.z_prev[..n]);
-            let crossed = z
+            let (z, up) = (&sim.g.z[..n], &self.up[..n]);
+            let changed = z
                 .iter()
-                .zip(zp.iter())
-                .fold(false, |c, (&z, &zp)| c | ((zp < z0) & (z0 <= z)));
-            if !crossed {
-                for (a, &z) in self.above[..n].iter_mut().zip(z) {
-                    *a |= z >= z0;
-                }
-                zp.copy_from_slice(z);
+                .zip(up)
+                .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
+            if !changed {
                 return;
             }
         }
@@ -426,11 +424,16 @@ impl Injection {
         let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
         for &i in moved {
             let i = i as usize;
-            let z = sim.g.z[i];
-            let zp = self.z_prev[i];
-            self.z_prev[i] = z;
-            self.above[i] |= z >= z0;
-            if self.recorded[i] || sim.removed[i] || !(zp < z0 && z0 <= z) || sim.g.vz[i] <= 0.0 {
+            let up = sim.g.z[i] >= z0;
+            if up == self.up[i] {
+                continue;
+            }
+            self.up[i] = up;
+            if !up {
+                continue;
+            }
+            self.above[i] = true;
+            if self.recorded[i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
                 continue;
             }
             let is_rebound = i == inc;
@@ -495,7 +498,7 @@ pub fn inject(
             if run.elapsed() >= cfg.sweep.max_time {
                 break StopReason::TimeCap;
             }
-            if run.stop_state().holds(ke_max, cfg.sweep.airborne) {
+            if run.stop_holds(ke_max, cfg.sweep.airborne) {
                 break StopReason::Settled;
             }
             if cfg.sweep.free_flight {
@@ -504,8 +507,11 @@ pub fn inject(
                     free_flight_plan(&run.sim, cfg, run.z0, &run.recorded, left)
                 {
                     run.sim.skip_free_flight(&flying, n);
+                    // Nothing unrecorded reached z0 meanwhile (see `free_flight_plan`).
                     for &i in &flying {
-                        run.z_prev[i] = run.sim.g.z[i];
+                        let up = run.sim.g.z[i] >= run.z0;
+                        run.up[i] = up;
+                        run.above[i] |= up;
                     }
                 }
             }
@@ -673,9 +679,28 @@ fn free_flight_plan(
         }
     }
     let live = |i: usize| !sim.removed[i];
-    let flying: Vec<usize> = (0..g.len()).filter(|&i| live(i) && coord[i] == 0).collect();
+    let flying: Vec<usize> = match sim.awake() {
+        // A frozen grain counts as touching: only awake grains fly.
+        Some(awake) => awake
+            .iter()
+            .map(|&i| i as usize)
+            .filter(|&i| coord[i] == 0)
+            .collect(),
+        None => (0..g.len()).filter(|&i| live(i) && coord[i] == 0).collect(),
+    };
     if flying.is_empty() {
         return None;
+    }
+    // The bed must be at rest; with an active set only awake grains can be moving (and in most
+    // checks one is), so they are looked at before the whole bed.
+    let moving = |i: usize| {
+        let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
+        coord[i] > 0 && !sim.is_frozen(i) && speed >= cfg.relax.max_speed
+    };
+    if let Some(awake) = sim.awake() {
+        if awake.iter().any(|&i| moving(i as usize)) {
+            return None;
+        }
     }
     let mut z_bed = f64::NEG_INFINITY;
     let mut d_max: f64 = 0.0;
@@ -683,8 +708,7 @@ fn free_flight_plan(
         d_max = d_max.max(g.d[i]);
         if coord[i] > 0 {
             // A grain frozen by the active set is at rest by that set's rule.
-            let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
-            if !sim.is_frozen(i) && speed >= cfg.relax.max_speed {
+            if moving(i) {
                 return None;
             }
             z_bed = z_bed.max(g.z[i] + 0.5 * g.d[i]);
@@ -736,6 +760,50 @@ fn free_flight_plan(
 }
 
 impl Injection {
+    /// Whether the stopping rule holds now: `stop_state().holds(ke_max, airborne)`, decided
+    /// with an active set from the awake grains first. A frozen grain is at rest and grounded,
+    /// so it matters only through its height (condition 1), looked at last; its kinetic
+    /// energy is zero, so summing the awake grains' in order gives the same sum.
+    fn stop_holds(&self, ke_max: f64, airborne: Airborne) -> bool {
+        let sim = &self.sim;
+        let Some(awake) = sim.awake() else {
+            return self.stop_state().holds(ke_max, airborne);
+        };
+        let g = &sim.g;
+        let grav = sim.p.gravity;
+        let c = sim.coordination();
+        let moving_ok = awake.iter().all(|&i| {
+            let i = i as usize;
+            let up = g.vz[i].max(0.0);
+            let reach = if grav > 0.0 {
+                g.z[i] + up * up / (2.0 * grav)
+            } else if up > 0.0 {
+                f64::INFINITY
+            } else {
+                g.z[i]
+            };
+            let grounded = c[i] > 0
+                || match airborne {
+                    Airborne::Nothing => false,
+                    Airborne::BelowZ0 => !self.above[i],
+                };
+            reach < self.z0 && grounded
+        });
+        let holds = moving_ok
+            && {
+                let mut ke = 0.0;
+                for &i in awake {
+                    let i = i as usize;
+                    let v2 = g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i];
+                    ke += 0.5 * g.m[i] * v2;
+                }
+                ke < ke_max
+            }
+            && (0..g.len()).all(|i| !sim.is_frozen(i) || g.z[i] < self.z0);
+        debug_assert_eq!(holds, self.stop_state().holds(ke_max, airborne));
+        holds
+    }
+
     /// The conditions of the stopping rule of the module doc, now.
     fn stop_state(&self) -> StopState {
         let sim = &self.sim;

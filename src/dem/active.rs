@@ -63,7 +63,8 @@ pub struct ActiveSet {
     /// moved since, and keep their pairs at the next build).
     pub moved_since_build: Vec<bool>,
     pub n_frozen: usize,
-    /// Scratch: quiet grains at this check, grains allowed to freeze.
+    /// Scratch: quiet grains at this check, grains allowed to freeze (between checks every
+    /// grain is quiet and none may freeze: a check sets and resets the awake ones only).
     quiet: Vec<bool>,
     may_freeze: Vec<bool>,
     /// The pairs of each grain (compressed rows: the pairs of grain i are
@@ -89,8 +90,8 @@ impl ActiveSet {
             awake: Vec::new(),
             moved_since_build: vec![true; n],
             n_frozen: 0,
-            quiet: Vec::new(),
-            may_freeze: Vec::new(),
+            quiet: vec![true; n],
+            may_freeze: vec![false; n],
             adj_start: Vec::new(),
             adj: Vec::new(),
             adj_fresh: false,
@@ -234,31 +235,20 @@ impl ActiveSet {
     }
 
     /// Note a freeze check: `quiet(i)` (touching something, speed and acceleration under the
-    /// thresholds) for every awake grain, `live(i)` false for grains out of the simulation, the
-    /// pair list (a, b); returns the grains to freeze now (sorted).
-    pub fn to_freeze(
-        &mut self,
-        a: &[u32],
-        b: &[u32],
-        live: impl Fn(usize) -> bool,
-        quiet: impl Fn(usize) -> bool,
-    ) -> Vec<usize> {
-        let n = self.frozen.len();
-        self.quiet.clear();
-        self.may_freeze.clear();
-        for i in 0..n {
-            let awake = !self.frozen[i] && live(i);
-            let q = !awake || quiet(i);
-            self.quiet.push(q);
-            if awake {
-                self.quiet_checks[i] = if q {
-                    self.quiet_checks[i].saturating_add(1)
-                } else {
-                    0
-                };
-            }
-            self.may_freeze
-                .push(awake && self.quiet_checks[i] >= self.params.quiet_checks);
+    /// thresholds) for every awake grain, the pair list (a, b); returns the grains to freeze
+    /// now (sorted). Grains frozen or out of the simulation count as quiet. In time
+    /// proportional to the awake grains and their pairs.
+    pub fn to_freeze(&mut self, a: &[u32], b: &[u32], quiet: impl Fn(usize) -> bool) -> Vec<usize> {
+        for &i in &self.awake {
+            let i = i as usize;
+            let q = quiet(i);
+            self.quiet[i] = q;
+            self.quiet_checks[i] = if q {
+                self.quiet_checks[i].saturating_add(1)
+            } else {
+                0
+            };
+            self.may_freeze[i] = self.quiet_checks[i] >= self.params.quiet_checks;
         }
         // Pairs of two frozen grains veto nothing (frozen grains count as quiet).
         for &k in &self.pairs {
@@ -270,7 +260,17 @@ impl ActiveSet {
                 self.may_freeze[j] = false;
             }
         }
-        (0..n).filter(|&i| self.may_freeze[i]).collect()
+        let out = self
+            .awake
+            .iter()
+            .map(|&i| i as usize)
+            .filter(|&i| self.may_freeze[i])
+            .collect();
+        for &i in &self.awake {
+            self.quiet[i as usize] = true;
+            self.may_freeze[i as usize] = false;
+        }
+        out
     }
 
     pub fn mark_frozen(&mut self, i: usize) {

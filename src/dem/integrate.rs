@@ -412,17 +412,11 @@ impl Simulation {
             act.params.accel * act.params.accel,
         );
         let g = &self.g;
-        let removed = &self.removed;
-        let freeze = act.to_freeze(
-            &self.nl.pairs.a,
-            &self.nl.pairs.b,
-            |i| !removed[i],
-            |i| {
-                coord[i] > 0
-                    && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
-                    && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
-            },
-        );
+        let freeze = act.to_freeze(&self.nl.pairs.a, &self.nl.pairs.b, |i| {
+            coord[i] > 0
+                && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
+                && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
+        });
         if freeze.is_empty() {
             return;
         }
