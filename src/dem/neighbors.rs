@@ -150,7 +150,16 @@ fn around(
             continue;
         }
         for dc in -1isize..=1 {
-            let c = (c0 as isize + dc).rem_euclid(ncols as isize) as usize;
+            // (c0 + dc) mod ncols, without a division.
+            let c = c0 as isize + dc;
+            let c = if c < 0 {
+                c + ncols as isize
+            } else if c >= ncols as isize {
+                c - ncols as isize
+            } else {
+                c
+            };
+            let c = c as usize;
             let cc = r as usize * ncols + c;
             let (a, b) = (cell_start[cc] as usize, cell_start[cc + 1] as usize);
             for &j in &cell_items[a..b] {
