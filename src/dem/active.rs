@@ -300,6 +300,18 @@ fn merge_into(list: &mut Vec<u32>, add: &[u32], scratch: &mut Vec<u32>) {
 pub(super) fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
     out.clear();
     out.reserve(a.len() + b.len());
+    if b.len() <= 8 {
+        // A few into many (the usual case): copy the runs of `a` between them.
+        let mut p = 0;
+        for &v in b {
+            let e = p + a[p..].partition_point(|&x| x < v);
+            out.extend_from_slice(&a[p..e]);
+            out.push(v);
+            p = e;
+        }
+        out.extend_from_slice(&a[p..]);
+        return;
+    }
     let (mut p, mut q) = (0, 0);
     while p < a.len() || q < b.len() {
         if q == b.len() || (p < a.len() && a[p] < b[q]) {
@@ -308,6 +320,32 @@ pub(super) fn merge_sorted(a: &[u32], b: &[u32], out: &mut Vec<u32>) {
         } else {
             out.push(b[q]);
             q += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_sorted;
+
+    /// Both ways of merging (a few into many, and many into many) give the sorted union.
+    #[test]
+    fn merge_sorted_is_the_sorted_union() {
+        let a: Vec<u32> = (0..200).map(|k| 3 * k + 1).collect();
+        for nb in [0, 1, 2, 5, 8, 9, 40, 300] {
+            let b: Vec<u32> = (0..nb).map(|k| (7 * k) % 600 * 3 % 601).collect();
+            let mut b: Vec<u32> = b.into_iter().filter(|v| v % 3 != 1).collect();
+            b.sort_unstable();
+            b.dedup();
+            b.extend([0, 1000].iter().filter(|_| nb > 2));
+            b.sort_unstable();
+            let mut want = [a.clone(), b.clone()].concat();
+            want.sort_unstable();
+            let mut out = vec![99];
+            merge_sorted(&a, &b, &mut out);
+            assert_eq!(out, want, "{} into {}", b.len(), a.len());
+            merge_sorted(&b, &a, &mut out);
+            assert_eq!(out, want, "{} into {}", a.len(), b.len());
         }
     }
 }

@@ -188,6 +188,8 @@ pub struct NeighborList {
     fill: Vec<u32>,
     row_buf: Vec<u32>,
     found: Vec<(u64, f64, f64)>,
+    gone: Vec<bool>,
+    gone_list: Vec<u32>,
 }
 
 impl NeighborList {
@@ -277,7 +279,9 @@ impl NeighborList {
         if let Some(fresh) = fresh {
             self.build_fresh(x, z, d, removed, fresh, box_l, ncols, nrows, &mut new);
             self.spare = std::mem::replace(&mut self.pairs, new);
-            self.floor_pairs(x, z, d, removed, Some(fresh), floor_x, floor_d, box_l);
+            let redo = std::mem::take(&mut self.gone_list);
+            self.floor_pairs(x, z, d, removed, Some(&redo), floor_x, floor_d, box_l);
+            self.gone_list = redo;
             self.builds += 1;
             return;
         }
@@ -374,11 +378,15 @@ impl NeighborList {
         }
         found.sort_unstable_by_key(|f| f.0);
         found.dedup_by_key(|f| f.0);
+        // Grains whose old pairs go: fresh or removed.
+        let gone = &mut self.gone;
+        gone.clear();
+        gone.extend(fresh.iter().zip(removed).map(|(&f, &r)| f | r));
+        self.gone_list.clear();
+        self.gone_list
+            .extend((0..n as u32).filter(|&i| gone[i as usize]));
         let old = &self.pairs;
-        let keep = |k: usize| {
-            let (a, b) = (old.a[k] as usize, old.b[k] as usize);
-            !(fresh[a] || fresh[b] || removed[a] || removed[b])
-        };
+        let keep = |k: usize| !(gone[old.a[k] as usize] | gone[old.b[k] as usize]);
         let okey = |k: usize| key(old.a[k], old.b[k]);
         let (mut p, mut q) = (0, 0);
         loop {
@@ -410,9 +418,10 @@ impl NeighborList {
         self.found = found;
     }
 
-    /// Rebuild the floor pairs, in (i, k) order, carrying the history over. With `fresh` (see
-    /// `build`) only the fresh grains' floor pairs are searched anew: the floor does not move,
-    /// so a grain that did not move keeps its floor pairs.
+    /// Rebuild the floor pairs, in (i, k) order, carrying the history over. With `redo` (the
+    /// grains fresh or removed at a build with `fresh`, in order; see `build`) only those
+    /// grains' floor pairs are searched anew: the floor does not move, so a grain that did not
+    /// move keeps its floor pairs.
     #[allow(clippy::too_many_arguments)]
     fn floor_pairs(
         &mut self,
@@ -420,59 +429,69 @@ impl NeighborList {
         z: &[f64],
         d: &[f64],
         removed: &[bool],
-        fresh: Option<&[bool]>,
+        redo: Option<&[u32]>,
         floor_x: &[f64],
         floor_d: f64,
         box_l: f64,
     ) {
         let n = x.len();
         let hl = 0.5 * box_l;
-        // Floor pairs, in (i, k) order.
         let mut new = std::mem::take(&mut self.spare);
         new.clear();
         let nf = floor_x.len();
         let old = &self.floor;
-        let mut p = 0;
-        if nf > 0 {
+        let skin = self.skin;
+        let row_buf = &mut self.row_buf;
+        // The floor pairs of grain i, with the history of its old pairs `old[range]`.
+        let mut search = |new: &mut PairList, i: usize, range: std::ops::Range<usize>| {
+            let cut = 0.5 * (d[i] + floor_d) + skin;
+            if nf == 0 || removed[i] || z[i] >= cut {
+                return;
+            }
             let spacing = box_l / nf as f64;
-            for i in 0..n {
-                // The old floor pairs of grain i: old[p..e].
-                let start = p;
-                while p < old.len() && old.a[p] as usize == i {
-                    p += 1;
+            let k_lo = ((x[i] - cut) / spacing - 0.5).floor() as isize;
+            let k_hi = (((x[i] + cut) / spacing - 0.5).ceil() as isize).min(k_lo + nf as isize - 1);
+            row_buf.clear();
+            for k in k_lo..=k_hi {
+                let kk = k.rem_euclid(nf as isize) as usize;
+                let dx = min_image(floor_x[kk] - x[i], box_l, hl);
+                if dx * dx + z[i] * z[i] < cut * cut {
+                    row_buf.push(kk as u32);
                 }
-                if fresh.is_some_and(|f| !f[i]) && !removed[i] {
-                    if start < p {
-                        new.extend_from(old, start..p);
+            }
+            row_buf.sort_unstable();
+            row_buf.dedup();
+            for &k in row_buf.iter() {
+                let dx = min_image(floor_x[k as usize] - x[i], box_l, hl);
+                let s = 0.5 * (d[i] + floor_d);
+                let gap = (dx * dx + z[i] * z[i]).sqrt() - s;
+                match range.clone().find(|&q| old.b[q] == k) {
+                    Some(q) => new.push_carried(i as u32, k, s, gap, old, q),
+                    None => new.push(i as u32, k, s, gap),
+                }
+            }
+        };
+        let mut p = 0;
+        match redo {
+            None => {
+                for i in 0..n {
+                    let start = p;
+                    while p < old.len() && old.a[p] as usize == i {
+                        p += 1;
                     }
-                    continue;
+                    search(&mut new, i, start..p);
                 }
-                let cut = 0.5 * (d[i] + floor_d) + self.skin;
-                if removed[i] || z[i] >= cut {
-                    continue;
+            }
+            Some(redo) => {
+                // The old pairs of the other grains are copied in runs.
+                for &i in redo {
+                    let i = i as usize;
+                    let s = p + old.a[p..].partition_point(|&a| (a as usize) < i);
+                    new.extend_from(old, p..s);
+                    p = s + old.a[s..].partition_point(|&a| a as usize == i);
+                    search(&mut new, i, s..p);
                 }
-                let k_lo = ((x[i] - cut) / spacing - 0.5).floor() as isize;
-                let k_hi =
-                    (((x[i] + cut) / spacing - 0.5).ceil() as isize).min(k_lo + nf as isize - 1);
-                self.row_buf.clear();
-                for k in k_lo..=k_hi {
-                    let kk = k.rem_euclid(nf as isize) as usize;
-                    let dx = min_image(floor_x[kk] - x[i], box_l, hl);
-                    if dx * dx + z[i] * z[i] < cut * cut {
-                        self.row_buf.push(kk as u32);
-                    }
-                }
-                self.row_buf.sort_unstable();
-                self.row_buf.dedup();
-                for &k in &self.row_buf {
-                    let dx = min_image(floor_x[k as usize] - x[i], box_l, hl);
-                    let s = 0.5 * (d[i] + floor_d);
-                    let gap = (dx * dx + z[i] * z[i]).sqrt() - s;
-                    match (start..p).find(|&q| old.b[q] == k) {
-                        Some(q) => new.push_carried(i as u32, k, s, gap, old, q),
-                        None => new.push(i as u32, k, s, gap),
-                    }
-                }
+                new.extend_from(old, p..old.len());
             }
         }
         self.spare = std::mem::replace(&mut self.floor, new);
