@@ -131,18 +131,12 @@ impl PairList {
     }
 }
 
-/// Call `f(j)` for every grain j of the 3 x 3 cells around cell `cell` of a grid of `ncols`
-/// (periodic) by `nrows` cells, listed by `cell_start` / `cell_items` (with fewer than 3
-/// columns a cell comes more than once).
+/// The 3 x 3 cells around cell `cell` of a grid of `ncols` (periodic) by `nrows` cells (with
+/// fewer than 3 columns a cell comes more than once): the first `.1` of `.0`.
 #[inline]
-fn around(
-    cell_start: &[u32],
-    cell_items: &[u32],
-    cell: u32,
-    ncols: usize,
-    nrows: usize,
-    mut f: impl FnMut(u32),
-) {
+fn cells_around(cell: u32, ncols: usize, nrows: usize) -> ([usize; 9], usize) {
+    let mut out = [0; 9];
+    let mut m = 0;
     let (r0, c0) = ((cell as usize) / ncols, (cell as usize) % ncols);
     for dr in -1isize..=1 {
         let r = r0 as isize + dr;
@@ -159,13 +153,89 @@ fn around(
             } else {
                 c
             };
-            let c = c as usize;
-            let cc = r as usize * ncols + c;
-            let (a, b) = (cell_start[cc] as usize, cell_start[cc + 1] as usize);
-            for &j in &cell_items[a..b] {
-                f(j);
+            out[m] = r as usize * ncols + c as usize;
+            m += 1;
+        }
+    }
+    (out, m)
+}
+
+/// Call `f(j)` for every grain j of the 3 x 3 cells around cell `cell` of a grid of `ncols`
+/// (periodic) by `nrows` cells, listed by `cell_start` / `cell_items`.
+#[inline]
+fn around(
+    cell_start: &[u32],
+    cell_items: &[u32],
+    cell: u32,
+    ncols: usize,
+    nrows: usize,
+    mut f: impl FnMut(u32),
+) {
+    let (cells, m) = cells_around(cell, ncols, nrows);
+    for &cc in &cells[..m] {
+        let (a, b) = (cell_start[cc] as usize, cell_start[cc + 1] as usize);
+        for &j in &cell_items[a..b] {
+            f(j);
+        }
+    }
+}
+
+/// The cell grid of the builds around moved grains, kept from one such build to the next: a
+/// grain's cell is a function of its position alone (the origin and the rows are fixed when
+/// the grid is made), so only the grains that moved can change cells. The order of the grains
+/// within a cell is of no consequence: the pairs found are sorted.
+#[derive(Clone, Debug, Default)]
+struct KeptGrid {
+    ncols: usize,
+    nrows: usize,
+    cw: f64,
+    zmin: f64,
+    /// Cell of each grain (u32::MAX: removed).
+    cell: Vec<u32>,
+    items: Vec<Vec<u32>>,
+}
+
+impl KeptGrid {
+    /// `nrows_max` caps the rows as in a full build: the grains above share the top row.
+    fn new(z: &[f64], removed: &[bool], ncols: usize, cw: f64, nrows_max: usize) -> KeptGrid {
+        let zmin = (0..z.len())
+            .filter(|&i| !removed[i])
+            .map(|i| z[i])
+            .fold(f64::INFINITY, f64::min);
+        KeptGrid {
+            ncols,
+            nrows: nrows_max,
+            cw,
+            zmin: if zmin.is_finite() { zmin } else { 0.0 },
+            cell: vec![u32::MAX; z.len()],
+            items: vec![Vec::new(); ncols * nrows_max],
+        }
+    }
+
+    /// Put grain `i` in the cell of its position (none if removed). The quotients are clamped
+    /// into the grid (grains that sank below the first row's floor share it).
+    fn place(&mut self, i: usize, x: f64, z: f64, removed: bool) {
+        let new = if removed {
+            u32::MAX
+        } else {
+            let c = ((x / self.cw) as isize).clamp(0, self.ncols as isize - 1) as usize;
+            let r = (((z - self.zmin) / self.cw) as usize).min(self.nrows - 1);
+            (r * self.ncols + c) as u32
+        };
+        let old = self.cell[i];
+        if new == old {
+            return;
+        }
+        if old != u32::MAX {
+            let v = &mut self.items[old as usize];
+            if let Some(p) = v.iter().position(|&g| g as usize == i) {
+                v.swap_remove(p);
             }
         }
+        if new != u32::MAX {
+            self.items[new as usize].push(i as u32);
+        }
+        self.cell[i] = new;
     }
 }
 
@@ -190,6 +260,8 @@ pub struct NeighborList {
     found: Vec<(u64, f64, f64)>,
     gone: Vec<bool>,
     gone_list: Vec<u32>,
+    /// The grid of the builds around moved grains (None until the first, and after a full build).
+    kept: Option<KeptGrid>,
 }
 
 impl NeighborList {
@@ -223,6 +295,34 @@ impl NeighborList {
         let reach = d_max + self.skin;
         let ncols = ((box_l / reach).floor() as usize).max(1);
         let cw = box_l / ncols as f64;
+        // Grains far above the others (in flight) share the top row, at most about two cells
+        // per grain: a pair within reach is at most one row apart after the clamp as before it,
+        // so the 3 x 3 search still finds it.
+        let nrows_max = (2 * n / ncols).max(1);
+        if let Some(fresh) = fresh {
+            // Grain pairs, in (i, j) order.
+            let mut new = std::mem::take(&mut self.spare);
+            new.clear();
+            let kept_fits = self
+                .kept
+                .as_ref()
+                .is_some_and(|k| k.cell.len() == n && k.ncols == ncols && k.cw == cw);
+            if !kept_fits {
+                let mut k = KeptGrid::new(z, removed, ncols, cw, nrows_max);
+                for i in 0..n {
+                    k.place(i, x[i], z[i], removed[i]);
+                }
+                self.kept = Some(k);
+            }
+            self.build_fresh(x, z, d, removed, fresh, box_l, &mut new);
+            self.spare = std::mem::replace(&mut self.pairs, new);
+            let redo = std::mem::take(&mut self.gone_list);
+            self.floor_pairs(x, z, d, removed, Some(&redo), floor_x, floor_d, box_l);
+            self.gone_list = redo;
+            self.builds += 1;
+            return;
+        }
+        self.kept = None;
         let mut zmin = f64::INFINITY;
         let mut zmax = f64::NEG_INFINITY;
         for i in 0..n {
@@ -235,10 +335,7 @@ impl NeighborList {
             zmin = 0.0;
             zmax = 0.0;
         }
-        // Grains far above the others (in flight) share the top row, at most about two cells
-        // per grain: a pair within reach is at most one row apart after the clamp as before it,
-        // so the 3 x 3 search still finds it.
-        let nrows = ((((zmax - zmin) / cw).floor() as usize) + 1).min((2 * n / ncols).max(1));
+        let nrows = ((((zmax - zmin) / cw).floor() as usize) + 1).min(nrows_max);
         let ncell = ncols * nrows;
         // Counting sort of grains into cells.
         self.cell_start.clear();
@@ -276,15 +373,6 @@ impl NeighborList {
         // Grain pairs, in (i, j) order.
         let mut new = std::mem::take(&mut self.spare);
         new.clear();
-        if let Some(fresh) = fresh {
-            self.build_fresh(x, z, d, removed, fresh, box_l, ncols, nrows, &mut new);
-            self.spare = std::mem::replace(&mut self.pairs, new);
-            let redo = std::mem::take(&mut self.gone_list);
-            self.floor_pairs(x, z, d, removed, Some(&redo), floor_x, floor_d, box_l);
-            self.gone_list = redo;
-            self.builds += 1;
-            return;
-        }
         // The full search (no grain is known not to have moved).
         for i in 0..n {
             let cell = self.grain_cell[i];
@@ -329,7 +417,8 @@ impl NeighborList {
 
     /// The grain pairs of a build with `fresh` grains (see `build`): the old pairs of two grains
     /// not fresh (copied in runs, history included), merged with the pairs of the fresh grains
-    /// found in the cells (with the history of the same pair in the old list, if any); into `new`.
+    /// found in the kept grid (with the history of the same pair in the old list, if any);
+    /// into `new`.
     #[allow(clippy::too_many_arguments)]
     fn build_fresh(
         &mut self,
@@ -339,30 +428,37 @@ impl NeighborList {
         removed: &[bool],
         fresh: &[bool],
         box_l: f64,
-        ncols: usize,
-        nrows: usize,
         new: &mut PairList,
     ) {
         let n = x.len();
         let hl = 0.5 * box_l;
+        // Grains whose old pairs go: fresh or removed; they take their new cells.
+        let gone = &mut self.gone;
+        gone.clear();
+        gone.extend(fresh.iter().zip(removed).map(|(&f, &r)| f | r));
+        self.gone_list.clear();
+        self.gone_list
+            .extend((0..n as u32).filter(|&i| gone[i as usize]));
+        let grid = self.kept.as_mut().expect("the kept grid is made first");
+        for &i in &self.gone_list {
+            let i = i as usize;
+            grid.place(i, x[i], z[i], removed[i]);
+        }
         let mut found = std::mem::take(&mut self.found);
         found.clear();
-        for i in 0..n {
-            let cell = self.grain_cell[i];
+        for &i in &self.gone_list {
+            let i = i as usize;
+            let cell = grid.cell[i];
             if !fresh[i] || cell == u32::MAX {
                 continue;
             }
-            around(
-                &self.cell_start,
-                &self.cell_items,
-                cell,
-                ncols,
-                nrows,
-                |j| {
+            let (cells, m) = cells_around(cell, grid.ncols, grid.nrows);
+            for &cc in &cells[..m] {
+                for &j in &grid.items[cc] {
                     let ju = j as usize;
                     // A pair of two fresh grains is taken from its first grain only.
                     if ju == i || (fresh[ju] && ju < i) {
-                        return;
+                        continue;
                     }
                     let (p, q) = if i < ju { (i, ju) } else { (ju, i) };
                     let dx = min_image(x[q] - x[p], box_l, hl);
@@ -373,18 +469,12 @@ impl NeighborList {
                     if r2 < cut * cut {
                         found.push((key(p as u32, q as u32), s, r2.sqrt() - s));
                     }
-                },
-            );
+                }
+            }
         }
         found.sort_unstable_by_key(|f| f.0);
         found.dedup_by_key(|f| f.0);
-        // Grains whose old pairs go: fresh or removed.
-        let gone = &mut self.gone;
-        gone.clear();
-        gone.extend(fresh.iter().zip(removed).map(|(&f, &r)| f | r));
-        self.gone_list.clear();
-        self.gone_list
-            .extend((0..n as u32).filter(|&i| gone[i as usize]));
+        let gone = &self.gone;
         let old = &self.pairs;
         let keep = |k: usize| !(gone[old.a[k] as usize] | gone[old.b[k] as usize]);
         let okey = |k: usize| key(old.a[k], old.b[k]);
