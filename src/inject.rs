@@ -760,6 +760,19 @@ fn free_flight_plan(
 }
 
 impl Injection {
+    /// The highest point grain i can reach in free flight (m).
+    fn ballistic_top(&self, i: usize) -> f64 {
+        let (g, grav) = (&self.sim.g, self.sim.p.gravity);
+        let up = g.vz[i].max(0.0);
+        if grav > 0.0 {
+            g.z[i] + up * up / (2.0 * grav)
+        } else if up > 0.0 {
+            f64::INFINITY
+        } else {
+            g.z[i]
+        }
+    }
+
     /// Whether the stopping rule holds now: `stop_state().holds(ke_max, airborne)`, decided
     /// with an active set from the awake grains first. A frozen grain is at rest and grounded,
     /// so it matters only through its height (condition 1), looked at last; its kinetic
@@ -770,18 +783,10 @@ impl Injection {
             return self.stop_state().holds(ke_max, airborne);
         };
         let g = &sim.g;
-        let grav = sim.p.gravity;
         let c = sim.coordination();
         let moving_ok = awake.iter().all(|&i| {
             let i = i as usize;
-            let up = g.vz[i].max(0.0);
-            let reach = if grav > 0.0 {
-                g.z[i] + up * up / (2.0 * grav)
-            } else if up > 0.0 {
-                f64::INFINITY
-            } else {
-                g.z[i]
-            };
+            let reach = self.ballistic_top(i);
             let grounded = c[i] > 0
                 || match airborne {
                     Airborne::Nothing => false,
@@ -808,19 +813,10 @@ impl Injection {
     fn stop_state(&self) -> StopState {
         let sim = &self.sim;
         let g = &sim.g;
-        let grav = sim.p.gravity;
         let live = |i: &usize| !sim.removed[*i];
-        let out_of_reach = (0..g.len()).filter(live).all(|i| {
-            let up = g.vz[i].max(0.0);
-            let reach = if grav > 0.0 {
-                g.z[i] + up * up / (2.0 * grav)
-            } else if up > 0.0 {
-                f64::INFINITY
-            } else {
-                g.z[i]
-            };
-            reach < self.z0
-        });
+        let out_of_reach = (0..g.len())
+            .filter(live)
+            .all(|i| self.ballistic_top(i) < self.z0);
         // A grain frozen by the active set was touching when it froze and is at rest.
         let c = sim.coordination();
         let grounded = |i: usize| c[i] > 0 || sim.is_frozen(i);
