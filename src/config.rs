@@ -266,16 +266,15 @@ pub struct Sweep {
     pub airborne: Airborne,
     /// Free-flight skip (off by default; on with the active set in `data/paper.toml`, where the
     /// two are shown statistically equivalent to the exact computation in study mode; README
-    /// "Validation"): while the bed is
-    /// at rest by the `[relax]` criterion and the only moving grains fly touching nothing,
-    /// advance them along their parabolas to just before the first comes within reach of the
-    /// bed, another flying grain, or z0 on its way up.
+    /// "Validation"): while the bed is at rest by the `[relax]` criterion and the only moving
+    /// grains fly touching nothing, advance them along their parabolas to just before the first
+    /// comes within reach of the bed, another flying grain, or z0 on its way up.
     pub free_flight: bool,
     /// Active set (off by default; on in the presets, shown statistically equivalent to the
     /// exact computation in single-impact mode and, with the free-flight skip, in study mode;
-    /// README "Validation"): grains at rest
-    /// far from moving ones are frozen, and woken when a neighbour moves (see the engine's
-    /// `active.rs`). Both off: the exact computation, every grain integrated every step.
+    /// README "Validation"): grains at rest far from moving ones are frozen, and woken when a
+    /// neighbour moves (see the engine's `active.rs`). Both off: the exact computation, every
+    /// grain integrated every step.
     pub active_set: bool,
     /// With the active set: a grain slower than this (m/s)...
     pub sleep_speed: f64,

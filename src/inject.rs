@@ -370,6 +370,7 @@ impl Injection {
             sim.enable_active_set(cfg.active_set_params());
         }
         let n = sim.g.len();
+        let up: Vec<bool> = sim.g.z.iter().map(|&z| z >= z0).collect();
         Ok(Injection {
             mode,
             inc,
@@ -377,9 +378,9 @@ impl Injection {
             e_inc: 0.5 * m_inc * speed * speed,
             t_start: sim.t,
             s_start: sim.steps,
-            up: sim.g.z.iter().map(|&z| z >= z0).collect(),
+            up: up.clone(),
             recorded: vec![false; n],
-            above: sim.g.z.iter().map(|&z| z >= z0).collect(),
+            above: up,
             touched: false,
             rebound_done: false,
             ejecta: Vec::new(),
@@ -691,26 +692,24 @@ fn free_flight_plan(
     if flying.is_empty() {
         return None;
     }
-    // The bed must be at rest; with an active set only awake grains can be moving (and in most
-    // checks one is), so they are looked at before the whole bed.
+    // The bed (the grains touching something) must be at rest. A grain frozen by the active
+    // set is at rest by that set's rule, so with one only the awake grains are looked at.
     let moving = |i: usize| {
         let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
         coord[i] > 0 && !sim.is_frozen(i) && speed >= cfg.relax.max_speed
     };
-    if let Some(awake) = sim.awake() {
-        if awake.iter().any(|&i| moving(i as usize)) {
-            return None;
-        }
+    let bed_moves = match sim.awake() {
+        Some(awake) => awake.iter().any(|&i| moving(i as usize)),
+        None => (0..g.len()).filter(|&i| live(i)).any(moving),
+    };
+    if bed_moves {
+        return None;
     }
     let mut z_bed = f64::NEG_INFINITY;
     let mut d_max: f64 = 0.0;
     for i in (0..g.len()).filter(|&i| live(i)) {
         d_max = d_max.max(g.d[i]);
         if coord[i] > 0 {
-            // A grain frozen by the active set is at rest by that set's rule.
-            if moving(i) {
-                return None;
-            }
             z_bed = z_bed.max(g.z[i] + 0.5 * g.d[i]);
         }
     }

@@ -331,13 +331,11 @@ mod tests {
     /// Both ways of merging (a few into many, and many into many) give the sorted union.
     #[test]
     fn merge_sorted_is_the_sorted_union() {
+        // a: 1, 4, ..., 598; b: multiples of 3 in a scrambled order (so disjoint from a), from
+        // before a's first to past its last.
         let a: Vec<u32> = (0..200).map(|k| 3 * k + 1).collect();
-        for nb in [0, 1, 2, 5, 8, 9, 40, 300] {
-            let b: Vec<u32> = (0..nb).map(|k| (7 * k) % 600 * 3 % 601).collect();
-            let mut b: Vec<u32> = b.into_iter().filter(|v| v % 3 != 1).collect();
-            b.sort_unstable();
-            b.dedup();
-            b.extend([0, 1000].iter().filter(|_| nb > 2));
+        for nb in [0, 1, 2, 5, 8, 9, 40, 250] {
+            let mut b: Vec<u32> = (0..nb).map(|k| 3 * ((k * 37) % 250)).collect();
             b.sort_unstable();
             let mut want = [a.clone(), b.clone()].concat();
             want.sort_unstable();
