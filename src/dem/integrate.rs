@@ -54,6 +54,7 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
 
 /// max_i (a_i^2 + b_i^2), written as eight lanes of selects so that it compiles to packed
 /// instructions with independent accumulators (a maximum does not depend on the order).
+#[inline(always)]
 fn max_square(a: &[f64], b: &[f64]) -> f64 {
     const W: usize = 8;
     let mut m = [0.0f64; W];
@@ -576,57 +577,8 @@ impl Simulation {
         let list = awake
             .as_deref()
             .filter(|l| self.packed_above * l.len() < self.g.x.len());
-        let dt = self.p.dt;
-        let half_dt2 = 0.5 * dt * dt;
-        let l = self.p.box_l;
-        // 1–2: drift and predicted velocity. Removed grains have zero velocity and
-        // acceleration and no gravity, so the loops need no branch for them.
-        let s2max;
-        {
-            let g = &mut self.g;
-            let n = g.x.len();
-            let (x, z) = (&mut g.x[..n], &mut g.z[..n]);
-            let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
-            let (ax, az) = (&g.ax[..n], &g.az[..n]);
-            let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
-            let (sxs, szs) = (&mut self.sx[..n], &mut self.sz[..n]);
-            let (vxe, vze) = (&mut self.vxe[..n], &mut self.vze[..n]);
-            // The loop body, expanded in both loops below (a closure would not always be inlined).
-            macro_rules! drift {
-                ($i:expr) => {{
-                    let i: usize = $i;
-                    let sx = vx[i] * dt + ax[i] * half_dt2;
-                    let sz = vz[i] * dt + az[i] * half_dt2;
-                    sxs[i] = sx;
-                    szs[i] = sz;
-                    let mut xi = x[i] + sx;
-                    xi = if xi >= l { xi - l } else { xi };
-                    xi = if xi < 0.0 { xi + l } else { xi };
-                    x[i] = xi;
-                    z[i] += sz;
-                    vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
-                    vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
-                }};
-            }
-            match list {
-                None => {
-                    for i in 0..n {
-                        drift!(i);
-                    }
-                    s2max = max_square(sxs, szs);
-                }
-                Some(list) => {
-                    let mut m = 0.0;
-                    for &i in list {
-                        let i = i as usize;
-                        drift!(i);
-                        let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
-                        m = if s2 > m { s2 } else { m };
-                    }
-                    s2max = m;
-                }
-            }
-        }
+        // 1–2: drift and predicted velocity.
+        let s2max = self.drift(list);
         // Every grain has moved at most `moved` since the last build; listed pairs are
         // complete while that is under half the skin. (A bound from the two largest
         // displacements would rebuild less often, but the active set's wake rule acts on
@@ -639,60 +591,152 @@ impl Simulation {
         self.pair_forces();
         self.floor_forces();
         // 4: accelerations and velocities; forces cleared for the next step.
-        {
-            let half_dt = 0.5 * dt;
-            let g = &mut self.g;
-            let n = g.x.len();
-            let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
-            let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);
-            let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
-            let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
-            let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
-            macro_rules! kick {
-                ($i:expr) => {{
-                    let i: usize = $i;
+        self.kick(list);
+        if let (Some(act), Some(list)) = (&mut self.active, awake) {
+            act.awake = list;
+        }
+        self.t += self.p.dt;
+        self.steps += 1;
+    }
+
+    /// Steps 1–2, the drift and the dashpots' predicted velocity, over every grain or over the
+    /// `list` of awake grains; returns the largest squared displacement (m^2). Removed grains
+    /// have zero velocity and acceleration and no gravity, so the loops need no branch for them.
+    fn drift(&mut self, list: Option<&[u32]>) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { self.drift_avx2(list) };
+        }
+        self.drift_body(list)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    unsafe fn drift_avx2(&mut self, list: Option<&[u32]>) -> f64 {
+        self.drift_body(list)
+    }
+
+    #[inline(always)]
+    fn drift_body(&mut self, list: Option<&[u32]>) -> f64 {
+        let dt = self.p.dt;
+        let half_dt2 = 0.5 * dt * dt;
+        let l = self.p.box_l;
+        let g = &mut self.g;
+        let n = g.x.len();
+        let (x, z) = (&mut g.x[..n], &mut g.z[..n]);
+        let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
+        let (ax, az) = (&g.ax[..n], &g.az[..n]);
+        let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
+        let (sxs, szs) = (&mut self.sx[..n], &mut self.sz[..n]);
+        let (vxe, vze) = (&mut self.vxe[..n], &mut self.vze[..n]);
+        // The loop body, expanded in both loops below (a closure would not always be inlined).
+        macro_rules! drift {
+            ($i:expr) => {{
+                let i: usize = $i;
+                let sx = vx[i] * dt + ax[i] * half_dt2;
+                let sz = vz[i] * dt + az[i] * half_dt2;
+                sxs[i] = sx;
+                szs[i] = sz;
+                let mut xi = x[i] + sx;
+                xi = if xi >= l { xi - l } else { xi };
+                xi = if xi < 0.0 { xi + l } else { xi };
+                x[i] = xi;
+                z[i] += sz;
+                vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
+                vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
+            }};
+        }
+        match list {
+            None => {
+                for i in 0..n {
+                    drift!(i);
+                }
+                max_square(sxs, szs)
+            }
+            Some(list) => {
+                let mut m = 0.0;
+                for &i in list {
+                    let i = i as usize;
+                    drift!(i);
+                    let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
+                    m = if s2 > m { s2 } else { m };
+                }
+                m
+            }
+        }
+    }
+
+    /// Step 4, the new accelerations and velocities, over every grain or over the `list` of
+    /// awake grains; the force sums are cleared for the next step.
+    fn kick(&mut self, list: Option<&[u32]>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { self.kick_avx2(list) };
+            return;
+        }
+        self.kick_body(list)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    unsafe fn kick_avx2(&mut self, list: Option<&[u32]>) {
+        self.kick_body(list)
+    }
+
+    #[inline(always)]
+    fn kick_body(&mut self, list: Option<&[u32]>) {
+        let dt = self.p.dt;
+        let half_dt = 0.5 * dt;
+        let g = &mut self.g;
+        let n = g.x.len();
+        let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
+        let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);
+        let (apx, apz) = (&mut g.ax_prev[..n], &mut g.az_prev[..n]);
+        let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
+        let (inv_m, grav) = (&self.inv_m[..n], &self.grav[..n]);
+        macro_rules! kick {
+            ($i:expr) => {{
+                let i: usize = $i;
+                let axi = fx[i] * inv_m[i];
+                let azi = fz[i] * inv_m[i] - grav[i];
+                vx[i] += (ax[i] + axi) * half_dt;
+                vz[i] += (az[i] + azi) * half_dt;
+                apx[i] = ax[i];
+                apz[i] = az[i];
+                ax[i] = axi;
+                az[i] = azi;
+                fx[i] = 0.0;
+                fz[i] = 0.0;
+            }};
+        }
+        match list {
+            None => {
+                // Over every grain the new accelerations go to the previous ones' arrays,
+                // which then trade places with the current ones: two stores fewer per
+                // grain, the same values.
+                for i in 0..n {
                     let axi = fx[i] * inv_m[i];
                     let azi = fz[i] * inv_m[i] - grav[i];
                     vx[i] += (ax[i] + axi) * half_dt;
                     vz[i] += (az[i] + azi) * half_dt;
-                    apx[i] = ax[i];
-                    apz[i] = az[i];
-                    ax[i] = axi;
-                    az[i] = azi;
+                    apx[i] = axi;
+                    apz[i] = azi;
                     fx[i] = 0.0;
                     fz[i] = 0.0;
-                }};
-            }
-            match list {
-                None => {
-                    // Over every grain the new accelerations go to the previous ones' arrays,
-                    // which then trade places with the current ones: two stores fewer per
-                    // grain, the same values.
-                    for i in 0..n {
-                        let axi = fx[i] * inv_m[i];
-                        let azi = fz[i] * inv_m[i] - grav[i];
-                        vx[i] += (ax[i] + axi) * half_dt;
-                        vz[i] += (az[i] + azi) * half_dt;
-                        apx[i] = axi;
-                        apz[i] = azi;
-                        fx[i] = 0.0;
-                        fz[i] = 0.0;
-                    }
-                    std::mem::swap(&mut g.ax, &mut g.ax_prev);
-                    std::mem::swap(&mut g.az, &mut g.az_prev);
                 }
-                Some(list) => {
-                    for &i in list {
-                        kick!(i as usize);
-                    }
+                std::mem::swap(&mut g.ax, &mut g.ax_prev);
+                std::mem::swap(&mut g.az, &mut g.az_prev);
+            }
+            Some(list) => {
+                for &i in list {
+                    kick!(i as usize);
                 }
             }
         }
-        if let (Some(act), Some(list)) = (&mut self.active, awake) {
-            act.awake = list;
-        }
-        self.t += dt;
-        self.steps += 1;
     }
 
     /// The grain–grain forces, compiled for AVX2 where the CPU has it (the same IEEE
