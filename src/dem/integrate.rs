@@ -52,17 +52,39 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     ))
 }
 
-/// max_i (a_i^2 + b_i^2), written as eight lanes of selects so that it compiles to packed
+/// What the force loops need of a grain's motion in the current step, grain-major so that a
+/// pair's differences take one load per grain: the dashpots' predicted velocity (vx*, vz*)
+/// (m/s) and the displacement (sx, sz) of the step (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+struct Motion([f64; 4]);
+
+impl Motion {
+    /// The four differences self - other.
+    #[inline(always)]
+    fn minus(&self, other: &Motion) -> [f64; 4] {
+        let (a, b) = (&self.0, &other.0);
+        [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+    }
+
+    /// The squared displacement sx^2 + sz^2 (m^2).
+    #[inline(always)]
+    fn shift2(&self) -> f64 {
+        self.0[2] * self.0[2] + self.0[3] * self.0[3]
+    }
+}
+
+/// max_i (sx_i^2 + sz_i^2), written as eight lanes of selects so that it compiles to packed
 /// instructions with independent accumulators (a maximum does not depend on the order).
 #[inline(always)]
-fn max_square(a: &[f64], b: &[f64]) -> f64 {
+fn max_square(mo: &[Motion]) -> f64 {
     const W: usize = 8;
     let mut m = [0.0f64; W];
-    let (ca, cb) = (a.chunks_exact(W), b.chunks_exact(W));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (pa, pb) in ca.zip(cb) {
+    let chunks = mo.chunks_exact(W);
+    let rest = chunks.remainder();
+    for c in chunks {
         for l in 0..W {
-            let s2 = pa[l] * pa[l] + pb[l] * pb[l];
+            let s2 = c[l].shift2();
             m[l] = if s2 > m[l] { s2 } else { m[l] };
         }
     }
@@ -70,8 +92,8 @@ fn max_square(a: &[f64], b: &[f64]) -> f64 {
     for v in m {
         best = if v > best { v } else { best };
     }
-    for (x, y) in ra.iter().zip(rb) {
-        let s2 = x * x + y * y;
+    for c in rest {
+        let s2 = c.shift2();
         best = if s2 > best { s2 } else { best };
     }
     best
@@ -210,13 +232,11 @@ pub struct Simulation {
     grav: Vec<f64>,
     /// Upper bound of any grain's displacement since the last neighbour-list build (m).
     moved: f64,
-    vxe: Vec<f64>,
-    vze: Vec<f64>,
+    /// Each grain's predicted velocity and displacement in the current step, grain-major (see
+    /// [`Motion`]).
+    mo: Vec<Motion>,
     /// Scratch of the force loop.
     scratch: PairScratch,
-    /// Displacement of each grain in the current step (m).
-    sx: Vec<f64>,
-    sz: Vec<f64>,
     fx: Vec<f64>,
     fz: Vec<f64>,
     /// Vertical force of the floor on the grains at the last step (N).
@@ -248,11 +268,8 @@ impl Simulation {
             steps: state.steps,
             removed: vec![false; n],
             nl: NeighborList::new(p.skin),
-            vxe: vec![0.0; n],
-            vze: vec![0.0; n],
+            mo: vec![Motion::default(); n],
             scratch: PairScratch::default(),
-            sx: vec![0.0; n],
-            sz: vec![0.0; n],
             fx: vec![0.0; n],
             fz: vec![0.0; n],
             floor_force: 0.0,
@@ -365,7 +382,7 @@ impl Simulation {
             g.ax_prev[i],
             g.az_prev[i],
         ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        (self.sx[i], self.sz[i], self.vxe[i], self.vze[i]) = (0.0, 0.0, 0.0, 0.0);
+        self.mo[i] = Motion::default();
     }
 
     /// The active set's wake rule, before the drift of a step.
@@ -629,23 +646,24 @@ impl Simulation {
         let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
         let (ax, az) = (&g.ax[..n], &g.az[..n]);
         let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
-        let (sxs, szs) = (&mut self.sx[..n], &mut self.sz[..n]);
-        let (vxe, vze) = (&mut self.vxe[..n], &mut self.vze[..n]);
+        let mo = &mut self.mo[..n];
         // The loop body, expanded in both loops below (a closure would not always be inlined).
         macro_rules! drift {
             ($i:expr) => {{
                 let i: usize = $i;
                 let sx = vx[i] * dt + ax[i] * half_dt2;
                 let sz = vz[i] * dt + az[i] * half_dt2;
-                sxs[i] = sx;
-                szs[i] = sz;
                 let mut xi = x[i] + sx;
                 xi = if xi >= l { xi - l } else { xi };
                 xi = if xi < 0.0 { xi + l } else { xi };
                 x[i] = xi;
                 z[i] += sz;
-                vxe[i] = vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt;
-                vze[i] = vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt;
+                mo[i] = Motion([
+                    vx[i] + (1.5 * ax[i] - 0.5 * apx[i]) * dt,
+                    vz[i] + (1.5 * az[i] - 0.5 * apz[i]) * dt,
+                    sx,
+                    sz,
+                ]);
             }};
         }
         match list {
@@ -653,14 +671,14 @@ impl Simulation {
                 for i in 0..n {
                     drift!(i);
                 }
-                max_square(sxs, szs)
+                max_square(mo)
             }
             Some(list) => {
                 let mut m = 0.0;
                 for &i in list {
                     let i = i as usize;
                     drift!(i);
-                    let s2 = sxs[i] * sxs[i] + szs[i] * szs[i];
+                    let s2 = mo[i].shift2();
                     m = if s2 > m { s2 } else { m };
                 }
                 m
@@ -770,8 +788,7 @@ impl Simulation {
         let reach = 2.0 * self.moved + 1e-6 * self.p.skin;
         let n = self.g.x.len();
         let (x, z) = (&self.g.x[..n], &self.g.z[..n]);
-        let (vxe, vze) = (&self.vxe[..n], &self.vze[..n]);
-        let (sx, sz) = (&self.sx[..n], &self.sz[..n]);
+        let mo = &self.mo[..n];
         let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
         let pl = &mut self.nl.pairs;
         let np = pl.a.len();
@@ -873,10 +890,11 @@ impl Simulation {
                 a[1][q] = z[j] - z[i];
                 a[2][q] = rsum[k];
                 a[3][q] = hist[k];
-                a[4][q] = vxe[i] - vxe[j];
-                a[5][q] = vze[i] - vze[j];
-                a[6][q] = sx[i] - sx[j];
-                a[7][q] = sz[i] - sz[j];
+                let d = mo[i].minus(&mo[j]);
+                a[4][q] = d[0];
+                a[5][q] = d[1];
+                a[6][q] = d[2];
+                a[7][q] = d[3];
             }
             let mut o = [[0.0f64; LANES]; 8];
             for q in 0..LANES {
@@ -926,10 +944,10 @@ impl Simulation {
                     dz: z[j] - z[i],
                     s: rsum[k],
                     hist: hist[k],
-                    dvx: vxe[i] - vxe[j],
-                    dvz: vze[i] - vze[j],
-                    dsx: sx[i] - sx[j],
-                    dsz: sz[i] - sz[j],
+                    dvx: mo[i].0[0] - mo[j].0[0],
+                    dvz: mo[i].0[1] - mo[j].0[1],
+                    dsx: mo[i].0[2] - mo[j].0[2],
+                    dsz: mo[i].0[3] - mo[j].0[3],
                 },
             );
             if o.touch {
@@ -978,7 +996,7 @@ impl Simulation {
                 let ft = fts[k] * late;
                 // The spring's elongation when the contact opened, a fraction
                 // late + 1/2 into this step: its energy is what is dropped.
-                let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
+                let shift_t = (mo[i].0[3] - mo[j].0[3]) * nx - (mo[i].0[2] - mo[j].0[2]) * nz;
                 let at_open = hist[k] + (late + 0.5) * shift_t;
                 fxp[k] = f * nx - ft * nz;
                 fzp[k] = f * nz + ft * nx;
@@ -990,11 +1008,11 @@ impl Simulation {
                 continue;
             }
             // A new contact.
-            let dvx = vxe[i] - vxe[j];
-            let dvz = vze[i] - vze[j];
+            let dvx = mo[i].0[0] - mo[j].0[0];
+            let dvz = mo[i].0[1] - mo[j].0[1];
             let rate_n = dvx * nx + dvz * nz;
             let rate_t = dvz * nx - dvx * nz;
-            let shift_t = (sz[i] - sz[j]) * nx - (sx[i] - sx[j]) * nz;
+            let shift_t = (mo[i].0[3] - mo[j].0[3]) * nx - (mo[i].0[2] - mo[j].0[2]) * nz;
             let delta = s - r;
             let onset = Some(onset_fraction(delta, rate_n, dt));
             let pf = law.pair(delta, rate_n, hist[k], rate_t, shift_t, onset);
@@ -1089,7 +1107,7 @@ impl Simulation {
         let l = self.p.box_l;
         let hl = 0.5 * l;
         let (x, z) = (&self.g.x, &self.g.z);
-        let (vxe, vze) = (&self.vxe, &self.vze);
+        let mo = &self.mo;
         let (fx, fz) = (&mut self.fx, &mut self.fz);
         let fl = &mut self.nl.floor;
         let floor_x = &self.floor.x;
@@ -1122,7 +1140,7 @@ impl Simulation {
                 let r = r2.sqrt();
                 let nx = dx / r;
                 let nz = dz / r;
-                let rate_n = vxe[i] * nx + vze[i] * nz;
+                let rate_n = mo[i].0[0] * nx + mo[i].0[1] * nz;
                 let delta = s - r;
                 let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
                 let (f, f_damp) = law.floor(delta, rate_n, onset);
@@ -1227,7 +1245,7 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
-    use super::max_square;
+    use super::{max_square, Motion};
 
     #[test]
     fn max_square_is_the_plain_maximum_for_any_length() {
@@ -1246,7 +1264,8 @@ mod tests {
                 .zip(&b)
                 .map(|(x, y)| x * x + y * y)
                 .fold(0.0, f64::max);
-            assert_eq!(max_square(&a, &b).to_bits(), plain.to_bits(), "n = {n}");
+            let mo: Vec<Motion> = a.iter().zip(&b).map(|(&x, &y)| Motion([v(1, 3), -1.0, x, y])).collect();
+            assert_eq!(max_square(&mo).to_bits(), plain.to_bits(), "n = {n}");
         }
     }
 }
