@@ -74,6 +74,59 @@ impl Motion {
     }
 }
 
+/// Rows 4..8 of a chunk's inputs: for each lane q with grains `ij[q]` = (i, j), the
+/// differences i - j of (vx*, vz*, sx, sz). With `AVX2` (the caller guarantees the CPU has it)
+/// as four packed subtractions and a 4 x 4 transpose; the same values either way.
+#[inline(always)]
+fn motion_differences<const AVX2: bool>(
+    mo: &[Motion],
+    ij: &[(usize, usize); LANES],
+    a: &mut [[f64; LANES]; 8],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 {
+        // SAFETY: AVX2 is there (the caller's guarantee); the indices are checked.
+        unsafe { motion_differences_avx2(mo, ij, a) };
+        return;
+    }
+    for (q, &(i, j)) in ij.iter().enumerate() {
+        let d = mo[i].minus(&mo[j]);
+        for r in 0..4 {
+            a[4 + r][q] = d[r];
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn motion_differences_avx2(
+    mo: &[Motion],
+    ij: &[(usize, usize); LANES],
+    a: &mut [[f64; LANES]; 8],
+) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(LANES == 4);
+    let d = |q: usize| {
+        let (i, j) = ij[q];
+        let (mi, mj) = (&mo[i].0, &mo[j].0);
+        // SAFETY: `Motion` is 32 bytes, aligned to 32.
+        unsafe { _mm256_sub_pd(_mm256_load_pd(mi.as_ptr()), _mm256_load_pd(mj.as_ptr())) }
+    };
+    let (d0, d1, d2, d3) = (d(0), d(1), d(2), d(3));
+    let t0 = _mm256_unpacklo_pd(d0, d1);
+    let t1 = _mm256_unpackhi_pd(d0, d1);
+    let t2 = _mm256_unpacklo_pd(d2, d3);
+    let t3 = _mm256_unpackhi_pd(d2, d3);
+    // SAFETY: each row holds LANES = 4 values.
+    unsafe {
+        _mm256_storeu_pd(a[4].as_mut_ptr(), _mm256_permute2f128_pd(t0, t2, 0x20));
+        _mm256_storeu_pd(a[5].as_mut_ptr(), _mm256_permute2f128_pd(t1, t3, 0x20));
+        _mm256_storeu_pd(a[6].as_mut_ptr(), _mm256_permute2f128_pd(t0, t2, 0x31));
+        _mm256_storeu_pd(a[7].as_mut_ptr(), _mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+}
+
 /// max_i (sx_i^2 + sz_i^2), written as eight lanes of selects so that it compiles to packed
 /// instructions with independent accumulators (a maximum does not depend on the order).
 #[inline(always)]
@@ -766,18 +819,20 @@ impl Simulation {
             unsafe { self.pair_forces_avx2() };
             return;
         }
-        self.pair_forces_body();
+        self.pair_forces_body::<false>();
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline(never)]
     unsafe fn pair_forces_avx2(&mut self) {
-        self.pair_forces_body();
+        self.pair_forces_body::<true>();
     }
 
+    /// With `AVX2` (only where the CPU has it) the motion differences of a chunk of pairs are
+    /// loaded and transposed with AVX intrinsics: the same subtractions.
     #[inline(always)]
-    fn pair_forces_body(&mut self) {
+    fn pair_forces_body<const AVX2: bool>(&mut self) {
         let law = self.p.law;
         let dt = self.p.dt;
         let l = self.p.box_l;
@@ -883,6 +938,7 @@ impl Simulation {
         for ks in &mut chunks {
             // Structure of arrays across the lanes, so the lane loop compiles to packed code.
             let mut a = [[0.0f64; LANES]; 8];
+            let mut ij = [(0usize, 0usize); LANES];
             for (q, &k) in ks.iter().enumerate() {
                 let k = k as usize;
                 let (i, j) = (pa[k] as usize, pb[k] as usize);
@@ -890,12 +946,9 @@ impl Simulation {
                 a[1][q] = z[j] - z[i];
                 a[2][q] = rsum[k];
                 a[3][q] = hist[k];
-                let d = mo[i].minus(&mo[j]);
-                a[4][q] = d[0];
-                a[5][q] = d[1];
-                a[6][q] = d[2];
-                a[7][q] = d[3];
+                ij[q] = (i, j);
             }
+            motion_differences::<AVX2>(mo, &ij, &mut a);
             let mut o = [[0.0f64; LANES]; 8];
             for q in 0..LANES {
                 let c = established_contact(
