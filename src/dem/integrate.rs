@@ -1298,17 +1298,18 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
-    use super::{max_square, Motion};
+    use super::{max_square, motion_differences, Motion, LANES};
+
+    /// A deterministic scramble of magnitudes over several decades, signs mixed.
+    fn v(k: usize, s: u64) -> f64 {
+        let h = (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
+        let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
+        let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
+        sign * mant * 10f64.powi((h % 7) as i32 - 9)
+    }
 
     #[test]
     fn max_square_is_the_plain_maximum_for_any_length() {
-        // A deterministic scramble of magnitudes over several decades, signs mixed.
-        let v = |k: usize, s: u64| {
-            let h = (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15 ^ s);
-            let mant = (h >> 11) as f64 / (1u64 << 53) as f64;
-            let sign = if h & 1 == 0 { 1.0 } else { -1.0 };
-            sign * mant * 10f64.powi((h % 7) as i32 - 9)
-        };
         for n in 0..40 {
             let a: Vec<f64> = (0..n).map(|k| v(k, 1)).collect();
             let b: Vec<f64> = (0..n).map(|k| v(k, 2)).collect();
@@ -1317,8 +1318,39 @@ mod tests {
                 .zip(&b)
                 .map(|(x, y)| x * x + y * y)
                 .fold(0.0, f64::max);
-            let mo: Vec<Motion> = a.iter().zip(&b).map(|(&x, &y)| Motion([v(1, 3), -1.0, x, y])).collect();
+            let mo: Vec<Motion> = a
+                .iter()
+                .zip(&b)
+                .map(|(&x, &y)| Motion([v(1, 3), -1.0, x, y]))
+                .collect();
             assert_eq!(max_square(&mo).to_bits(), plain.to_bits(), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn packed_motion_differences_are_the_plain_ones() {
+        let mo: Vec<Motion> = (0..64)
+            .map(|k| Motion([v(k, 4), v(k, 5), v(k, 6), v(k, 7)]))
+            .collect();
+        let bits = |a: &[[f64; LANES]; 8]| a.map(|row| row.map(f64::to_bits));
+        for c in 0..40usize {
+            let ij: [(usize, usize); LANES] =
+                std::array::from_fn(|q| ((c * 7 + q * 13) % 64, (c * 11 + q * 5 + 1) % 64));
+            let mut plain = [[0.0; LANES]; 8];
+            for (q, &(i, j)) in ij.iter().enumerate() {
+                for r in 0..4 {
+                    plain[4 + r][q] = mo[i].0[r] - mo[j].0[r];
+                }
+            }
+            let mut portable = [[0.0; LANES]; 8];
+            motion_differences::<false>(&mo, &ij, &mut portable);
+            assert_eq!(bits(&portable), bits(&plain));
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let mut packed = [[0.0; LANES]; 8];
+                motion_differences::<true>(&mo, &ij, &mut packed);
+                assert_eq!(bits(&packed), bits(&plain));
+            }
         }
     }
 }
