@@ -60,7 +60,7 @@ pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
 struct Motion([f64; 4]);
 
 impl Motion {
-    /// The four differences self - other.
+    /// The four differences self - other: (dvx*, dvz*, dsx, dsz).
     #[inline(always)]
     fn minus(&self, other: &Motion) -> [f64; 4] {
         let (a, b) = (&self.0, &other.0);
@@ -990,6 +990,7 @@ impl Simulation {
         for &k in chunks.remainder() {
             let k = k as usize;
             let (i, j) = (pa[k] as usize, pb[k] as usize);
+            let [dvx, dvz, dsx, dsz] = mo[i].minus(&mo[j]);
             let o = established_contact(
                 &law,
                 &ContactInput {
@@ -997,10 +998,10 @@ impl Simulation {
                     dz: z[j] - z[i],
                     s: rsum[k],
                     hist: hist[k],
-                    dvx: mo[i].0[0] - mo[j].0[0],
-                    dvz: mo[i].0[1] - mo[j].0[1],
-                    dsx: mo[i].0[2] - mo[j].0[2],
-                    dsz: mo[i].0[3] - mo[j].0[3],
+                    dvx,
+                    dvz,
+                    dsx,
+                    dsz,
                 },
             );
             if o.touch {
@@ -1042,6 +1043,8 @@ impl Simulation {
             let inv_r = 1.0 / r;
             let nx = dx * inv_r;
             let nz = dz * inv_r;
+            let [dvx, dvz, dsx, dsz] = mo[i].minus(&mo[j]);
+            let shift_t = dsz * nx - dsx * nz;
             if r2 >= s * s {
                 // The contact opened during this step.
                 let late = end_correction(ovs[k], s - r);
@@ -1049,7 +1052,6 @@ impl Simulation {
                 let ft = fts[k] * late;
                 // The spring's elongation when the contact opened, a fraction
                 // late + 1/2 into this step: its energy is what is dropped.
-                let shift_t = (mo[i].0[3] - mo[j].0[3]) * nx - (mo[i].0[2] - mo[j].0[2]) * nz;
                 let at_open = hist[k] + (late + 0.5) * shift_t;
                 fxp[k] = f * nx - ft * nz;
                 fzp[k] = f * nz + ft * nx;
@@ -1061,11 +1063,8 @@ impl Simulation {
                 continue;
             }
             // A new contact.
-            let dvx = mo[i].0[0] - mo[j].0[0];
-            let dvz = mo[i].0[1] - mo[j].0[1];
             let rate_n = dvx * nx + dvz * nz;
             let rate_t = dvz * nx - dvx * nz;
-            let shift_t = (mo[i].0[3] - mo[j].0[3]) * nx - (mo[i].0[2] - mo[j].0[2]) * nz;
             let delta = s - r;
             let onset = Some(onset_fraction(delta, rate_n, dt));
             let pf = law.pair(delta, rate_n, hist[k], rate_t, shift_t, onset);
