@@ -40,13 +40,14 @@ pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
         let secs = t0.elapsed().as_secs_f64();
         let ns = secs * 1e9 / (steps as f64 * n as f64);
         println!(
-            "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs ({} in contact), {} floor pairs",
+            "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs ({} in contact, {} sliding), {} floor pairs",
             r + 1,
             secs,
             ns,
             sim.list_builds(),
             sim.listed_pairs().0,
             sim.counts.contacts,
+            sim.counts.sliding,
             sim.listed_pairs().1
         );
         per.push(ns);
