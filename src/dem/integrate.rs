@@ -67,6 +67,12 @@ impl Motion {
         [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
     }
 
+    /// The dashpots' predicted velocity (vx*, vz*) (m/s).
+    #[inline(always)]
+    fn velocity(&self) -> (f64, f64) {
+        (self.0[0], self.0[1])
+    }
+
     /// The squared displacement sx^2 + sz^2 (m^2).
     #[inline(always)]
     fn shift2(&self) -> f64 {
@@ -1192,7 +1198,8 @@ impl Simulation {
                 let r = r2.sqrt();
                 let nx = dx / r;
                 let nz = dz / r;
-                let rate_n = mo[i].0[0] * nx + mo[i].0[1] * nz;
+                let (vx, vz) = mo[i].velocity();
+                let rate_n = vx * nx + vz * nz;
                 let delta = s - r;
                 let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
                 let (f, f_damp) = law.floor(delta, rate_n, onset);
