@@ -178,10 +178,17 @@ pub struct InjectionRecord {
 }
 
 /// A value and its standard error.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Estimate {
     pub mean: f64,
     pub se: f64,
+}
+
+/// Bit for bit: an estimate read back from a file equals the one written, NaN included.
+impl PartialEq for Estimate {
+    fn eq(&self, o: &Estimate) -> bool {
+        self.mean.to_bits() == o.mean.to_bits() && self.se.to_bits() == o.se.to_bits()
+    }
 }
 
 impl Estimate {

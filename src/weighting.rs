@@ -111,6 +111,19 @@ pub fn weigh(
     out
 }
 
+/// The weight and v* of every ejectum of `impacts` in the population "all" (what the weighted
+/// file stores per ejectum): impacts in order, each impact's ejecta in order.
+pub fn all_samples(
+    impacts: &[Impact],
+    cell_w: &[f64],
+    per_injection: bool,
+) -> (Vec<f64>, Vec<f64>) {
+    let refs: Vec<&Impact> = impacts.iter().collect();
+    let smp = weigh(&refs, cell_w, per_injection, Population::All);
+    let mean = mean_speed(&smp);
+    smp.iter().map(|&(_, v, w)| (w, v / mean)).unzip()
+}
+
 /// Weighted mean of the speeds (NaN without weight).
 pub fn mean_speed(s: &[(f64, f64, f64)]) -> f64 {
     let (sw, swv) = s

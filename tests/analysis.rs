@@ -93,6 +93,7 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
         mode: "study".into(),
         total: index,
         shard: None,
+        cells: splash::inject::cell_summary(&records),
         records,
     }
 }

@@ -7,9 +7,10 @@
 //! - `/injections/*`, one row per impact: `speed_index`, `cell` (index of the angle within the
 //!   speed), `ejecta_row` (row in the ejecta file's `/injections`), `n_ejecta`;
 //! - `/samples/*`, one row per ejectum: `impact` (row in `/injections`), `angle` (deg), `speed`
-//!   (m/s), `is_rebound`, `weight` and `v_star` (both for the population "all"). These carry
-//!   the injection of every ejectum, so `splash fit` bootstraps whole injections from this file
-//!   alone, recomputing weights from the cells drawn;
+//!   (m/s), `is_rebound`, `weight` and `v_star` (both for the population "all", as
+//!   `splash weight` computed them). These carry the injection of every ejectum, so
+//!   `splash fit` bootstraps whole injections from this file alone, recomputing weights from
+//!   the cells drawn;
 //! - `/speed_K/{all,rebound,bed}/`: `angle_edges` (deg), `angle_counts` (weighted),
 //!   `angle_sum_w2`, `angle_density` (1/deg), `vstar_edges`, `vstar_counts`, `vstar_sum_w2`,
 //!   `vstar_density`, `mean_speed` (m/s, the weighted ⟨vₑ⟩ that v* divides by); group
@@ -73,6 +74,11 @@ pub struct WeightedSpeed {
     pub impacts: Vec<Impact>,
     /// Row of each impact in the ejecta file.
     pub ejecta_rows: Vec<u64>,
+    /// The weight of every ejectum in the population "all", impacts in order and each impact's
+    /// ejecta in order (`crate::weighting::weigh`).
+    pub sample_weights: Vec<f64>,
+    /// v* = vₑ / ⟨vₑ⟩ of every ejectum in the population "all", in the same order.
+    pub sample_v_star: Vec<f64>,
     pub populations: Vec<PopulationHists>,
 }
 
@@ -117,20 +123,20 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
                 .4
                 .push(s.impacts.iter().filter(|i| i.cell == j).count() as u64);
         }
-        let all = s.populations.iter().find(|p| p.population == "all");
-        let mean = all.map_or(f64::NAN, |p| p.mean_speed);
-        let n_cell: Vec<usize> = (0..s.angles.len())
-            .map(|j| s.impacts.iter().filter(|i| i.cell == j).count())
-            .collect();
-        let m_cell: Vec<usize> = (0..s.angles.len())
-            .map(|j| {
-                s.impacts
-                    .iter()
-                    .filter(|i| i.cell == j)
-                    .map(|i| i.ejecta.len())
-                    .sum()
-            })
-            .collect();
+        let n_samples: usize = s.impacts.iter().map(|i| i.ejecta.len()).sum();
+        if s.sample_weights.len() != n_samples || s.sample_v_star.len() != n_samples {
+            return Err(IoError::Write {
+                path: path.display().to_string(),
+                detail: format!(
+                    "speed {}: {} ejecta but {} weights and {} v* values given",
+                    s.speed,
+                    n_samples,
+                    s.sample_weights.len(),
+                    s.sample_v_star.len()
+                ),
+            });
+        }
+        let mut q = 0;
         for (i, imp) in s.impacts.iter().enumerate() {
             let row = inj.0.len() as u64;
             inj.0.push(k as u64);
@@ -138,19 +144,14 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
             inj.2
                 .push(s.ejecta_rows.get(i).copied().unwrap_or(u64::MAX));
             inj.3.push(imp.ejecta.len() as u64);
-            let n = if f.per_injection {
-                n_cell[imp.cell]
-            } else {
-                m_cell[imp.cell]
-            };
-            let wt = s.cell_weights[imp.cell] / n.max(1) as f64;
             for e in &imp.ejecta {
                 smp.0.push(row);
                 smp.1.push(e.angle);
                 smp.2.push(e.speed);
                 smp.3.push(e.is_rebound);
-                smp.4.push(wt);
-                smp.5.push(e.speed / mean);
+                smp.4.push(s.sample_weights[q]);
+                smp.5.push(s.sample_v_star[q]);
+                q += 1;
             }
         }
         let g = format!("/speed_{k}");
@@ -242,6 +243,12 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
     let s_reb = smp
         .bools("is_rebound")
         .ok_or_else(|| need("/samples", "is_rebound"))?;
+    let s_w = smp
+        .f64("weight")
+        .ok_or_else(|| need("/samples", "weight"))?;
+    let s_vs = smp
+        .f64("v_star")
+        .ok_or_else(|| need("/samples", "v_star"))?;
     let n_speeds = c_si.iter().map(|&k| k as usize + 1).max().unwrap_or(0);
     let mut speeds: Vec<WeightedSpeed> = (0..n_speeds)
         .map(|k| WeightedSpeed {
@@ -252,6 +259,8 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
             cell_weights: vec![],
             impacts: vec![],
             ejecta_rows: vec![],
+            sample_weights: vec![],
+            sample_v_star: vec![],
             populations: vec![],
         })
         .collect();
@@ -284,6 +293,14 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
             speed: s_sp[r],
             is_rebound: s_reb[r],
         });
+    }
+    // The samples in impact order (the writer's; a file ordered otherwise is read the same).
+    let mut order: Vec<usize> = (0..smp.rows()).collect();
+    order.sort_by_key(|&r| s_imp[r]);
+    for r in order {
+        let (k, _) = where_[s_imp[r] as usize];
+        speeds[k].sample_weights.push(s_w[r]);
+        speeds[k].sample_v_star.push(s_vs[r]);
     }
     for (k, s) in speeds.iter_mut().enumerate() {
         let g = format!("/speed_{k}");

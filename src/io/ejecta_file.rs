@@ -17,7 +17,7 @@
 use super::h5::{Column, FileKind, H5File, H5Writer};
 use super::table::Table;
 use super::IoError;
-use crate::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+use crate::inject::{CellSummary, Ejectum, Estimate, InjectionRecord, InjectionResult, StopReason};
 use std::path::Path;
 
 /// Version of the ejecta layout.
@@ -41,6 +41,8 @@ pub struct EjectaFile {
     pub shard: Option<(u64, u64)>,
     /// Sorted by index.
     pub records: Vec<InjectionRecord>,
+    /// The per-cell summary of the records (`crate::inject::cell_summary`), stored as `/cells`.
+    pub cells: Vec<CellSummary>,
 }
 
 /// Write `e` to `path` atomically; returns the content hash.
@@ -96,10 +98,8 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()));
     w.table("/injections", &inj);
     // The splash function per cell, each figure with its standard error.
-    let cells = crate::inject::cell_summary(r);
-    let cf = |g: &dyn Fn(&crate::inject::CellSummary) -> f64| -> Vec<f64> {
-        cells.iter().map(g).collect()
-    };
+    let cells = &e.cells;
+    let cf = |g: &dyn Fn(&CellSummary) -> f64| -> Vec<f64> { cells.iter().map(g).collect() };
     let mut ct = Table::new();
     ct.push("speed", "m/s", cf(&|c| c.speed))
         .push("angle", "deg", cf(&|c| c.angle))
@@ -277,6 +277,8 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
             )));
         }
     }
+    let ct = f.read_table("/cells")?;
+    let cells = read_cells(&f, &ct)?;
     let bed_hash = prov
         .inputs
         .iter()
@@ -290,5 +292,37 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
         total: f.attr_u64("/", "total_injections")?,
         shard,
         records,
+        cells,
     })
+}
+
+/// The `/cells` table back as the summaries it was written from.
+fn read_cells(f: &H5File, ct: &Table) -> Result<Vec<CellSummary>, IoError> {
+    let col = |name: &str| {
+        ct.f64(name)
+            .ok_or_else(|| f.invalid(format!("/cells/{name} missing or not of type f64")))
+    };
+    let est = |name: &str, i: usize| -> Result<Estimate, IoError> {
+        Ok(Estimate {
+            mean: col(name)?[i],
+            se: col(&format!("{name}_se"))?[i],
+        })
+    };
+    let n = ct
+        .u64("injections")
+        .ok_or_else(|| f.invalid("/cells/injections missing or not of type u64"))?;
+    (0..ct.rows())
+        .map(|i| {
+            Ok(CellSummary {
+                speed: col("speed")?[i],
+                angle: col("angle")?[i],
+                injections: n[i],
+                bed_ejecta: est("bed_ejecta", i)?,
+                rebound_probability: est("rebound_probability", i)?,
+                restitution: est("restitution", i)?,
+                ejecta_speed: est("ejecta_speed", i)?,
+                ejected_mass: est("ejected_mass", i)?,
+            })
+        })
+        .collect()
 }

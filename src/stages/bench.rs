@@ -177,13 +177,15 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
     let factor = full as f64 / sample.injections_per_cell as f64;
     if let Some(out) = opt.out {
         let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
+        let records: Vec<_> = results.into_iter().map(|r| r.0).collect();
         let file = EjectaFile {
             config_toml: cfg.to_toml(),
             bed_hash,
             mode: cfg.sweep.mode.as_str().to_string(),
-            total: results.len() as u64,
+            total: records.len() as u64,
             shard: None,
-            records: results.into_iter().map(|r| r.0).collect(),
+            cells: crate::inject::cell_summary(&records),
+            records,
         };
         write_ejecta(out, &file)?;
         eprintln!("bench: the sample's ejecta -> {}", out.display());

@@ -385,6 +385,8 @@ mod tests {
                 cell_weights: vec![0.6, 0.4],
                 ejecta_rows: (0..impacts.len() as u64).collect(),
                 impacts,
+                sample_weights: vec![],
+                sample_v_star: vec![],
                 populations: vec![],
             }],
         }

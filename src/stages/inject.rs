@@ -200,6 +200,7 @@ pub fn run(beds: &[PathBuf], out: &Path, opt: &InjectOptions) -> Result<()> {
         mode: sweep.mode.as_str().to_string(),
         total,
         shard: opt.shard,
+        cells: crate::inject::cell_summary(&records),
         records,
     };
     write_ejecta(out, &file)?;
@@ -309,13 +310,15 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<()> {
             f0.total
         );
     }
+    let records: Vec<InjectionRecord> = records.into_values().collect();
     let file = EjectaFile {
         config_toml: f0.config_toml,
         bed_hash: f0.bed_hash,
         mode: f0.mode,
         total: f0.total,
         shard: None,
-        records: records.into_values().collect(),
+        cells: crate::inject::cell_summary(&records),
+        records,
     };
     write_ejecta(out, &file)?;
     summary("merge", &file, 0, start.elapsed().as_secs_f64(), out);

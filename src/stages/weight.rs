@@ -14,7 +14,9 @@ use crate::io::h5::H5File;
 use crate::io::read_ejecta;
 use crate::io::EjectaFile;
 use crate::stats::Histogram;
-use crate::weighting::{cell_weights, distributions, weigh, Eject, Impact, Population, NORM};
+use crate::weighting::{
+    all_samples, cell_weights, distributions, weigh, Eject, Impact, Population, NORM,
+};
 use anyhow::{anyhow, bail, Result};
 use std::path::{Path, PathBuf};
 
@@ -162,9 +164,13 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
             cell_weights: cw,
             impacts,
             ejecta_rows: recs.iter().map(|(i, _)| *i as u64).collect(),
+            sample_weights: vec![],
+            sample_v_star: vec![],
             populations: vec![],
         };
         s.populations = population_hists(&cfg, &s);
+        (s.sample_weights, s.sample_v_star) =
+            all_samples(&s.impacts, &s.cell_weights, cfg.weighting.per_injection);
         out_speeds.push(s);
     }
     let f = WeightedFile {
