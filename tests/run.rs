@@ -2,7 +2,8 @@
 //! single-impact, `--until inject`): every stage runs; a second run finds every stage up to date
 //! and changes nothing; a changed [sweep] reruns inject only; a run killed during inject and rerun
 //! gives the same ejecta as an uninterrupted run; and the Makefile path (`make -j2`, two shards)
-//! gives the same ejecta as `splash run`.
+//! gives the same ejecta as `splash run`; each config section changed alone reruns exactly the
+//! stages after it.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -197,4 +198,155 @@ fn makefile_with_two_shards_equals_splash_run() {
     assert_eq!(content(&out.join("ejecta.h5")), reference().1);
     let again = make("ejecta");
     assert!(again.contains("Nothing to be done"), "{again}");
+}
+
+/// Each section of the config changed alone reruns exactly the stages after the first one that
+/// depends on it, through plot; the reference values changed alone rerun fit and plot. The
+/// sections are `splash::config::sections()`, read off the `Config` struct: a new section
+/// fails this test until it is given a stage and an edit here.
+#[test]
+fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
+    const STAGES: [&str; 6] = ["generate", "relax", "inject", "weight", "fit", "plot"];
+    // (section, base lines, changed line, first stage that reruns; None: nothing reruns).
+    let cases: [(&str, &str, &str, Option<&str>); 10] = [
+        ("material", "", "gravity = 9.80", Some("generate")),
+        ("contact", "", "mu = 0.31", Some("generate")),
+        (
+            "box",
+            "length = 0.006",
+            "floor_diameter = 1.2e-4",
+            Some("generate"),
+        ),
+        (
+            "bed",
+            "counts = [26, 51, 103, 51, 26]",
+            "seed = 2",
+            Some("generate"),
+        ),
+        ("integration", "", "skin_fraction = 0.3", Some("generate")),
+        (
+            "relax",
+            "max_speed = 1e-3\nmax_force_imbalance = 1e-2",
+            "check_every = 500",
+            Some("relax"),
+        ),
+        (
+            "sweep",
+            "speeds = [2.0, 3.0]\nangles = [10.0, 30.0]\ninjections_per_cell = 1\n\
+             mode = \"single-impact\"",
+            "seed = 7",
+            Some("inject"),
+        ),
+        ("weighting", "", "angle_bin_width = 10.0", Some("weight")),
+        ("fit", "bootstrap_resamples = 10", "seed = 2", Some("fit")),
+        ("run", "", "beds = [\"@BED@\"]", None),
+    ];
+    let names: Vec<&str> = cases.iter().map(|c| c.0).collect();
+    assert_eq!(
+        names,
+        [
+            "material",
+            "contact",
+            "box",
+            "bed",
+            "integration",
+            "relax",
+            "sweep",
+            "weighting",
+            "fit",
+            "run"
+        ],
+        "a section has no case here"
+    );
+    let text = |changed: Option<&str>, bed: &Path| -> String {
+        let mut t = String::new();
+        for (name, base, change, _) in &cases {
+            t.push_str(&format!("[{name}]\n{base}\n"));
+            if changed == Some(*name) {
+                t.push_str(&change.replace("@BED@", s(bed)));
+                t.push('\n');
+            }
+        }
+        t
+    };
+    let splash_run = |cfg: &Path, out: &Path, extra: &[&str]| -> String {
+        let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+            .args([
+                "run",
+                "--config",
+                s(cfg),
+                "--out-dir",
+                s(out),
+                "--threads",
+                "1",
+            ])
+            .args(extra)
+            .output()
+            .expect("run splash");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "splash run failed: {err}");
+        err
+    };
+    let ran = |msg: &str| -> Vec<&'static str> {
+        STAGES
+            .iter()
+            .copied()
+            .filter(|st| {
+                let running = msg.contains(&format!("run: {st:<8} running"));
+                let current = msg.contains(&format!("run: {st:<8} up to date"))
+                    || (matches!(*st, "generate" | "relax")
+                        && msg.contains("using the prepared bed"));
+                assert!(running != current, "stage {st}: {msg}");
+                !current
+            })
+            .collect()
+    };
+    let copy_dir = |from: &Path, to: &Path| {
+        fs::create_dir_all(to).unwrap();
+        for e in fs::read_dir(from).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_dir() {
+                let sub = to.join(e.file_name());
+                fs::create_dir_all(&sub).unwrap();
+                for f in fs::read_dir(e.path()).unwrap() {
+                    let f = f.unwrap();
+                    fs::copy(f.path(), sub.join(f.file_name())).unwrap();
+                }
+            } else {
+                fs::copy(e.path(), to.join(e.file_name())).unwrap();
+            }
+        }
+    };
+
+    let dir = tempfile::tempdir().unwrap();
+    let base_out = dir.path().join("base");
+    let base_cfg = dir.path().join("base.toml");
+    fs::write(&base_cfg, text(None, Path::new(""))).unwrap();
+    assert_eq!(ran(&splash_run(&base_cfg, &base_out, &[])), STAGES);
+    assert!(ran(&splash_run(&base_cfg, &base_out, &[])).is_empty());
+
+    std::thread::scope(|scope| {
+        let mut jobs = Vec::new();
+        for (name, _, _, first) in &cases {
+            let (out, cfg) = (
+                dir.path().join(name),
+                dir.path().join(format!("{name}.toml")),
+            );
+            let (base_out, text, splash_run, ran, copy_dir) =
+                (&base_out, &text, &splash_run, &ran, &copy_dir);
+            jobs.push(scope.spawn(move || {
+                copy_dir(base_out, &out);
+                fs::write(&cfg, text(Some(name), &out.join("bed.h5"))).unwrap();
+                let msg = splash_run(&cfg, &out, &[]);
+                let want: Vec<&str> = match first {
+                    Some(f) => STAGES.iter().copied().skip_while(|st| st != f).collect(),
+                    None => vec![],
+                };
+                assert_eq!(ran(&msg), want, "[{name}] changed alone: {msg}");
+            }));
+        }
+        for j in jobs {
+            j.join().unwrap();
+        }
+    });
 }
