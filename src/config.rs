@@ -471,17 +471,66 @@ pub struct Config {
     pub run: RunSection,
 }
 
-/// The section names of [`Config`], in file order.
-pub const SECTIONS: [&str; 8] = [
-    "material",
-    "contact",
-    "box",
-    "bed",
-    "integration",
-    "relax",
-    "sweep",
-    "run",
-];
+/// The section names of [`Config`], in declaration order (the file's), read from `Config`'s
+/// own `Deserialize` implementation: a section added to the struct is listed with no other edit.
+pub fn sections() -> &'static [&'static str] {
+    static NAMES: std::sync::OnceLock<&'static [&'static str]> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| {
+        let mut probe = field_names::Probe(None);
+        // The probe records the field list and refuses the rest, so the error is expected.
+        let _ = Config::deserialize(&mut probe);
+        probe.0.expect("Config deserialises as a struct")
+    })
+}
+
+/// A serde `Deserializer` that records the field names a struct asks for and deserialises
+/// nothing: how [`sections`] reads the section names off [`Config`].
+mod field_names {
+    use serde::de::{self, Visitor};
+
+    pub struct Probe(pub Option<&'static [&'static str]>);
+
+    #[derive(Debug)]
+    pub struct Stop;
+
+    impl std::fmt::Display for Stop {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("field names recorded")
+        }
+    }
+
+    impl std::error::Error for Stop {}
+
+    impl de::Error for Stop {
+        fn custom<T: std::fmt::Display>(_: T) -> Self {
+            Stop
+        }
+    }
+
+    impl<'de> de::Deserializer<'de> for &mut Probe {
+        type Error = Stop;
+
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
+            Err(Stop)
+        }
+
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Stop> {
+            self.0 = Some(fields);
+            Err(Stop)
+        }
+
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            identifier ignored_any
+        }
+    }
+}
 
 fn check(path: &str, field: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
     if ok && value.is_finite() {
@@ -540,7 +589,7 @@ impl Config {
                 .cloned()
                 .unwrap_or_else(|| toml::Value::Table(toml::Table::new())),
         );
-        SECTIONS
+        sections()
             .contains(&name)
             .then(|| toml::to_string(&one).expect("a section serialises"))
     }
@@ -929,10 +978,42 @@ mod tests {
     }
 
     #[test]
+    fn the_sections_are_read_off_the_struct() {
+        assert_eq!(
+            sections(),
+            [
+                "material",
+                "contact",
+                "box",
+                "bed",
+                "integration",
+                "relax",
+                "sweep",
+                "weighting",
+                "fit",
+                "run"
+            ]
+        );
+        // Every table of the serialised config is a listed section, and each has its text.
+        let mut c = Config::default();
+        c.run.bed = Some("b.h5".into());
+        let value: toml::Table = toml::from_str(&c.to_toml()).unwrap();
+        for key in value.keys() {
+            assert!(sections().contains(&key.as_str()), "{key}");
+        }
+        for &name in sections() {
+            assert!(c.section_toml(name).is_some(), "{name}");
+        }
+        let a = Config::from_toml("[fit]\nbootstrap_resamples = 50\n", "a").unwrap();
+        assert_ne!(a.section_toml("fit"), c.section_toml("fit"));
+        assert_eq!(a.section_toml("weighting"), c.section_toml("weighting"));
+    }
+
+    #[test]
     fn sections_are_canonical() {
         let a = Config::from_toml("[sweep]\nseed = 2 # x\n", "a").unwrap();
         let b = Config::from_toml("[sweep]\n\nseed =   2\n", "b").unwrap();
-        for name in SECTIONS {
+        for &name in sections() {
             assert_eq!(a.section_toml(name), b.section_toml(name), "{name}");
         }
         assert_ne!(

@@ -7,6 +7,8 @@
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
 //! - [`stats`]: histograms, distribution families, fits, bootstrap.
 //! - [`plot`]: the study's figures as SVG and PNG, from plain data.
+//! - [`reference`]: the published and literature values results are compared with
+//!   (`data/reference.toml`), with their sources.
 //! - [`weighting`]: the superposition of impact-angle cells (MODEL.md §7), without files.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
@@ -16,6 +18,7 @@ pub mod inject;
 pub mod io;
 pub mod plot;
 pub mod prep;
+pub mod reference;
 pub mod stages;
 pub mod stats;
 pub mod weighting;

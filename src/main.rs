@@ -121,6 +121,14 @@ enum Cmd {
         /// Also write Table 1 as CSV here, and as Markdown beside it (same name, .md).
         #[arg(long)]
         table: Option<PathBuf>,
+        /// Take the [fit] section from this config instead of the weighted file's (the
+        /// weighting stays the weighted file's).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Reference values to set beside the results (default: the copy of
+        /// data/reference.toml built into splash); their hash is recorded in the output.
+        #[arg(long)]
+        reference: Option<PathBuf>,
     },
     /// Draw the study's figures (PNG and SVG).
     Plot {
@@ -139,6 +147,10 @@ enum Cmd {
         /// Also draw Fig 1 from this trajectory file (from `splash trajectory`).
         #[arg(long)]
         trajectory: Option<PathBuf>,
+        /// Reference values to set beside the results (default: the copy of
+        /// data/reference.toml built into splash); their hash is recorded in the output.
+        #[arg(long)]
+        reference: Option<PathBuf>,
     },
     /// Run one injection and record snapshots of it (for Fig 1 of `splash plot`).
     Trajectory {
@@ -191,6 +203,10 @@ enum Cmd {
         /// Worker threads of inject (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Reference values to set beside the results (default: the copy of
+        /// data/reference.toml built into splash); their hash is recorded in the output.
+        #[arg(long)]
+        reference: Option<PathBuf>,
     },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
@@ -356,14 +372,36 @@ fn main() -> ExitCode {
             weighted,
             out,
             table,
-        } => stages::fit::run(&weighted, &out, table.as_deref()),
+            config,
+            reference,
+        } => splash::reference::Reference::load(reference.as_deref()).and_then(|r| {
+            stages::fit::run(
+                &weighted,
+                &out,
+                &stages::fit::FitOptions {
+                    table: table.as_deref(),
+                    config: config.as_deref(),
+                    reference: &r,
+                },
+            )
+        }),
         Cmd::Plot {
             fits,
             weighted,
             ejecta,
             out_dir,
             trajectory,
-        } => stages::plot::run(&fits, &weighted, &ejecta, &out_dir, trajectory.as_deref()),
+            reference,
+        } => splash::reference::Reference::load(reference.as_deref()).and_then(|r| {
+            stages::plot::run(
+                &fits,
+                &weighted,
+                &ejecta,
+                &out_dir,
+                trajectory.as_deref(),
+                &r,
+            )
+        }),
         Cmd::Trajectory {
             bed,
             speed,
@@ -392,11 +430,13 @@ fn main() -> ExitCode {
             out_dir,
             until,
             threads,
+            reference,
         } => stages::run::run(&stages::run::RunOptions {
             config: config.as_deref(),
             out_dir: &out_dir,
             until,
             threads,
+            reference: reference.as_deref(),
         }),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),

@@ -244,18 +244,7 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     let names: Vec<&str> = cases.iter().map(|c| c.0).collect();
     assert_eq!(
         names,
-        [
-            "material",
-            "contact",
-            "box",
-            "bed",
-            "integration",
-            "relax",
-            "sweep",
-            "weighting",
-            "fit",
-            "run"
-        ],
+        splash::config::sections(),
         "a section has no case here"
     );
     let text = |changed: Option<&str>, bed: &Path| -> String {
@@ -325,6 +314,12 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     assert_eq!(ran(&splash_run(&base_cfg, &base_out, &[])), STAGES);
     assert!(ran(&splash_run(&base_cfg, &base_out, &[])).is_empty());
 
+    let reference = dir.path().join("reference.toml");
+    fs::write(
+        &reference,
+        splash::reference::BUILTIN.replace("value = 40.6", "value = 41.0"),
+    )
+    .unwrap();
     std::thread::scope(|scope| {
         let mut jobs = Vec::new();
         for (name, _, _, first) in &cases {
@@ -345,6 +340,16 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
                 assert_eq!(ran(&msg), want, "[{name}] changed alone: {msg}");
             }));
         }
+        let (base_cfg, base_out, reference) = (&base_cfg, &base_out, &reference);
+        let root = dir.path();
+        jobs.push(scope.spawn(move || {
+            let out = root.join("reference");
+            copy_dir(base_out, &out);
+            let msg = splash_run(base_cfg, &out, &["--reference", s(reference)]);
+            assert_eq!(ran(&msg), ["fit", "plot"], "reference changed: {msg}");
+            let table = fs::read_to_string(out.join("table1.csv")).unwrap();
+            assert!(table.contains(",41.0000,"), "{table}");
+        }));
         for j in jobs {
             j.join().unwrap();
         }

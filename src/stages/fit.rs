@@ -17,12 +17,17 @@
 //! The weighted file carries every ejectum with its injection, so this stage needs no other
 //! input. Table 1 has one row per speed (fits to all ejecta, the rebound included, as the
 //! study did; B and sigma of the bed-only and rebound-only fits beside them) and a last row
-//! with the wind-tunnel reference fits.
+//! with the wind-tunnel reference fits of `data/reference.toml` (the built-in copy or
+//! `--reference`), whose hash the fits file records as its input "reference".
+//!
+//! The `[fit]` section is the given config's (`--config`), else the one stored in the weighted
+//! file; everything else (the weighting the bootstrap recomputes) is the weighted file's.
 
 use crate::config::Config;
 use crate::io::analysis_file::{read_weighted, write_fits, FitsFile, StoredFit, StoredParam};
 use crate::io::h5::{Attr, H5File};
 use crate::io::table::Table;
+use crate::reference::{Reference, WindTunnel};
 use crate::stats::bootstrap_groups;
 use crate::stats::lsq::{fit_ls_exponential, fit_ls_lognormal};
 use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
@@ -33,9 +38,6 @@ use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Wind-tunnel reference fits (Kang et al. 2008): A, B (deg); alpha, mu, sigma.
-pub const WIND_TUNNEL: [f64; 5] = [8.2, 40.6, 0.129, -0.084_469_156_448_542_04, 0.668];
 
 /// The parameters tracked by the bootstrap, in order.
 pub(crate) const BOOT: [&str; 8] = [
@@ -262,14 +264,28 @@ pub fn markdown_path(csv: &Path) -> PathBuf {
     csv.with_extension("md")
 }
 
-pub fn run(weighted: &Path, out: &Path, table: Option<&Path>) -> Result<()> {
+/// Options of `splash fit` beyond its input and output.
+pub struct FitOptions<'a> {
+    /// Where to write Table 1 as CSV (and Markdown beside it).
+    pub table: Option<&'a Path>,
+    /// A config whose `[fit]` section replaces the weighted file's.
+    pub config: Option<&'a Path>,
+    /// The reference values of the table's last row.
+    pub reference: &'a Reference,
+}
+
+pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
     super::check_distinct(weighted, out)?;
+    let table = opt.table;
     let wf = read_weighted(weighted)?;
     let hash = H5File::open(weighted)?.attr_str("/", "content_sha256")?;
-    let cfg = Config::from_toml(
+    let mut cfg = Config::from_toml(
         &wf.config_toml,
         &format!("{} (stored config)", weighted.display()),
     )?;
+    if let Some(p) = opt.config {
+        cfg.fit = Config::load(p)?.fit;
+    }
     let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
     let n_boot = cfg.fit.bootstrap_resamples;
     let pb = super::progress_bar(
@@ -360,10 +376,13 @@ pub fn run(weighted: &Path, out: &Path, table: Option<&Path>) -> Result<()> {
         rows.push((s.speed, row));
     }
     pb.finish_and_clear();
-    let table1 = table1(&rows);
+    let table1 = table1(&rows, &opt.reference.wind_tunnel);
     let f = FitsFile {
-        config_toml: wf.config_toml.clone(),
-        inputs: vec![(super::file_label(weighted), hash)],
+        config_toml: cfg.to_toml(),
+        inputs: vec![
+            (super::file_label(weighted), hash),
+            ("reference".to_string(), opt.reference.sha256().to_string()),
+        ],
         fits,
         table1: table1.clone(),
     };
@@ -407,7 +426,7 @@ const COLUMNS: [(&str, &str, &str); 9] = [
     ("rebound", "ls:sigma", "sigma_rebound"),
 ];
 
-fn table1(rows: &[Row]) -> Table {
+fn table1(rows: &[Row], wt: &WindTunnel) -> Table {
     let mut t = Table::new();
     let mut speed: Vec<f64> = rows.iter().map(|r| r.0).collect();
     speed.push(f64::NAN);
@@ -432,11 +451,11 @@ fn table1(rows: &[Row]) -> Table {
             cols[3].push(v.3);
         }
         let refv = match name {
-            "A" => WIND_TUNNEL[0],
-            "B" => WIND_TUNNEL[1],
-            "alpha" => WIND_TUNNEL[2],
-            "mu" => WIND_TUNNEL[3],
-            "sigma" => WIND_TUNNEL[4],
+            "A" => wt.a.value,
+            "B" => wt.b.value,
+            "alpha" => wt.alpha.value,
+            "mu" => wt.mu(),
+            "sigma" => wt.sigma.value,
             _ => f64::NAN,
         };
         cols[0].push(refv);

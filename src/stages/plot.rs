@@ -11,7 +11,7 @@ use crate::io::read_ejecta;
 use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit};
 use crate::plot::{write_figure, Disk, GrainRole};
-use crate::stages::fit::WIND_TUNNEL;
+use crate::reference::Reference;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -108,7 +108,9 @@ pub fn run(
     ejecta: &Path,
     out_dir: &Path,
     trajectory: Option<&Path>,
+    reference: &Reference,
 ) -> Result<()> {
+    let wt = &reference.wind_tunnel;
     let ff = read_fits(fits)?;
     let wf = read_weighted(weighted)?;
     let ej = read_ejecta(ejecta)?;
@@ -148,7 +150,7 @@ pub fn run(
         })
         .collect();
     // The published A depends on the wind tunnel's histogram normalisation: draw its shape
-    // (B = 40.6 deg), scaled to the simulated probability above 35 deg (mean over speeds).
+    // (its B), scaled to the simulated probability above 35 deg (mean over speeds).
     let frac: Vec<f64> = hists
         .iter()
         .map(|h| {
@@ -161,23 +163,23 @@ pub fn run(
         })
         .collect();
     let p35 = frac.iter().sum::<f64>() / frac.len().max(1) as f64;
-    let b = WIND_TUNNEL[1];
-    let wt = ExpFit {
+    let b = wt.b.value;
+    let shape = ExpFit {
         a: b * ((-35.0 / b).exp() - (-180.0 / b).exp()) / p35.max(1e-12),
         b,
         range: (35.0, 180.0),
     };
-    let reference = Curve {
-        label: "wind tunnel shape, B = 40.6 deg".into(),
-        points: wt.points(60),
+    let wt_curve = Curve {
+        label: format!("wind tunnel shape, B = {b} deg"),
+        points: shape.points(60),
     };
     put(
         "fig2_ejection_angle",
-        &figures::ejection_angle_panels(&hists, Some(&reference)),
+        &figures::ejection_angle_panels(&hists, Some(&wt_curve)),
     )?;
     put(
         "fig2_ejection_angle_all_speeds",
-        &figures::ejection_angle_distribution(&hists, Some(&reference)),
+        &figures::ejection_angle_distribution(&hists, Some(&wt_curve)),
     )?;
 
     // Fig 3.
@@ -216,9 +218,12 @@ pub fn run(
             }
         }
         // The published alpha depends on the wind tunnel's binning: draw the shape, area 1.
-        if let Ok(d) = LogNormal::new(1.0, WIND_TUNNEL[3], WIND_TUNNEL[4]) {
+        if let Ok(d) = LogNormal::new(1.0, wt.mu(), wt.sigma.value) {
             curves.push(curve(
-                "wind tunnel shape: μ = ln 0.919, σ = 0.668".into(),
+                format!(
+                    "wind tunnel shape: μ = ln {}, σ = {}",
+                    wt.exp_mu.value, wt.sigma.value
+                ),
                 &d,
                 hi,
             ));

@@ -7,17 +7,21 @@
 //! the current config's ([`Config::section_toml`]); and the content hashes of its inputs, read
 //! from its `inputs` attribute, equal the inputs' current content hashes. A stage whose inputs
 //! changed is redone; its new output changes the inputs of the next stage, which is then redone
-//! too. An interrupted inject resumes from its journal. `weight`, `fit` and `plot` are run as
-//! subcommands of this same binary (`splash weight|fit|plot ...`); a build without them stops
-//! after inject with a notice.
+//! too. An interrupted inject resumes from its journal. Every stage runs in this process.
+//!
+//! The sections each stage depends on are [`sections_of`]; every section of the config but
+//! `[run]` belongs to one stage, so a change of one section reruns exactly that stage and the
+//! ones after it. Fit and plot also depend on the reference values (`data/reference.toml`, the
+//! built-in copy or `--reference`): fits.h5 records their hash as an input, the figures' stamp
+//! too.
 
-use crate::config::{Config, SECTIONS};
+use crate::config::Config;
 use crate::io::h5::{FileKind, H5File};
 use crate::io::journal::Journal;
 use crate::io::{BED_FORMAT_VERSION, EJECTA_FORMAT_VERSION};
+use crate::reference::Reference;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 /// The stages of `splash run`, in order.
@@ -44,10 +48,19 @@ impl Stage {
     }
 }
 
-/// The config sections a bed depends on (generate); relax adds `[relax]`.
-const BED_SECTIONS: [&str; 5] = ["material", "contact", "box", "bed", "integration"];
-/// The sections an ejecta file depends on (besides its bed).
-const INJECT_SECTIONS: [&str; 6] = ["material", "contact", "box", "bed", "integration", "sweep"];
+/// The config sections a stage's output depends on, besides its inputs' content hashes (which
+/// carry everything upstream).
+pub fn sections_of(stage: Stage) -> &'static [&'static str] {
+    match stage {
+        Stage::Generate => &["material", "contact", "box", "bed", "integration"],
+        Stage::Relax => &["material", "contact", "box", "bed", "integration", "relax"],
+        Stage::Inject => &["material", "contact", "box", "bed", "integration", "sweep"],
+        Stage::Weight => &["weighting"],
+        Stage::Fit => &["fit"],
+        Stage::Plot => &[],
+    }
+}
+
 /// The sections a prepared bed must share with the sweep's config.
 const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integration"];
 
@@ -61,6 +74,8 @@ pub struct RunOptions<'a> {
     pub until: Stage,
     /// Worker threads of inject.
     pub threads: Option<usize>,
+    /// Reference values for fit and plot (default: the built-in data/reference.toml).
+    pub reference: Option<&'a Path>,
 }
 
 /// Where `splash run` puts each output inside the output folder.
@@ -161,32 +176,6 @@ fn announce(stage: Stage, why: &Stale) -> bool {
     }
 }
 
-/// The analysis stages are subcommands of this binary; true when this build has `name`.
-fn has_subcommand(exe: &Path, name: &str) -> bool {
-    Command::new(exe)
-        .args(["help", name])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
-}
-
-fn run_subcommand(exe: &Path, args: &[&std::ffi::OsStr]) -> Result<()> {
-    let status = Command::new(exe)
-        .args(args)
-        .status()
-        .with_context(|| format!("starting {}", exe.display()))?;
-    if !status.success() {
-        bail!(
-            "`splash {}` failed ({status})",
-            args.iter()
-                .map(|a| a.to_string_lossy())
-                .collect::<Vec<_>>()
-                .join(" ")
-        );
-    }
-    Ok(())
-}
-
 /// `splash run`.
 pub fn run(opt: &RunOptions) -> Result<()> {
     let start = Instant::now();
@@ -199,6 +188,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         );
     }
     let cfg = Config::load(config_path)?;
+    let reference = Reference::load(opt.reference)?;
     std::fs::create_dir_all(opt.out_dir)
         .with_context(|| format!("creating the output folder {}", opt.out_dir.display()))?;
     let out = Outputs::new(opt.out_dir);
@@ -267,7 +257,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                 FileKind::Bed,
                 Some(BED_FORMAT_VERSION),
                 &cfg,
-                &BED_SECTIONS,
+                sections_of(Stage::Generate),
                 &[],
             );
             if announce(Stage::Generate, &why) {
@@ -277,14 +267,12 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             }
             if opt.until >= Stage::Relax {
                 let raw_hash = content_hash(&out.bed_raw)?;
-                let mut sections = BED_SECTIONS.to_vec();
-                sections.push("relax");
                 let why = stale(
                     &out.bed,
                     FileKind::Bed,
                     Some(BED_FORMAT_VERSION),
                     &cfg,
-                    &sections,
+                    sections_of(Stage::Relax),
                     &[&raw_hash],
                 );
                 if announce(Stage::Relax, &why) {
@@ -361,7 +349,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         FileKind::Ejecta,
         Some(EJECTA_FORMAT_VERSION),
         &cfg,
-        &INJECT_SECTIONS,
+        sections_of(Stage::Inject),
         &[&bed_hash],
     );
     if announce(Stage::Inject, &why) {
@@ -401,44 +389,22 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         return Ok(());
     }
 
-    // The analysis stages, as subcommands of this binary.
-    let exe = std::env::current_exe().context("locating the splash binary")?;
-    for stage in [Stage::Weight, Stage::Fit, Stage::Plot] {
-        if !has_subcommand(&exe, stage.name()) {
-            finish(
-                &produced,
-                &timings,
-                Some(&format!(
-                    "stopped after inject: this build of splash has no `{}` stage yet",
-                    stage.name()
-                )),
-            );
-            return Ok(());
-        }
-    }
-    let all_but_run: Vec<&str> = SECTIONS.iter().copied().filter(|s| *s != "run").collect();
+    // The analysis stages.
     let ejecta_hash = content_hash(&out.ejecta)?;
     let why = stale(
         &out.weighted,
         FileKind::Weighted,
         None,
         &cfg,
-        &all_but_run,
+        sections_of(Stage::Weight),
         &[&ejecta_hash],
     );
     if announce(Stage::Weight, &why) {
         let t = Instant::now();
-        run_subcommand(
-            &exe,
-            &[
-                "weight".as_ref(),
-                "--ejecta".as_ref(),
-                out.ejecta.as_os_str(),
-                "--out".as_ref(),
-                out.weighted.as_os_str(),
-                "--config".as_ref(),
-                config_path.as_os_str(),
-            ],
+        super::weight::run(
+            std::slice::from_ref(&out.ejecta),
+            Some(config_path),
+            &out.weighted,
         )?;
         timed(Stage::Weight, t, &mut timings);
     }
@@ -450,25 +416,22 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             FileKind::Fits,
             None,
             &cfg,
-            &all_but_run,
-            &[&weighted_hash],
+            sections_of(Stage::Fit),
+            &[&weighted_hash, reference.sha256()],
         );
         if why.is_none() && !out.table.exists() {
             why = Some("no table yet".into());
         }
         if announce(Stage::Fit, &why) {
             let t = Instant::now();
-            run_subcommand(
-                &exe,
-                &[
-                    "fit".as_ref(),
-                    "--weighted".as_ref(),
-                    out.weighted.as_os_str(),
-                    "--out".as_ref(),
-                    out.fits.as_os_str(),
-                    "--table".as_ref(),
-                    out.table.as_os_str(),
-                ],
+            super::fit::run(
+                &out.weighted,
+                &out.fits,
+                &super::fit::FitOptions {
+                    table: Some(&out.table),
+                    config: Some(config_path),
+                    reference: &reference,
+                },
             )?;
             timed(Stage::Fit, t, &mut timings);
         }
@@ -480,10 +443,11 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         // Figures carry no provenance: a stamp file records the hashes they were drawn from.
         let stamp = out.figures.join(".splash-run-stamp");
         let want = format!(
-            "fits={}\nweighted={}\nejecta={}\n",
+            "fits={}\nweighted={}\nejecta={}\nreference={}\n",
             content_hash(&out.fits)?,
             content_hash(&out.weighted)?,
-            ejecta_hash
+            ejecta_hash,
+            reference.sha256()
         );
         let why = match std::fs::read_to_string(&stamp) {
             Ok(s) if s == want => None,
@@ -492,21 +456,15 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         };
         if announce(Stage::Plot, &why) {
             let t = Instant::now();
-            run_subcommand(
-                &exe,
-                &[
-                    "plot".as_ref(),
-                    "--fits".as_ref(),
-                    out.fits.as_os_str(),
-                    "--weighted".as_ref(),
-                    out.weighted.as_os_str(),
-                    "--ejecta".as_ref(),
-                    out.ejecta.as_os_str(),
-                    "--out-dir".as_ref(),
-                    out.figures.as_os_str(),
-                ],
+            super::plot::run(
+                &out.fits,
+                &out.weighted,
+                &out.ejecta,
+                &out.figures,
+                None,
+                &reference,
             )?;
-            std::fs::write(&stamp, want).with_context(|| format!("writing {}", stamp.display()))?;
+            crate::io::h5::write_atomic(&stamp, want.as_bytes())?;
             timed(Stage::Plot, t, &mut timings);
         }
         produced.push(("figures", out.figures.clone()));
@@ -516,4 +474,26 @@ pub fn run(opt: &RunOptions) -> Result<()> {
     }
     finish(&produced, &timings, None);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every config section but [run] belongs to a stage, so none can change unnoticed.
+    #[test]
+    fn every_section_belongs_to_a_stage() {
+        let stages = [
+            Stage::Generate,
+            Stage::Relax,
+            Stage::Inject,
+            Stage::Weight,
+            Stage::Fit,
+            Stage::Plot,
+        ];
+        for &s in crate::config::sections() {
+            let used = stages.iter().any(|&st| sections_of(st).contains(&s));
+            assert_eq!(used, s != "run", "section [{s}]");
+        }
+    }
 }

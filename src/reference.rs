@@ -1,0 +1,151 @@
+//! The published and literature values that results are set beside (`data/reference.toml`),
+//! each with its units and source. They are compared with, never used to set a physical
+//! parameter. This module owns reading and checking that file; the stages that draw or tabulate
+//! the values record its SHA-256 ([`Reference::sha256`]) so that a change of the file reruns
+//! them.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// The text of `data/reference.toml` as built into the binary.
+pub const BUILTIN: &str = include_str!("../data/reference.toml");
+
+/// One reference value.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Value {
+    pub value: f64,
+    pub units: String,
+    /// Paper, and table, figure or page where known.
+    pub source: String,
+}
+
+/// Wind-tunnel fits of the same forms as the study's (ejection angle: (1/A) exp(−θₑ/B);
+/// v*: alpha × log-normal(mu, sigma) with mu = ln exp_mu).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindTunnel {
+    #[serde(rename = "A")]
+    pub a: Value,
+    #[serde(rename = "B")]
+    pub b: Value,
+    pub alpha: Value,
+    pub exp_mu: Value,
+    pub sigma: Value,
+}
+
+impl WindTunnel {
+    /// mu of the log-normal, ln exp_mu.
+    pub fn mu(&self) -> f64 {
+        self.exp_mu.value.ln()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Tables {
+    wind_tunnel: WindTunnel,
+}
+
+/// The reference values with the hash of the text they were read from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    pub wind_tunnel: WindTunnel,
+    /// Where they were read from: a file's name, or "built-in data/reference.toml".
+    pub origin: String,
+    sha256: String,
+}
+
+impl Reference {
+    /// Parse and check reference text; `origin` names it in messages.
+    pub fn from_toml(text: &str, origin: &str) -> anyhow::Result<Reference> {
+        let t: Tables = toml::from_str(text)
+            .map_err(|e| anyhow::anyhow!("reference values {origin}: {}", e.message()))?;
+        let w = &t.wind_tunnel;
+        for (name, v) in [
+            ("A", &w.a),
+            ("B", &w.b),
+            ("alpha", &w.alpha),
+            ("exp_mu", &w.exp_mu),
+            ("sigma", &w.sigma),
+        ] {
+            if !(v.value.is_finite() && v.value > 0.0) {
+                anyhow::bail!(
+                    "reference values {origin}: wind_tunnel.{name}.value = {}: must be a finite \
+                     number > 0",
+                    v.value
+                );
+            }
+            if v.source.trim().is_empty() {
+                anyhow::bail!(
+                    "reference values {origin}: wind_tunnel.{name}.source is empty: every value \
+                     names its source"
+                );
+            }
+        }
+        Ok(Reference {
+            wind_tunnel: t.wind_tunnel,
+            origin: origin.to_string(),
+            sha256: crate::io::h5::sha256_hex(text.as_bytes()),
+        })
+    }
+
+    /// The values built into the binary (`data/reference.toml` at build time).
+    pub fn builtin() -> Reference {
+        Reference::from_toml(BUILTIN, "built-in data/reference.toml")
+            .expect("the built-in data/reference.toml is checked by the tests")
+    }
+
+    /// The values of `path`, or the built-in ones without a path.
+    pub fn load(path: Option<&Path>) -> anyhow::Result<Reference> {
+        match path {
+            None => Ok(Reference::builtin()),
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|e| {
+                    anyhow::anyhow!("cannot read the reference values {}: {e}", p.display())
+                })?;
+                Reference::from_toml(&text, &p.display().to_string())
+            }
+        }
+    }
+
+    /// SHA-256 of the text the values were read from (hex).
+    pub fn sha256(&self) -> &str {
+        &self.sha256
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_builtin_values_parse_and_name_their_sources() {
+        let r = Reference::builtin();
+        assert_eq!(r.wind_tunnel.b.value, 40.6);
+        assert_eq!(r.wind_tunnel.mu(), 0.919f64.ln());
+        assert_eq!(r.sha256().len(), 64);
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let bad = BUILTIN.replace("value = 40.6", "value = -1.0");
+        let e = Reference::from_toml(&bad, "r.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("wind_tunnel.B.value") && e.contains("r.toml"),
+            "{e}"
+        );
+        let bad = BUILTIN.replace("units = \"deg\", source", "units = \"deg\", sauce");
+        let e = Reference::from_toml(&bad, "r.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sauce"), "{e}");
+        let other = BUILTIN.replace("value = 40.6", "value = 41.0");
+        assert_ne!(
+            Reference::from_toml(&other, "o").unwrap().sha256(),
+            Reference::builtin().sha256()
+        );
+    }
+}
