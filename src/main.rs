@@ -61,6 +61,8 @@ enum Cmd {
     /// Finished injections go to the journal <out>.journal as they finish; rerunning the same
     /// command after a kill continues where it stopped. The output is bit-identical for any
     /// --threads, any shard split (after `splash merge`) and any number of resumes.
+    /// While it runs it holds the lock <out>.lock: a second inject (or merge) on the same --out
+    /// is refused at once, naming the process that holds it.
     Inject {
         /// The prepared bed (from `splash relax`). Repeat it to use several beds (e.g. relaxed
         /// from different generation seeds): injection k of every cell then runs on bed

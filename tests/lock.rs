@@ -247,3 +247,70 @@ fn a_lock_left_by_a_killed_run_does_not_block_the_rerun() {
     assert!(!lock.exists(), "the lock is left behind");
     assert!(!journal.exists(), "the journal is left behind");
 }
+
+/// The output's lock held by this test process; the refusal of `args` names it and this PID.
+fn refused_while_held(out: &Path, args: &[&str]) -> String {
+    let lock = splash::io::lock::OutputLock::acquire(out).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(
+        !o.status.success(),
+        "splash {args:?} was not refused: {err}"
+    );
+    assert!(err.contains(s(lock.path())), "the lock is not named: {err}");
+    let me = format!("PID {}", std::process::id());
+    assert!(err.contains(&me), "the holder {me} is not named: {err}");
+    assert!(lock.path().exists(), "the refused run removed the lock");
+    drop(lock);
+    assert!(!beside(out, ".lock").exists());
+    err
+}
+
+#[test]
+fn merge_is_refused_while_the_output_is_locked() {
+    let f = fixture();
+    let out = f.dir.path().join("merged.h5");
+    let shard = f.dir.path().join("no_such_shard.h5");
+    refused_while_held(&out, &["merge", "--out", s(&out), s(&shard)]);
+    assert!(!out.exists());
+}
+
+/// `splash run` takes the lock of its ejecta before it removes a journal of another sweep: a
+/// refused run leaves that journal alone; once the lock is free, it removes it and injects.
+#[test]
+fn run_removes_a_journal_of_another_sweep_only_under_the_lock() {
+    let f = fixture();
+    let config = f.dir.path().join("run.toml");
+    fs::write(&config, format!("{TINY}[run]\nbed = \"bed.h5\"\n")).unwrap();
+    let out_dir = f.dir.path().join("run_out");
+    fs::create_dir_all(&out_dir).unwrap();
+    let ejecta = out_dir.join("ejecta.h5");
+    let journal = beside(&ejecta, ".journal");
+    fs::write(&journal, b"the journal of some other sweep").unwrap();
+    let args = [
+        "run",
+        "--config",
+        s(&config),
+        "--out-dir",
+        s(&out_dir),
+        "--until",
+        "inject",
+        "--threads",
+        "2",
+    ];
+    refused_while_held(&ejecta, &args);
+    assert_eq!(
+        fs::read(&journal).unwrap(),
+        b"the journal of some other sweep",
+        "the refused run touched the journal"
+    );
+    assert!(!ejecta.exists());
+    let o = splash(&args);
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(msg.contains("the journal of another sweep"), "{msg}");
+    assert!(ejecta.exists() && !journal.exists(), "{msg}");
+    assert!(!beside(&ejecta, ".lock").exists());
+}

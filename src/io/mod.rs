@@ -12,6 +12,7 @@
 //!   (`kind = "fits"`).
 //! - [`trajectory_file`]: snapshots of one injection (`kind = "trajectory"`), for Fig 1.
 //! - [`journal`]: the resume log of `splash inject` (not HDF5: length, CRC, postcard frames).
+//! - [`lock`]: one writer per output: the lock `<out>.lock` a stage holds while computing `out`.
 //!
 //! Every error is an [`IoError`] whose message names the file, says what was wrong and what to
 //! do about it.
@@ -21,6 +22,7 @@ pub mod bed_file;
 pub mod ejecta_file;
 pub mod h5;
 pub mod journal;
+pub mod lock;
 pub mod table;
 pub mod trajectory_file;
 
@@ -94,6 +96,15 @@ pub enum IoError {
         detail: String,
         hint: String,
     },
+    /// Another process holds the lock of the output (`path` is the lock file): it is computing
+    /// the same output.
+    #[error("{path}: {out} is being written by {holder}; {hint}")]
+    Locked {
+        path: String,
+        out: String,
+        holder: String,
+        hint: String,
+    },
     /// The data handed to a writer was refused before anything was written.
     #[error("cannot write {path}: {detail}")]
     Write { path: String, detail: String },
@@ -111,7 +122,10 @@ impl IoError {
             | IoError::WrongType { hint, .. }
             | IoError::FormatVersion { hint, .. }
             | IoError::Invalid { hint, .. } => *hint = new_hint.to_string(),
-            IoError::Os { .. } | IoError::WrongKind { .. } | IoError::Write { .. } => {}
+            IoError::Os { .. }
+            | IoError::WrongKind { .. }
+            | IoError::Locked { .. }
+            | IoError::Write { .. } => {}
         }
         self
     }
@@ -128,6 +142,7 @@ impl IoError {
             | IoError::WrongKind { path, .. }
             | IoError::FormatVersion { path, .. }
             | IoError::Invalid { path, .. }
+            | IoError::Locked { path, .. }
             | IoError::Write { path, .. } => path,
         }
     }

@@ -79,6 +79,10 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
     if let Some(out) = opt.out {
         super::check_distinct(bed_path, out)?;
     }
+    let _lock = opt
+        .out
+        .map(crate::io::lock::OutputLock::acquire)
+        .transpose()?;
     let bed = read_bed(bed_path)?;
     let mut cfg = super::config_for_bed(
         opt.config,

@@ -90,6 +90,7 @@ fn row(index: u64, k: u64, p: &StopProbe) -> String {
 }
 
 pub fn run(opt: &CheckStop) -> Result<()> {
+    let _lock = crate::io::lock::OutputLock::acquire(opt.out)?;
     let bed = read_bed(opt.bed)?;
     let cfg = super::config_for_bed(
         opt.config,

@@ -12,6 +12,7 @@ use crate::io::bed_file::read_bed;
 use crate::io::ejecta_file::{read_ejecta, write_ejecta, EjectaFile};
 use crate::io::h5::{sha256_hex, H5File};
 use crate::io::journal::Journal;
+use crate::io::lock::OutputLock;
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -77,8 +78,28 @@ pub fn beds_key(hashes: &[String]) -> String {
     hashes.join(",")
 }
 
-/// Run the sweep on `beds` (injection k of every cell uses bed k mod the number of beds).
+/// Run the sweep on `beds` (injection k of every cell uses bed k mod the number of beds),
+/// holding the lock of `out` (`<out>.lock`) throughout: a second run on `out` is refused.
 pub fn run(beds: &[PathBuf], out: &Path, opt: &InjectOptions) -> Result<()> {
+    let lock = OutputLock::acquire(out)?;
+    run_locked(&lock, beds, out, opt)
+}
+
+/// [`run`] for a caller that already holds the lock of `out` (`splash run`, which first removes
+/// a journal of another sweep under it).
+pub fn run_locked(
+    lock: &OutputLock,
+    beds: &[PathBuf],
+    out: &Path,
+    opt: &InjectOptions,
+) -> Result<()> {
+    if !lock.covers(out) {
+        bail!(
+            "inject: {} is not the lock of {}",
+            lock.path().display(),
+            out.display()
+        );
+    }
     let Some(bed_path) = beds.first() else {
         bail!("inject: give a prepared bed with --bed");
     };
@@ -241,6 +262,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<()> {
     if shards.is_empty() {
         bail!("merge: give at least one shard file");
     }
+    let _lock = OutputLock::acquire(out)?;
     for s in shards {
         super::check_distinct(s, out)?;
     }

@@ -41,6 +41,7 @@ pub fn info_of(sim: &Simulation, at_rest: bool) -> BedInfo {
 
 pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
     super::check_distinct(input, out)?;
+    let _lock = crate::io::lock::OutputLock::acquire(out)?;
     let bed = read_bed(input).map_err(|e| e.with_hint("regenerate it with `splash generate`"))?;
     let cfg = match opt.config {
         Some(p) => Config::load(p)?,

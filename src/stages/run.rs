@@ -366,6 +366,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
     );
     if announce(Stage::Inject, &why) {
         let t = Instant::now();
+        let lock = crate::io::lock::OutputLock::acquire(&out.ejecta)?;
         let jpath = super::inject::journal_path(&out.ejecta);
         if jpath.exists() {
             let key = super::inject::journal_key(&cfg.to_toml(), &bed_hash, None);
@@ -378,7 +379,8 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                     .with_context(|| format!("removing {}", jpath.display()))?;
             }
         }
-        super::inject::run(
+        super::inject::run_locked(
+            &lock,
             &bed_paths,
             &out.ejecta,
             &super::inject::InjectOptions {
