@@ -9,8 +9,9 @@ use splash::io::bed_file::{write_bed, BedFile, BedInfo};
 use splash::io::{read_ejecta, H5File};
 use splash::prep;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 const SWEEP: &str = r#"
 [box]
@@ -280,6 +281,9 @@ fn sweep_benchmark_writes_the_inject_file() {
     );
 }
 
+/// A run killed (SIGKILL) in mid-sweep, once its journal holds two injections, and rerun
+/// resumes from the journal and writes the file of an uninterrupted run. The kill must come
+/// mid-run: the child still running and no output written yet, else the test fails.
 #[test]
 fn killed_run_resumes_identically() {
     let f = fixture();
@@ -298,28 +302,41 @@ fn killed_run_resumes_identically() {
             "--threads",
             "1",
         ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let t0 = std::time::Instant::now();
+    let t0 = Instant::now();
     loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "the journal never held two injections"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "inject ended before the kill"
+        );
         let frames = std::fs::read(&j)
             .ok()
             .and_then(|b| splash::io::journal::parse(&j, &b).ok())
             .map_or(0, |(_, rec, _)| rec.records.len());
-        if frames >= 2 || t0.elapsed().as_secs() > 300 {
+        if frames >= 2 {
             break;
         }
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(20));
     }
-    let _ = child.kill();
-    let _ = child.wait();
-    let killed_midway = !out.exists();
-    run_inject(&f.bed, &out, &[]);
+    child.kill().unwrap(); // SIGKILL
+    let status = child.wait().unwrap();
+    // Killed by the signal, not ended on its own between the last look and the kill.
+    assert!(!status.success(), "inject ended ({status}) before the kill");
+    assert!(!out.exists(), "killed too late: the output was written");
+    let o = run_inject(&f.bed, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("(0 from the journal"),
+        "did not resume: {err}"
+    );
     assert_eq!(content(&out), content(r));
-    eprintln!("killed midway: {killed_midway}");
 }
 
 #[test]
