@@ -495,8 +495,8 @@ fn stopping_rule_loses_no_ejecta() {
     }
 }
 
-/// `splash compare`: a sweep against itself differs by nothing; sweeps of different plans are
-/// refused.
+/// `splash compare`: a sweep against itself differs by nothing, and every row says so (no NaN
+/// from the zero difference over its zero error); sweeps of different plans are refused.
 #[test]
 fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     let f = fixture();
@@ -510,11 +510,18 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("bed ejecta per impact"), "{out}");
-    let rows: Vec<&str> = out.lines().filter(|l| l.contains("| all |")).collect();
-    assert_eq!(rows.len(), 3, "{out}");
+    // Three figures per speed (2 and 3 m/s) and over all injections.
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| quantity"))
+        .collect();
+    assert_eq!(rows.len(), 9, "{out}");
+    assert_eq!(rows.iter().filter(|l| l.contains("| all |")).count(), 3);
     for row in rows {
-        // No difference; the interval is that of two independent samples of this size.
-        assert!(row.contains("| +0.00 |") || row.contains("NaN"), "{row}");
+        // Every paired difference is zero: no NaN figure (0 / 0), the row says so.
+        assert!(!row.contains("NaN") && !row.contains("inf"), "{row}");
+        assert!(row.contains("| no difference (se 0) |"), "{row}");
+        assert!(row.contains("| [+0.0%, +0.0%] | yes |"), "{row}");
     }
     let shard = f.dir.join("compare_shard.h5");
     run_inject(&f.bed, &shard, &["--shard", "0/2", "--threads", "1"]);
