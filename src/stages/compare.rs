@@ -340,30 +340,68 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
     Ok(())
 }
 
-/// The comparison as a Markdown table.
+/// The comparison as a Markdown table. A figure that cannot be computed says why instead of
+/// showing NaN (see [`in_se`], [`estimate_cell`], [`interval_cell`]).
 pub fn table(rows: &[Compared], margin: f64) -> String {
     let mut s = format!(
         "| quantity | impact speed (m/s) | reference | candidate | difference / se (paired where possible) | 90% interval of the relative difference | equivalent within +-{:.0}% |\n|---|---|---|---|---|---|---|\n",
         margin * 100.0
     );
     for r in rows {
-        let d = r.difference();
-        let (lo, hi) = r.interval90();
         s.push_str(&format!(
-            "| {} | {} | {:.4} +- {:.4} | {:.4} +- {:.4} | {:+.2} | [{:+.1}%, {:+.1}%] | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
             r.quantity,
             r.speed.map_or("all".to_string(), |v| format!("{v}")),
-            r.reference.mean,
-            r.reference.se,
-            r.candidate.mean,
-            r.candidate.se,
-            d.mean / d.se,
-            100.0 * lo,
-            100.0 * hi,
+            estimate_cell(r.reference),
+            estimate_cell(r.candidate),
+            in_se(r.difference()),
+            interval_cell(r),
             if r.equivalent(margin) { "yes" } else { "no" }
         ));
     }
     s
+}
+
+/// The difference in units of its standard error. A zero error is not divided by: with every
+/// paired difference zero (a sweep compared with itself) the difference is "no difference"
+/// rather than 0 / 0 = NaN, and a nonzero difference with zero error (every pair differs by
+/// the same amount) is given as that amount. Without values, or with too few for an error,
+/// the cell says so.
+fn in_se(d: Estimate) -> String {
+    if d.mean.is_nan() {
+        "n/a (no values)".to_string()
+    } else if d.se.is_nan() {
+        "n/a (too few values for an error)".to_string()
+    } else if d.se > 0.0 {
+        format!("{:+.2}", d.mean / d.se)
+    } else if d.mean == 0.0 {
+        "no difference (se 0)".to_string()
+    } else {
+        format!("every pair differs by {:+.4} (se 0)", d.mean)
+    }
+}
+
+/// A value and its standard error, or why either is missing.
+fn estimate_cell(e: Estimate) -> String {
+    if e.mean.is_nan() {
+        "n/a (no values)".to_string()
+    } else if e.se.is_nan() {
+        format!("{:.4} +- n/a (too few values)", e.mean)
+    } else {
+        format!("{:.4} +- {:.4}", e.mean, e.se)
+    }
+}
+
+/// The 90% interval of the relative difference, or why there is none.
+fn interval_cell(r: &Compared) -> String {
+    let (lo, hi) = r.interval90();
+    if lo.is_finite() && hi.is_finite() {
+        format!("[{:+.1}%, {:+.1}%]", 100.0 * lo, 100.0 * hi)
+    } else if r.reference.mean == 0.0 {
+        "n/a (reference value 0)".to_string()
+    } else {
+        "n/a (no difference or error)".to_string()
+    }
 }
 
 #[cfg(test)]
@@ -484,6 +522,58 @@ mod tests {
         };
         assert!((paired.difference().se - 0.01).abs() < 1e-15);
         assert!(paired.equivalent(0.05));
+    }
+
+    /// No cell of the table is NaN: identical sweeps, a constant difference, a group of one
+    /// injection, no values at all and a zero reference each say what they are.
+    #[test]
+    fn the_table_says_why_a_figure_is_missing() {
+        let e = |mean: f64, se: f64| Estimate { mean, se };
+        let row = |reference: Estimate, candidate: Estimate, paired_se: f64| Compared {
+            quantity: "q".into(),
+            speed: Some(2.0),
+            reference,
+            candidate,
+            paired_se: Some(paired_se),
+        };
+        let one = Estimate::of(&[0.3]);
+        let none = Estimate::of(&[]);
+        assert!(one.se.is_nan() && none.mean.is_nan());
+        let cases = [
+            (
+                row(e(2.5, 0.6), e(2.5, 0.6), 0.0),
+                "| no difference (se 0) |",
+            ),
+            (
+                row(e(2.5, 0.6), e(2.6, 0.6), 0.0),
+                "| every pair differs by +0.1000 (se 0) |",
+            ),
+            (row(e(2.5, 0.6), e(2.6, 0.6), 0.05), "| +2.00 |"),
+            (
+                row(one, one, one.se),
+                "| n/a (too few values for an error) |",
+            ),
+            (row(none, e(0.2, 0.1), 0.1), "| n/a (no values) |"),
+            (
+                row(e(0.0, 0.0), e(0.0, 0.0), 0.0),
+                "| n/a (reference value 0) |",
+            ),
+        ];
+        let rows: Vec<Compared> = cases.iter().map(|c| c.0.clone()).collect();
+        let text = table(&rows, 0.05);
+        let lines: Vec<&str> = text.lines().skip(2).collect();
+        assert_eq!(lines.len(), cases.len());
+        for (line, (_, want)) in lines.iter().zip(&cases) {
+            assert!(!line.contains("NaN") && !line.contains("inf"), "{line}");
+            assert!(line.contains(want), "{line} lacks {want}");
+        }
+        assert!(
+            lines[0].ends_with("| [+0.0%, +0.0%] | yes |"),
+            "{}",
+            lines[0]
+        );
+        assert!(lines[3].contains("| 0.3000 +- n/a (too few values) |"));
+        assert!(lines[4].contains("| n/a (no values) | 0.2000 +- 0.1000 |"));
     }
 
     #[test]
