@@ -421,6 +421,93 @@ fn several_beds_alternate_by_k() {
     assert!(col.iter().zip(&ks).all(|(b, k)| *b == k % 2));
 }
 
+/// A grain's upward crossing of z0, found by stepping the engine itself.
+#[derive(Debug)]
+struct Crossing {
+    /// Index in the simulation (the bed in spatial order, the incident grain last).
+    sim_index: usize,
+    /// The step (1, 2, ...) after which z >= z0 with z < z0 before it, and the time since the
+    /// launch after it.
+    step: u64,
+    t: f64,
+    z_before: f64,
+    z_after: f64,
+    x: f64,
+    vx: f64,
+    vz: f64,
+}
+
+/// The injection `inject` runs (bed in spatial order, the incident grain launched at
+/// (x0, z0) with the impact velocity), stepped `steps` times with the engine directly; after each
+/// step the grains not yet recorded whose z went from below z0 to z0 or above with v_z > 0 (the
+/// incident grain only once its acceleration was other than free fall) are recorded, and in
+/// single-impact mode taken out. Returns the crossings in order and the time since the launch.
+#[allow(clippy::too_many_arguments)]
+fn crossings_by_stepping(
+    p: &splash::dem::SimParams,
+    bed: &splash::dem::BedState,
+    cfg: &Config,
+    speed: f64,
+    angle: f64,
+    x0: f64,
+    mode: SweepMode,
+    steps: u64,
+) -> (Vec<Crossing>, Vec<u32>, f64) {
+    use splash::inject::{in_spatial_order, D_INCIDENT};
+    let z0 = bed.z_top() + D_INCIDENT;
+    let th = angle.to_radians();
+    let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
+    let (mut state, mut bed_index) = in_spatial_order(bed);
+    let m = cfg.mass(D_INCIDENT);
+    state.grains.push(x0, z0, vx, vz, p.gravity, D_INCIDENT, m);
+    let inc = state.grains.len() - 1;
+    bed_index.push(inc as u32);
+    let mut sim = Simulation::new(*p, state).unwrap();
+    let t_start = sim.t;
+    let n = sim.g.len();
+    let (mut recorded, mut touched) = (vec![false; n], false);
+    let mut found = Vec::new();
+    for step in 1..=steps {
+        let z_before = sim.g.z.clone();
+        sim.step();
+        touched |= sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -p.gravity;
+        let mut leaving = Vec::new();
+        for i in 0..n {
+            let (zb, za) = (z_before[i], sim.g.z[i]);
+            let crossed = zb < z0 && za >= z0;
+            if !crossed || recorded[i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+                continue;
+            }
+            if i == inc && !touched {
+                continue;
+            }
+            recorded[i] = true;
+            found.push(Crossing {
+                sim_index: i,
+                step,
+                t: sim.t - t_start,
+                z_before: zb,
+                z_after: za,
+                x: sim.g.x[i],
+                vx: sim.g.vx[i],
+                vz: sim.g.vz[i],
+            });
+            if mode == SweepMode::SingleImpact {
+                leaving.push(i);
+            }
+        }
+        for i in leaving {
+            sim.remove(i);
+        }
+    }
+    (found, bed_index, sim.t - t_start)
+}
+
+/// One injection (both modes) records each grain once, at its first upward crossing of z0:
+/// the same injection stepped with the engine directly finds the same grains crossing, in the
+/// same order, and each record's time, x and velocity are those after the step in which the
+/// grain's z went from below z0 to z0 or above (a record holds no z: its height is checked on
+/// the stepped run).
 #[test]
 fn one_injection_obeys_the_crossing_rule() {
     let f = fixture();
@@ -428,8 +515,9 @@ fn one_injection_obeys_the_crossing_rule() {
     cfg.sweep.max_time = 0.05;
     let p = cfg.sim_params();
     let z0 = f.state.z_top() + splash::inject::D_INCIDENT;
+    let (v, a, x0) = (3.0, 30.0, 0.001);
     for mode in [SweepMode::SingleImpact, SweepMode::Study] {
-        let r = inject(&p, &f.state, &cfg, 3.0, 30.0, 0.001, mode).unwrap();
+        let r = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
         eprintln!(
             "{mode:?}: {} bed ejecta, rebound {:?}, {} steps, {:.4} s, {:?}",
             r.n_bed_ejecta(),
@@ -456,6 +544,41 @@ fn one_injection_obeys_the_crossing_rule() {
             }
         }
         assert!(z0 > 0.0);
+        // The crossings themselves, from the same injection stepped as many steps.
+        let (found, bed_index, t_end) =
+            crossings_by_stepping(&p, &f.state, &cfg, v, a, x0, mode, r.steps);
+        assert_eq!(
+            t_end.to_bits(),
+            r.duration.to_bits(),
+            "{mode:?}: not the same run"
+        );
+        assert_eq!(
+            found.len(),
+            r.ejecta.len(),
+            "{mode:?}: {} upward crossings of z0, {} records",
+            found.len(),
+            r.ejecta.len()
+        );
+        for (e, c) in r.ejecta.iter().zip(&found) {
+            assert_eq!(e.grain, bed_index[c.sim_index], "{mode:?}: {e:?} {c:?}");
+            // Its height: below z0 before the step, at or above z0 after it.
+            assert!(c.z_before < z0 && c.z_after >= z0, "{mode:?}: {c:?}");
+            // Its time: that after the step in which it crossed, step x dt up to the
+            // round-off of summing dt onto the bed's clock (far below half a step).
+            assert_eq!(e.t.to_bits(), c.t.to_bits(), "{mode:?}: {e:?} {c:?}");
+            let steps = e.t / p.dt;
+            assert!(
+                (steps - c.step as f64).abs() < 0.01,
+                "{mode:?}: {steps} {c:?}"
+            );
+            // Where and how fast it was then.
+            assert_eq!(
+                [e.x, e.vx, e.vz].map(f64::to_bits),
+                [c.x, c.vx, c.vz].map(f64::to_bits),
+                "{mode:?}: {e:?} {c:?}"
+            );
+            assert_eq!(e.speed, (e.vx * e.vx + e.vz * e.vz).sqrt());
+        }
     }
 }
 
