@@ -618,6 +618,97 @@ fn stopping_rule_loses_no_ejecta() {
     }
 }
 
+/// The free-flight skip (`sweep.free_flight`, on in the study config) against stepping, both
+/// with the active set (the skip is validated with it): one study-mode injection (4 m/s, 60 deg)
+/// whose grains fly over a frozen bed long enough to be skipped, and whose later splash (three
+/// bed grains ejected after the skip, by the landing) is recorded. The skip takes fewer steps
+/// and gives the same ejecta: the same grains in the same order, those recorded before the skip
+/// bit for bit, those after it within round-off.
+///
+/// Tolerances: a skipped flight is the parabola velocity Verlet follows exactly under constant
+/// gravity (its drift and kick are exact for a constant acceleration), so only round-off
+/// differs: the clock (one product n dt added instead of n additions of dt, within N ulp(t)/2,
+/// about 0.16 dt for N = 1e6 steps at t = 0.15 s) and the positions and velocities at the end
+/// of the flight (about n eps relative), which the landing's contacts amplify. A record must
+/// come in the same step (|dt_record| < dt / 2; one step late is a full dt) with its speed
+/// within 1e-7 m/s, its angle within 1e-5 deg and its x within 1e-10 m; one step of stepping
+/// error would change v_z by g dt = 8.7e-7 m/s, the angle of these 0.08-0.12 m/s grains by
+/// about 5e-4 deg and x by v_x dt, about 1e-8 m. (Seen: dt 2.6e-13 s, the clock's round-off;
+/// speeds within 5.3e-10 m/s, angles within 1.2e-7 deg, x within 1.4e-12 m.)
+/// (The exact computation, without the active set, is not compared record by record: the
+/// active set itself moves the records by far more, and is equivalent to it only
+/// statistically; README, Validation.)
+#[test]
+fn free_flight_skip_gives_the_ejecta_of_stepping() {
+    use splash::inject::StopReason;
+    let f = fixture();
+    let mut cfg = f.cfg.clone();
+    cfg.sweep.max_time = 0.5;
+    cfg.sweep.active_set = true;
+    let p = cfg.sim_params();
+    let (v, a, x0) = (4.0, 60.0, 0.004);
+    let run = |free_flight: bool| {
+        let mut cfg = cfg.clone();
+        cfg.sweep.free_flight = free_flight;
+        inject(&p, &f.state, &cfg, v, a, x0, SweepMode::Study).unwrap()
+    };
+    let (skip, step) = (run(true), run(false));
+    // Steps not integrated: the skip advances the clock, not the step count.
+    let skipped =
+        |r: &splash::inject::InjectionResult| (r.duration / p.dt).round() - r.steps as f64;
+    eprintln!(
+        "skip: {} steps ({} skipped), {:.4} s; stepping: {} steps, {:.4} s",
+        skip.steps,
+        skipped(&skip),
+        skip.duration,
+        step.steps,
+        step.duration
+    );
+    assert_eq!(skipped(&step), 0.0);
+    assert!(skipped(&skip) >= 1000.0, "no flight was skipped");
+    assert!(skip.steps < step.steps, "{} !< {}", skip.steps, step.steps);
+    assert_eq!(
+        (skip.stop, step.stop),
+        (StopReason::Settled, StopReason::Settled)
+    );
+    assert_eq!(skip.ejecta.len(), step.ejecta.len(), "{skip:?}\n{step:?}");
+    // Up to the first skip the two runs are the same computation.
+    let before = skip
+        .ejecta
+        .iter()
+        .zip(&step.ejecta)
+        .take_while(|(e, g)| e == g)
+        .count();
+    assert!(before >= 1, "the injection's own splash differs");
+    assert!(
+        before < skip.ejecta.len(),
+        "nothing was recorded after a skip"
+    );
+    for (e, g) in skip.ejecta.iter().zip(&step.ejecta).skip(before) {
+        let (dt, ds, da) = (e.t - g.t, e.speed - g.speed, e.angle - g.angle);
+        eprintln!(
+            "grain {}: t {:.5} s, dt {dt:.2e} s, dspeed {ds:.2e} m/s, dangle {da:.2e} deg, dx {:.2e} m",
+            e.grain,
+            e.t,
+            e.x - g.x
+        );
+        assert_eq!(
+            (e.grain, e.is_rebound, e.after_rebound, e.d, e.m),
+            (g.grain, g.is_rebound, g.after_rebound, g.d, g.m)
+        );
+        assert!(dt.abs() < 0.5 * p.dt, "grain {}: dt {dt:e} s", e.grain);
+        assert!(ds.abs() < 1e-7, "grain {}: dspeed {ds:e} m/s", e.grain);
+        assert!(da.abs() < 1e-5, "grain {}: dangle {da:e} deg", e.grain);
+        // One step moves these grains by v_x dt, about 1e-8 m.
+        assert!(
+            (e.x - g.x).abs() < 1e-10,
+            "grain {}: dx {:e} m",
+            e.grain,
+            e.x - g.x
+        );
+    }
+}
+
 /// `splash compare`: a sweep against itself differs by nothing, and every row says so (no NaN
 /// from the zero difference over its zero error); sweeps of different plans are refused.
 #[test]
