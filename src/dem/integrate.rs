@@ -274,6 +274,19 @@ pub struct StepCounts {
     pub sliding: usize,
 }
 
+/// Which compiled form of the drift, kick and grain–grain force loops a simulation runs. Both
+/// do the same IEEE operations (no fused multiply–add), so a run is the same bit for bit either
+/// way; `Portable` lets a machine with AVX2 run, and test, the code other machines run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Simd {
+    /// The AVX2 form where the CPU has it (looked up once per loop and step), the portable
+    /// one elsewhere.
+    #[default]
+    Auto,
+    /// The portable form, whatever the CPU.
+    Portable,
+}
+
 /// A running simulation: the state plus the working arrays of the step.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -308,6 +321,8 @@ pub struct Simulation {
     /// With an active set: the packed drift and kick loops run while more than 1/this of the
     /// grains are awake (see `step`).
     packed_above: usize,
+    /// The compiled form of the step's loops.
+    simd: Simd,
 }
 
 impl Simulation {
@@ -336,6 +351,7 @@ impl Simulation {
             counts: StepCounts::default(),
             active: None,
             packed_above: PACKED_ABOVE,
+            simd: Simd::Auto,
         };
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
@@ -410,6 +426,18 @@ impl Simulation {
     /// grains are awake (default 3; 0: never). The results do not depend on it, only the speed.
     pub fn set_packed_above(&mut self, k: usize) {
         self.packed_above = k;
+    }
+
+    /// Run the step's loops in their AVX2 form where the CPU has it (`Simd::Auto`, the default)
+    /// or in the portable form (`Simd::Portable`). The results do not depend on it, only the
+    /// speed.
+    pub fn set_simd(&mut self, simd: Simd) {
+        self.simd = simd;
+    }
+
+    /// The compiled form of the step's loops asked for (see [`Simulation::set_simd`]).
+    pub fn simd(&self) -> Simd {
+        self.simd
     }
 
     /// Number of frozen grains (0 without an active set).
@@ -680,7 +708,7 @@ impl Simulation {
     /// have zero velocity and acceleration and no gravity, so the loops need no branch for them.
     fn drift(&mut self, list: Option<&[u32]>) -> f64 {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if self.simd == Simd::Auto && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
             return unsafe { self.drift_avx2(list) };
         }
@@ -749,7 +777,7 @@ impl Simulation {
     /// awake grains; the force sums are cleared for the next step.
     fn kick(&mut self, list: Option<&[u32]>) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if self.simd == Simd::Auto && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
             unsafe { self.kick_avx2(list) };
             return;
@@ -820,7 +848,7 @@ impl Simulation {
     /// operations on wider registers: identical results, no fused multiply–add).
     fn pair_forces(&mut self) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if self.simd == Simd::Auto && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
             unsafe { self.pair_forces_avx2() };
             return;

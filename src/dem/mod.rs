@@ -13,4 +13,4 @@ pub mod neighbors;
 pub use active::ActiveSetParams;
 pub use contact::ContactLaw;
 pub use grains::{BedState, Contact, Floor, FloorContact, Grains};
-pub use integrate::{contact_time, SimParams, Simulation};
+pub use integrate::{contact_time, SimParams, Simd, Simulation};
