@@ -1,0 +1,156 @@
+//! The two compiled forms of the step, AVX2 (`Simd::Auto` on a CPU with it) and portable
+//! (`Simd::Portable`, what a CPU without AVX2 runs), give bit-identical runs: a grain striking
+//! the shipped bed obliquely, a few thousand steps in which contacts close, slide (reach the
+//! Coulomb limit) and open, exact and with the active set, every position and velocity after
+//! every step and the whole state (accelerations, contact histories) every 100 steps.
+
+use splash::config::Config;
+use splash::dem::{BedState, SimParams, Simd, Simulation};
+use splash::io::read_bed;
+use std::path::Path;
+
+const D: f64 = 240e-6;
+const STEPS: u64 = 4000;
+
+fn shipped() -> (Config, SimParams, BedState) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
+    let bed = read_bed(&path).unwrap();
+    let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
+    let p = cfg.sim_params();
+    (cfg, p, bed.state)
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// The pairs in contact, sorted.
+fn touching(sim: &Simulation) -> Vec<(u32, u32)> {
+    let mut c: Vec<(u32, u32)> = sim.contacts().iter().map(|c| (c.i, c.j)).collect();
+    c.sort_unstable();
+    c
+}
+
+/// Pairs of `a` not in `b` (both sorted).
+fn not_in(a: &[(u32, u32)], b: &[(u32, u32)]) -> usize {
+    a.iter().filter(|p| b.binary_search(p).is_err()).count()
+}
+
+fn same_motion(a: &Simulation, b: &Simulation, step: u64) {
+    let (ga, gb) = (&a.g, &b.g);
+    for (name, x, y) in [
+        ("x", &ga.x, &gb.x),
+        ("z", &ga.z, &gb.z),
+        ("vx", &ga.vx, &gb.vx),
+        ("vz", &ga.vz, &gb.vz),
+    ] {
+        if let Some(i) = (0..x.len()).find(|&i| x[i].to_bits() != y[i].to_bits()) {
+            panic!(
+                "step {step}: {name} of grain {i}: AVX2 {:e}, portable {:e}",
+                x[i], y[i]
+            );
+        }
+    }
+}
+
+fn same_state(a: &Simulation, b: &Simulation, step: u64) {
+    same_motion(a, b, step);
+    let (sa, sb) = (a.state(), b.state());
+    let (ga, gb) = (&sa.grains, &sb.grains);
+    for (name, x, y) in [
+        ("ax", &ga.ax, &gb.ax),
+        ("az", &ga.az, &gb.az),
+        ("ax_prev", &ga.ax_prev, &gb.ax_prev),
+        ("az_prev", &ga.az_prev, &gb.az_prev),
+    ] {
+        assert!(bits(x) == bits(y), "step {step}: grains.{name} differ");
+    }
+    let hist = |s: &BedState| -> Vec<(u32, u32, [u64; 3])> {
+        s.contacts
+            .iter()
+            .map(|c| (c.i, c.j, [c.delta_t, c.f_damp, c.f_t].map(f64::to_bits)))
+            .collect()
+    };
+    assert!(
+        hist(&sa) == hist(&sb),
+        "step {step}: contact histories differ"
+    );
+    let floor = |s: &BedState| -> Vec<(u32, u32, u64)> {
+        s.floor_contacts
+            .iter()
+            .map(|c| (c.i, c.k, c.f_damp.to_bits()))
+            .collect()
+    };
+    assert!(
+        floor(&sa) == floor(&sb),
+        "step {step}: floor contacts differ"
+    );
+    assert_eq!(a.counts, b.counts, "step {step}");
+    assert_eq!(
+        (a.t.to_bits(), a.steps, a.frozen_count()),
+        (b.t.to_bits(), b.steps, b.frozen_count())
+    );
+    assert_eq!(
+        (a.floor_force.to_bits(), a.dropped_tangential.to_bits()),
+        (b.floor_force.to_bits(), b.dropped_tangential.to_bits()),
+        "step {step}"
+    );
+}
+
+fn impact_both_ways(active: bool) {
+    let (cfg, p, mut s) = shipped();
+    let z = s.z_top() + 0.6 * D;
+    s.grains
+        .push(0.0071, z, 2.0, -2.0, p.gravity, D, cfg.mass(D));
+    let mut avx2 = Simulation::new(p, s).unwrap();
+    if active {
+        avx2.enable_active_set(cfg.active_set_params());
+    }
+    let mut portable = avx2.clone();
+    portable.set_simd(Simd::Portable);
+    assert_eq!((avx2.simd(), portable.simd()), (Simd::Auto, Simd::Portable));
+    let rest_sliding = {
+        let mut at_rest = avx2.clone();
+        at_rest.step();
+        at_rest.counts.sliding
+    };
+    let (mut closed, mut opened, mut most_sliding) = (0, 0, 0);
+    let mut before = touching(&avx2);
+    for k in 1..=STEPS {
+        avx2.step();
+        portable.step();
+        same_motion(&avx2, &portable, k);
+        let now = touching(&avx2);
+        closed += not_in(&now, &before);
+        opened += not_in(&before, &now);
+        most_sliding = most_sliding.max(avx2.counts.sliding);
+        before = now;
+        if k % 100 == 0 {
+            same_state(&avx2, &portable, k);
+        }
+    }
+    eprintln!(
+        "active set {active}: {closed} contacts closed, {opened} opened, up to {most_sliding} sliding at once ({rest_sliding} at rest), {} frozen at the end",
+        avx2.frozen_count()
+    );
+    // The bed alone, at rest, closes 1 contact and opens none in these steps, with up to 30
+    // sliding (29 in its first step).
+    assert!(
+        closed >= 500 && opened >= 500,
+        "{closed} closed, {opened} opened"
+    );
+    assert!(
+        most_sliding >= rest_sliding + 200,
+        "up to {most_sliding} sliding, {rest_sliding} at rest"
+    );
+}
+
+#[test]
+fn avx2_and_portable_steps_are_bit_identical_exact() {
+    impact_both_ways(false);
+}
+
+#[test]
+fn avx2_and_portable_steps_are_bit_identical_with_the_active_set() {
+    impact_both_ways(true);
+}
