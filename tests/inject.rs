@@ -9,8 +9,9 @@ use splash::io::bed_file::{write_bed, BedFile, BedInfo};
 use splash::io::{read_ejecta, H5File};
 use splash::prep;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 const SWEEP: &str = r#"
 [box]
@@ -280,6 +281,9 @@ fn sweep_benchmark_writes_the_inject_file() {
     );
 }
 
+/// A run killed (SIGKILL) in mid-sweep, once its journal holds two injections, and rerun
+/// resumes from the journal and writes the file of an uninterrupted run. The kill must come
+/// mid-run: the child still running and no output written yet, else the test fails.
 #[test]
 fn killed_run_resumes_identically() {
     let f = fixture();
@@ -298,28 +302,41 @@ fn killed_run_resumes_identically() {
             "--threads",
             "1",
         ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let t0 = std::time::Instant::now();
+    let t0 = Instant::now();
     loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "the journal never held two injections"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "inject ended before the kill"
+        );
         let frames = std::fs::read(&j)
             .ok()
             .and_then(|b| splash::io::journal::parse(&j, &b).ok())
             .map_or(0, |(_, rec, _)| rec.records.len());
-        if frames >= 2 || t0.elapsed().as_secs() > 300 {
+        if frames >= 2 {
             break;
         }
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(20));
     }
-    let _ = child.kill();
-    let _ = child.wait();
-    let killed_midway = !out.exists();
-    run_inject(&f.bed, &out, &[]);
+    child.kill().unwrap(); // SIGKILL
+    let status = child.wait().unwrap();
+    // Killed by the signal, not ended on its own between the last look and the kill.
+    assert!(!status.success(), "inject ended ({status}) before the kill");
+    assert!(!out.exists(), "killed too late: the output was written");
+    let o = run_inject(&f.bed, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("(0 from the journal"),
+        "did not resume: {err}"
+    );
     assert_eq!(content(&out), content(r));
-    eprintln!("killed midway: {killed_midway}");
 }
 
 #[test]
@@ -404,6 +421,93 @@ fn several_beds_alternate_by_k() {
     assert!(col.iter().zip(&ks).all(|(b, k)| *b == k % 2));
 }
 
+/// A grain's upward crossing of z0, found by stepping the engine itself.
+#[derive(Debug)]
+struct Crossing {
+    /// Index in the simulation (the bed in spatial order, the incident grain last).
+    sim_index: usize,
+    /// The step (1, 2, ...) after which z >= z0 with z < z0 before it, and the time since the
+    /// launch after it.
+    step: u64,
+    t: f64,
+    z_before: f64,
+    z_after: f64,
+    x: f64,
+    vx: f64,
+    vz: f64,
+}
+
+/// The injection `inject` runs (bed in spatial order, the incident grain launched at
+/// (x0, z0) with the impact velocity), stepped `steps` times with the engine directly; after each
+/// step the grains not yet recorded whose z went from below z0 to z0 or above with v_z > 0 (the
+/// incident grain only once its acceleration was other than free fall) are recorded, and in
+/// single-impact mode taken out. Returns the crossings in order and the time since the launch.
+#[allow(clippy::too_many_arguments)]
+fn crossings_by_stepping(
+    p: &splash::dem::SimParams,
+    bed: &splash::dem::BedState,
+    cfg: &Config,
+    speed: f64,
+    angle: f64,
+    x0: f64,
+    mode: SweepMode,
+    steps: u64,
+) -> (Vec<Crossing>, Vec<u32>, f64) {
+    use splash::inject::{in_spatial_order, D_INCIDENT};
+    let z0 = bed.z_top() + D_INCIDENT;
+    let th = angle.to_radians();
+    let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
+    let (mut state, mut bed_index) = in_spatial_order(bed);
+    let m = cfg.mass(D_INCIDENT);
+    state.grains.push(x0, z0, vx, vz, p.gravity, D_INCIDENT, m);
+    let inc = state.grains.len() - 1;
+    bed_index.push(inc as u32);
+    let mut sim = Simulation::new(*p, state).unwrap();
+    let t_start = sim.t;
+    let n = sim.g.len();
+    let (mut recorded, mut touched) = (vec![false; n], false);
+    let mut found = Vec::new();
+    for step in 1..=steps {
+        let z_before = sim.g.z.clone();
+        sim.step();
+        touched |= sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -p.gravity;
+        let mut leaving = Vec::new();
+        for i in 0..n {
+            let (zb, za) = (z_before[i], sim.g.z[i]);
+            let crossed = zb < z0 && za >= z0;
+            if !crossed || recorded[i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+                continue;
+            }
+            if i == inc && !touched {
+                continue;
+            }
+            recorded[i] = true;
+            found.push(Crossing {
+                sim_index: i,
+                step,
+                t: sim.t - t_start,
+                z_before: zb,
+                z_after: za,
+                x: sim.g.x[i],
+                vx: sim.g.vx[i],
+                vz: sim.g.vz[i],
+            });
+            if mode == SweepMode::SingleImpact {
+                leaving.push(i);
+            }
+        }
+        for i in leaving {
+            sim.remove(i);
+        }
+    }
+    (found, bed_index, sim.t - t_start)
+}
+
+/// One injection (both modes) records each grain once, at its first upward crossing of z0:
+/// the same injection stepped with the engine directly finds the same grains crossing, in the
+/// same order, and each record's time, x and velocity are those after the step in which the
+/// grain's z went from below z0 to z0 or above (a record holds no z: its height is checked on
+/// the stepped run).
 #[test]
 fn one_injection_obeys_the_crossing_rule() {
     let f = fixture();
@@ -411,8 +515,9 @@ fn one_injection_obeys_the_crossing_rule() {
     cfg.sweep.max_time = 0.05;
     let p = cfg.sim_params();
     let z0 = f.state.z_top() + splash::inject::D_INCIDENT;
+    let (v, a, x0) = (3.0, 30.0, 0.001);
     for mode in [SweepMode::SingleImpact, SweepMode::Study] {
-        let r = inject(&p, &f.state, &cfg, 3.0, 30.0, 0.001, mode).unwrap();
+        let r = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
         eprintln!(
             "{mode:?}: {} bed ejecta, rebound {:?}, {} steps, {:.4} s, {:?}",
             r.n_bed_ejecta(),
@@ -439,6 +544,41 @@ fn one_injection_obeys_the_crossing_rule() {
             }
         }
         assert!(z0 > 0.0);
+        // The crossings themselves, from the same injection stepped as many steps.
+        let (found, bed_index, t_end) =
+            crossings_by_stepping(&p, &f.state, &cfg, v, a, x0, mode, r.steps);
+        assert_eq!(
+            t_end.to_bits(),
+            r.duration.to_bits(),
+            "{mode:?}: not the same run"
+        );
+        assert_eq!(
+            found.len(),
+            r.ejecta.len(),
+            "{mode:?}: {} upward crossings of z0, {} records",
+            found.len(),
+            r.ejecta.len()
+        );
+        for (e, c) in r.ejecta.iter().zip(&found) {
+            assert_eq!(e.grain, bed_index[c.sim_index], "{mode:?}: {e:?} {c:?}");
+            // Its height: below z0 before the step, at or above z0 after it.
+            assert!(c.z_before < z0 && c.z_after >= z0, "{mode:?}: {c:?}");
+            // Its time: that after the step in which it crossed, step x dt up to the
+            // round-off of summing dt onto the bed's clock (far below half a step).
+            assert_eq!(e.t.to_bits(), c.t.to_bits(), "{mode:?}: {e:?} {c:?}");
+            let steps = e.t / p.dt;
+            assert!(
+                (steps - c.step as f64).abs() < 0.01,
+                "{mode:?}: {steps} {c:?}"
+            );
+            // Where and how fast it was then.
+            assert_eq!(
+                [e.x, e.vx, e.vz].map(f64::to_bits),
+                [c.x, c.vx, c.vz].map(f64::to_bits),
+                "{mode:?}: {e:?} {c:?}"
+            );
+            assert_eq!(e.speed, (e.vx * e.vx + e.vz * e.vz).sqrt());
+        }
     }
 }
 
@@ -478,8 +618,99 @@ fn stopping_rule_loses_no_ejecta() {
     }
 }
 
-/// `splash compare`: a sweep against itself differs by nothing; sweeps of different plans are
-/// refused.
+/// The free-flight skip (`sweep.free_flight`, on in the study config) against stepping, both
+/// with the active set (the skip is validated with it): one study-mode injection (4 m/s, 60 deg)
+/// whose grains fly over a frozen bed long enough to be skipped, and whose later splash (three
+/// bed grains ejected after the skip, by the landing) is recorded. The skip takes fewer steps
+/// and gives the same ejecta: the same grains in the same order, those recorded before the skip
+/// bit for bit, those after it within round-off.
+///
+/// Tolerances: a skipped flight is the parabola velocity Verlet follows exactly under constant
+/// gravity (its drift and kick are exact for a constant acceleration), so only round-off
+/// differs: the clock (one product n dt added instead of n additions of dt, within N ulp(t)/2,
+/// about 0.16 dt for N = 1e6 steps at t = 0.15 s) and the positions and velocities at the end
+/// of the flight (about n eps relative), which the landing's contacts amplify. A record must
+/// come in the same step (|dt_record| < dt / 2; one step late is a full dt) with its speed
+/// within 1e-7 m/s, its angle within 1e-5 deg and its x within 1e-10 m; one step of stepping
+/// error would change v_z by g dt = 8.7e-7 m/s, the angle of these 0.08-0.12 m/s grains by
+/// about 5e-4 deg and x by v_x dt, about 1e-8 m. (Seen: dt 2.6e-13 s, the clock's round-off;
+/// speeds within 5.3e-10 m/s, angles within 1.2e-7 deg, x within 1.4e-12 m.)
+/// (The exact computation, without the active set, is not compared record by record: the
+/// active set itself moves the records by far more, and is equivalent to it only
+/// statistically; README, Validation.)
+#[test]
+fn free_flight_skip_gives_the_ejecta_of_stepping() {
+    use splash::inject::StopReason;
+    let f = fixture();
+    let mut cfg = f.cfg.clone();
+    cfg.sweep.max_time = 0.5;
+    cfg.sweep.active_set = true;
+    let p = cfg.sim_params();
+    let (v, a, x0) = (4.0, 60.0, 0.004);
+    let run = |free_flight: bool| {
+        let mut cfg = cfg.clone();
+        cfg.sweep.free_flight = free_flight;
+        inject(&p, &f.state, &cfg, v, a, x0, SweepMode::Study).unwrap()
+    };
+    let (skip, step) = (run(true), run(false));
+    // Steps not integrated: the skip advances the clock, not the step count.
+    let skipped =
+        |r: &splash::inject::InjectionResult| (r.duration / p.dt).round() - r.steps as f64;
+    eprintln!(
+        "skip: {} steps ({} skipped), {:.4} s; stepping: {} steps, {:.4} s",
+        skip.steps,
+        skipped(&skip),
+        skip.duration,
+        step.steps,
+        step.duration
+    );
+    assert_eq!(skipped(&step), 0.0);
+    assert!(skipped(&skip) >= 1000.0, "no flight was skipped");
+    assert!(skip.steps < step.steps, "{} !< {}", skip.steps, step.steps);
+    assert_eq!(
+        (skip.stop, step.stop),
+        (StopReason::Settled, StopReason::Settled)
+    );
+    assert_eq!(skip.ejecta.len(), step.ejecta.len(), "{skip:?}\n{step:?}");
+    // Up to the first skip the two runs are the same computation.
+    let before = skip
+        .ejecta
+        .iter()
+        .zip(&step.ejecta)
+        .take_while(|(e, g)| e == g)
+        .count();
+    assert!(before >= 1, "the injection's own splash differs");
+    assert!(
+        before < skip.ejecta.len(),
+        "nothing was recorded after a skip"
+    );
+    for (e, g) in skip.ejecta.iter().zip(&step.ejecta).skip(before) {
+        let (dt, ds, da) = (e.t - g.t, e.speed - g.speed, e.angle - g.angle);
+        eprintln!(
+            "grain {}: t {:.5} s, dt {dt:.2e} s, dspeed {ds:.2e} m/s, dangle {da:.2e} deg, dx {:.2e} m",
+            e.grain,
+            e.t,
+            e.x - g.x
+        );
+        assert_eq!(
+            (e.grain, e.is_rebound, e.after_rebound, e.d, e.m),
+            (g.grain, g.is_rebound, g.after_rebound, g.d, g.m)
+        );
+        assert!(dt.abs() < 0.5 * p.dt, "grain {}: dt {dt:e} s", e.grain);
+        assert!(ds.abs() < 1e-7, "grain {}: dspeed {ds:e} m/s", e.grain);
+        assert!(da.abs() < 1e-5, "grain {}: dangle {da:e} deg", e.grain);
+        // One step moves these grains by v_x dt, about 1e-8 m.
+        assert!(
+            (e.x - g.x).abs() < 1e-10,
+            "grain {}: dx {:e} m",
+            e.grain,
+            e.x - g.x
+        );
+    }
+}
+
+/// `splash compare`: a sweep against itself differs by nothing, and every row says so (no NaN
+/// from the zero difference over its zero error); sweeps of different plans are refused.
 #[test]
 fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     let f = fixture();
@@ -493,11 +724,18 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("bed ejecta per impact"), "{out}");
-    let rows: Vec<&str> = out.lines().filter(|l| l.contains("| all |")).collect();
-    assert_eq!(rows.len(), 3, "{out}");
+    // Three figures per speed (2 and 3 m/s) and over all injections.
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| quantity"))
+        .collect();
+    assert_eq!(rows.len(), 9, "{out}");
+    assert_eq!(rows.iter().filter(|l| l.contains("| all |")).count(), 3);
     for row in rows {
-        // No difference; the interval is that of two independent samples of this size.
-        assert!(row.contains("| +0.00 |") || row.contains("NaN"), "{row}");
+        // Every paired difference is zero: no NaN figure (0 / 0), the row says so.
+        assert!(!row.contains("NaN") && !row.contains("inf"), "{row}");
+        assert!(row.contains("| no difference (se 0) |"), "{row}");
+        assert!(row.contains("| [+0.0%, +0.0%] | yes |"), "{row}");
     }
     let shard = f.dir.join("compare_shard.h5");
     run_inject(&f.bed, &shard, &["--shard", "0/2", "--threads", "1"]);
