@@ -41,16 +41,87 @@ impl WindTunnel {
     }
 }
 
+/// A column of values, one per impact speed of a published table.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Column {
+    pub values: Vec<f64>,
+    pub units: String,
+}
+
+/// The study's Table 1: its fits per impact speed.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyTable1 {
+    pub source: String,
+    pub speed: Column,
+    #[serde(rename = "A")]
+    pub a: Column,
+    #[serde(rename = "B")]
+    pub b: Column,
+    pub alpha: Column,
+    pub exp_mu: Column,
+    pub sigma: Column,
+}
+
+/// One row of [`StudyTable1`]: A, B (deg), alpha, mu (= ln exp_mu), sigma.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Table1Row {
+    pub a: f64,
+    pub b: f64,
+    pub alpha: f64,
+    pub mu: f64,
+    pub sigma: f64,
+}
+
+impl StudyTable1 {
+    /// The row of impact speed `speed` (m/s, matched to 1e-9), if the table has one.
+    pub fn row(&self, speed: f64) -> Option<Table1Row> {
+        let i = self
+            .speed
+            .values
+            .iter()
+            .position(|&s| (s - speed).abs() <= 1e-9 * speed.abs().max(1.0))?;
+        Some(Table1Row {
+            a: self.a.values[i],
+            b: self.b.values[i],
+            alpha: self.alpha.values[i],
+            mu: self.exp_mu.values[i].ln(),
+            sigma: self.sigma.values[i],
+        })
+    }
+}
+
+/// The study's mean ejection speeds at v_i = 2 m/s (all, rebound, bed ejecta).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeanSpeeds {
+    pub source: String,
+    pub all: Value,
+    pub rebound: Value,
+    pub bed: Value,
+}
+
+/// The published values of the study being reproduced.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    pub table1: StudyTable1,
+    pub mean_speed_2ms: MeanSpeeds,
+}
+
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Tables {
     wind_tunnel: WindTunnel,
+    study: Study,
 }
 
 /// The reference values with the hash of the text they were read from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     pub wind_tunnel: WindTunnel,
+    pub study: Study,
     /// Where they were read from: a file's name, or "built-in data/reference.toml".
     pub origin: String,
     sha256: String,
@@ -83,7 +154,35 @@ impl Reference {
                 );
             }
         }
+        let tb = &t.study.table1;
+        let n = tb.speed.values.len();
+        for (name, c) in [
+            ("speed", &tb.speed),
+            ("A", &tb.a),
+            ("B", &tb.b),
+            ("alpha", &tb.alpha),
+            ("exp_mu", &tb.exp_mu),
+            ("sigma", &tb.sigma),
+        ] {
+            if c.values.len() != n {
+                anyhow::bail!(
+                    "reference values {origin}: study.table1.{name} has {} values, \
+                     study.table1.speed {n}: one value per speed",
+                    c.values.len()
+                );
+            }
+            if let Some(v) = c.values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                anyhow::bail!(
+                    "reference values {origin}: study.table1.{name} holds {v}: every value must \
+                     be a finite number > 0"
+                );
+            }
+        }
+        if tb.source.trim().is_empty() || t.study.mean_speed_2ms.source.trim().is_empty() {
+            anyhow::bail!("reference values {origin}: a [study] table has an empty source");
+        }
         Ok(Reference {
+            study: t.study,
             wind_tunnel: t.wind_tunnel,
             origin: origin.to_string(),
             sha256: crate::io::h5::sha256_hex(text.as_bytes()),
@@ -125,6 +224,10 @@ mod tests {
         assert_eq!(r.wind_tunnel.b.value, 40.6);
         assert_eq!(r.wind_tunnel.mu(), 0.919f64.ln());
         assert_eq!(r.sha256().len(), 64);
+        let row = r.study.table1.row(2.0).unwrap();
+        assert_eq!((row.b, row.mu), (17.3, 0.64f64.ln()));
+        assert!(r.study.table1.row(2.5).is_none());
+        assert_eq!(r.study.mean_speed_2ms.rebound.value, 0.61);
     }
 
     #[test]
@@ -142,6 +245,11 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("sauce"), "{e}");
+        let bad = BUILTIN.replace("[14.6, 17.3, 25.8, 28.6]", "[14.6, 17.3, 25.8]");
+        let e = Reference::from_toml(&bad, "r.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("study.table1.B has 3 values"), "{e}");
         let other = BUILTIN.replace("value = 40.6", "value = 41.0");
         assert_ne!(
             Reference::from_toml(&other, "o").unwrap().sha256(),

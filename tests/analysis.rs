@@ -218,6 +218,54 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         md.contains("| wind tunnel |") && md.contains("| 2 |"),
         "{md}"
     );
+    // The study's Table 1 beside every speed, from the reference values; edited in a copy of
+    // data/reference.toml, the table follows.
+    assert!(md.contains("| 2 published | 0.830 | 17.300 (Δ = "), "{md}");
+    assert!(md.contains("| 4 published | 2.600 | 28.600 (Δ = "), "{md}");
+    let column = |csv: &str, name: &str| -> Vec<String> {
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let j = head
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(j).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(column(&csv, "B_published"), ["17.3000", "28.6000", ""]);
+    let dev: f64 = column(&csv, "B_dev")[0].parse().unwrap();
+    let (b, boot_se): (f64, f64) = (
+        column(&csv, "B")[0].parse().unwrap(),
+        column(&csv, "B_boot_se")[0].parse().unwrap(),
+    );
+    // (The CSV rounds to 4 decimals.)
+    let close = |x: f64, y: f64| (x - y).abs() < 1e-3 * (1.0 + y.abs());
+    assert!(close(dev, (b - 17.3) / boot_se), "{dev} {b} {boot_se}");
+    let edited = d.join("reference.toml");
+    std::fs::write(
+        &edited,
+        splash::reference::BUILTIN.replace("[14.6, 17.3, 25.8, 28.6]", "[14.6, 99.9, 25.8, 28.6]"),
+    )
+    .unwrap();
+    let t2 = d.join("table1_edited.csv");
+    let f2 = d.join("fits_edited.h5");
+    splash(&[
+        "fit",
+        "--weighted",
+        s(&w),
+        "--out",
+        s(&f2),
+        "--table",
+        s(&t2),
+        "--reference",
+        s(&edited),
+    ]);
+    let csv2 = std::fs::read_to_string(&t2).unwrap();
+    assert_eq!(column(&csv2, "B_published"), ["99.9000", "28.6000", ""]);
+    let dev2: f64 = column(&csv2, "B_dev")[0].parse().unwrap();
+    assert!(close(dev2, (b - 99.9) / boot_se), "{dev2}");
+    assert_eq!(column(&csv2, "B_dev")[1], column(&csv, "B_dev")[1]);
     for stem in [
         "fig2_ejection_angle",
         "fig3_vstar_v2",

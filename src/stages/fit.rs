@@ -27,7 +27,7 @@ use crate::config::Config;
 use crate::io::analysis_file::{read_weighted, write_fits, FitsFile, StoredFit, StoredParam};
 use crate::io::h5::{Attr, H5File};
 use crate::io::table::Table;
-use crate::reference::{Reference, WindTunnel};
+use crate::reference::{Reference, Table1Row};
 use crate::stats::bootstrap_groups;
 use crate::stats::lsq::{fit_ls_exponential, fit_ls_lognormal};
 use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
@@ -315,10 +315,18 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
                     Some(r) => {
                         for p in &r.params {
                             let bk = format!("{prefix}:{}", p.name);
-                            if let Some(&(se_b, lo, hi)) = boot.get(bk.as_str()) {
-                                let _ = se_b;
+                            if let Some(&(boot_se, lo, hi)) = boot.get(bk.as_str()) {
                                 let nm: &str = BOOT.iter().find(|x| **x == bk).copied().unwrap();
-                                prow.insert(nm, (p.value, p.std_error, lo, hi));
+                                prow.insert(
+                                    nm,
+                                    Cell {
+                                        value: p.value,
+                                        se: p.std_error,
+                                        boot_se,
+                                        lo,
+                                        hi,
+                                    },
+                                );
                             }
                         }
                         let mut f = stored_fit(r, name, var, key, &boot, prefix, n_boot);
@@ -376,7 +384,7 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
         rows.push((s.speed, row));
     }
     pb.finish_and_clear();
-    let table1 = table1(&rows, &opt.reference.wind_tunnel);
+    let table1 = table1(&rows, opt.reference);
     let f = FitsFile {
         config_toml: cfg.to_toml(),
         inputs: vec![
@@ -408,10 +416,26 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
     Ok(())
 }
 
-type Row<'a> = (
-    f64,
-    BTreeMap<&'a str, BTreeMap<&'a str, (f64, f64, f64, f64)>>,
-);
+/// One figure of Table 1: the fitted value, its standard error from the fit and from the
+/// bootstrap, and the bootstrap 95 % interval.
+#[derive(Clone, Copy)]
+struct Cell {
+    value: f64,
+    se: f64,
+    boot_se: f64,
+    lo: f64,
+    hi: f64,
+}
+
+const NO_CELL: Cell = Cell {
+    value: f64::NAN,
+    se: f64::NAN,
+    boot_se: f64::NAN,
+    lo: f64::NAN,
+    hi: f64::NAN,
+};
+
+type Row<'a> = (f64, BTreeMap<&'a str, BTreeMap<&'a str, Cell>>);
 
 /// Column (population, parameter) of Table 1, in order.
 const COLUMNS: [(&str, &str, &str); 9] = [
@@ -426,7 +450,28 @@ const COLUMNS: [(&str, &str, &str); 9] = [
     ("rebound", "ls:sigma", "sigma_rebound"),
 ];
 
-fn table1(rows: &[Row], wt: &WindTunnel) -> Table {
+/// The columns with a published value beside them (the study's Table 1).
+const PUBLISHED: [&str; 5] = ["A", "B", "alpha", "mu", "sigma"];
+/// The shape parameters compared with the published ones as numbers: (ours − published) / our
+/// bootstrap standard error. A and alpha depend on the histogram normalisation and are not.
+const COMPARED: [&str; 3] = ["B", "mu", "sigma"];
+
+/// The published value of column `name` in `row`.
+fn published_value(row: &Table1Row, name: &str) -> f64 {
+    match name {
+        "A" => row.a,
+        "B" => row.b,
+        "alpha" => row.alpha,
+        "mu" => row.mu,
+        "sigma" => row.sigma,
+        _ => f64::NAN,
+    }
+}
+
+/// Table 1: one row per impact speed (this project's fits, the study's published values and,
+/// for B, mu and sigma, the deviation in bootstrap standard errors), then the wind-tunnel row.
+fn table1(rows: &[Row], r: &Reference) -> Table {
+    let wt = &r.wind_tunnel;
     let mut t = Table::new();
     let mut speed: Vec<f64> = rows.iter().map(|r| r.0).collect();
     speed.push(f64::NAN);
@@ -437,19 +482,18 @@ fn table1(rows: &[Row], wt: &WindTunnel) -> Table {
         } else {
             "1"
         };
-        let mut cols: [Vec<f64>; 4] = Default::default();
-        for r in rows {
-            let v = r.1.get(pop).and_then(|m| m.get(key)).copied().unwrap_or((
-                f64::NAN,
-                f64::NAN,
-                f64::NAN,
-                f64::NAN,
-            ));
-            cols[0].push(v.0);
-            cols[1].push(v.1);
-            cols[2].push(v.2);
-            cols[3].push(v.3);
-        }
+        let cells: Vec<Cell> = rows
+            .iter()
+            .map(|r| {
+                r.1.get(pop)
+                    .and_then(|m| m.get(key))
+                    .copied()
+                    .unwrap_or(NO_CELL)
+            })
+            .collect();
+        let col = |g: fn(&Cell) -> f64, last: f64| -> Vec<f64> {
+            cells.iter().map(g).chain(std::iter::once(last)).collect()
+        };
         let refv = match name {
             "A" => wt.a.value,
             "B" => wt.b.value,
@@ -458,15 +502,38 @@ fn table1(rows: &[Row], wt: &WindTunnel) -> Table {
             "sigma" => wt.sigma.value,
             _ => f64::NAN,
         };
-        cols[0].push(refv);
-        for c in cols.iter_mut().skip(1) {
-            c.push(f64::NAN);
+        t.push(name, units, col(|c| c.value, refv))
+            .push(&format!("{name}_se"), units, col(|c| c.se, f64::NAN))
+            .push(
+                &format!("{name}_boot_se"),
+                units,
+                col(|c| c.boot_se, f64::NAN),
+            )
+            .push(&format!("{name}_ci_low"), units, col(|c| c.lo, f64::NAN))
+            .push(&format!("{name}_ci_high"), units, col(|c| c.hi, f64::NAN));
+        if PUBLISHED.contains(&name) {
+            let published: Vec<f64> = rows
+                .iter()
+                .map(|row| {
+                    r.study
+                        .table1
+                        .row(row.0)
+                        .map_or(f64::NAN, |p| published_value(&p, name))
+                })
+                .collect();
+            let mut pc = published.clone();
+            pc.push(f64::NAN);
+            t.push(&format!("{name}_published"), units, pc);
+            if COMPARED.contains(&name) {
+                let dev: Vec<f64> = cells
+                    .iter()
+                    .zip(&published)
+                    .map(|(c, p)| (c.value - p) / c.boot_se)
+                    .chain(std::iter::once(f64::NAN))
+                    .collect();
+                t.push(&format!("{name}_dev"), "bootstrap se", dev);
+            }
         }
-        let [v, se, lo, hi] = cols;
-        t.push(name, units, v)
-            .push(&format!("{name}_se"), units, se)
-            .push(&format!("{name}_ci_low"), units, lo)
-            .push(&format!("{name}_ci_high"), units, hi);
     }
     t
 }
@@ -502,7 +569,9 @@ pub fn table_text(t: &Table) -> (String, String) {
         "Table 1: fits to the weighted distributions, all ejecta (rebound included) by least \
          squares on the histograms (angle: probability per degree on theta_e in the fit range; \
          v*: probability per unit v*). Value ± standard error [bootstrap 95% interval over \
-         whole injections].\n\n",
+         whole injections]. Rows \"published\": the study's Table 1 (data/reference.toml); for B, \
+         mu and sigma, Δ = (this value − published) / this value's bootstrap standard error. A \
+         and alpha depend on how a histogram is normalised: both are stated, not compared.\n\n",
     );
     let heads = [
         "v_i (m/s)",
@@ -518,6 +587,7 @@ pub fn table_text(t: &Table) -> (String, String) {
     ];
     let _ = writeln!(md, "| {} |", heads.join(" | "));
     let _ = writeln!(md, "|{}", "---|".repeat(heads.len()));
+    let get = |name: &str, i: usize| t.f64(name).map_or(f64::NAN, |c| c[i]);
     for i in 0..n {
         let mut cells = vec![if i + 1 == n {
             "wind tunnel".to_string()
@@ -543,6 +613,26 @@ pub fn table_text(t: &Table) -> (String, String) {
             cells.push(c);
         }
         let _ = writeln!(md, "| {} |", cells.join(" | "));
+        let published: Vec<String> = COLUMNS
+            .iter()
+            .map(|(_, _, name)| {
+                let p = get(&format!("{name}_published"), i);
+                let d = get(&format!("{name}_dev"), i);
+                match (p.is_finite(), d.is_finite()) {
+                    (false, _) => "–".to_string(),
+                    (true, false) => format!("{p:.3}"),
+                    (true, true) => format!("{p:.3} (Δ = {d:+.1})"),
+                }
+            })
+            .collect();
+        if i + 1 < n && published.iter().any(|c| c != "–") {
+            let _ = writeln!(
+                md,
+                "| {} published | {} |",
+                col("speed")[i],
+                published.join(" | ")
+            );
+        }
     }
     (csv, md)
 }
