@@ -290,6 +290,19 @@ pub struct Sweep {
     /// content hashes) of files made before it existed are unchanged.
     #[serde(skip_serializing_if = "is_default_quiet_checks")]
     pub quiet_checks: u32,
+    /// Ejection heights, in units of the mean diameter d̄ above the bed's top z_b: a grain is
+    /// recorded at its first upward crossing of z_b + h d̄ for each listed h (default `[1.0]`,
+    /// the published z0 = z_b + d̄). The first listed height is the primary one: the records of
+    /// `/ejecta` with `height_index` 0, the height a grain leaves at in single-impact mode, and
+    /// the one the per-injection and per-cell figures use. The stopping rule, the freeze rule and
+    /// the free-flight skip use the lowest. Written only when not the default, so that the
+    /// configs (and content hashes) of files made before it existed are unchanged.
+    #[serde(skip_serializing_if = "is_default_heights")]
+    pub heights: Vec<f64>,
+}
+
+fn is_default_heights(h: &[f64]) -> bool {
+    h == [1.0]
 }
 
 fn is_default_quiet_checks(q: &u32) -> bool {
@@ -314,6 +327,7 @@ impl Default for Sweep {
             wake_speed: 1e-3,
             wake_acceleration: 100.0,
             quiet_checks: crate::dem::active::QUIET_CHECKS as u32,
+            heights: vec![1.0],
         }
     }
 }
@@ -387,6 +401,14 @@ pub struct Weighting {
     pub vstar_max: f64,
     /// The joint table (kind = "table").
     pub table: WeightTable,
+    /// The ejection height to analyse, one of `[sweep] heights` (mean diameters above z_b;
+    /// default 1.0, the published one). Written only when not the default.
+    #[serde(skip_serializing_if = "is_default_height")]
+    pub height: f64,
+}
+
+fn is_default_height(h: &f64) -> bool {
+    *h == 1.0
 }
 
 impl Default for Weighting {
@@ -401,6 +423,7 @@ impl Default for Weighting {
             vstar_bin_width: 0.1,
             vstar_max: 5.0,
             table: WeightTable::default(),
+            height: 1.0,
         }
     }
 }
@@ -774,6 +797,33 @@ impl Config {
             sw.wake_acceleration >= sw.sleep_acceleration,
             "must be at least sweep.sleep_acceleration",
         )?;
+        if sw.heights.is_empty() || sw.heights.len() > 16 {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "sweep.heights".into(),
+                value: format!("{:?}", sw.heights),
+                allowed: "needs 1 to 16 heights (units of the mean diameter above z_b)".into(),
+            });
+        }
+        for (k, &h) in sw.heights.iter().enumerate() {
+            check(
+                p,
+                &format!("sweep.heights[{k}]"),
+                h,
+                h > 0.0 && h <= 20.0,
+                "must be in (0, 20] mean diameters above z_b",
+            )?;
+        }
+        let mut hs = sw.heights.clone();
+        hs.sort_by(f64::total_cmp);
+        if hs.windows(2).any(|w| w[0] == w[1]) {
+            return Err(ConfigError::Invalid {
+                path: p.into(),
+                field: "sweep.heights".into(),
+                value: format!("{:?}", sw.heights),
+                allowed: "must not repeat a value".into(),
+            });
+        }
         if !(1..=255).contains(&sw.quiet_checks) {
             return Err(ConfigError::Invalid {
                 path: p.into(),
@@ -1035,5 +1085,17 @@ mod tests {
         c.sweep.quiet_checks = 2;
         assert!(c.to_toml().contains("quiet_checks = 2"));
         assert_eq!(c, Config::from_toml(&c.to_toml(), "rt").unwrap());
+        // Nor the default ejection height.
+        assert!(!c.to_toml().contains("heights"));
+        c.sweep.heights = vec![1.0, 0.5, 2.0];
+        assert!(c.to_toml().contains("heights = [1.0, 0.5, 2.0]"));
+        assert_eq!(c, Config::from_toml(&c.to_toml(), "rt").unwrap());
+        for bad in ["[]", "[1.0, 1.0]", "[0.0]", "[-1.0]"] {
+            let e = Config::from_toml(&format!("[sweep]\nheights = {bad}\n"), "h.toml");
+            assert!(
+                e.unwrap_err().to_string().contains("sweep.heights"),
+                "{bad}"
+            );
+        }
     }
 }

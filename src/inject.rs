@@ -10,6 +10,21 @@
 //! as an acceleration other than free fall (0, -g) after a step. In single-impact mode a
 //! recorded grain leaves the simulation at once ([`Simulation::remove`]).
 //!
+//! With several ejection heights (`sweep.heights`, units of d_bar above z_b), each height has
+//! its own z0 and its own record of every grain; the first listed height is the primary one
+//! ([`InjectionResult::ejecta`]; the others in [`InjectionResult::other_heights`]), the one a
+//! grain leaves at in single-impact mode. The stopping rule, the freeze and the free-flight skip
+//! use the lowest z0. The launch is at z_b + d_bar whatever the heights.
+//!
+//! # Lift-off
+//! A grain is in contact after a step when its acceleration is not free fall (the test above).
+//! Its lift-off is the end of the last step in which it went from contact to no contact before
+//! its crossing: [`Ejectum::lift_t`], [`Ejectum::lift_vx`], [`Ejectum::lift_vz`] (from there on
+//! it flies a parabola to z0). A grain still in contact as it crosses lifts off at the crossing
+//! (the lift-off values equal the crossing's); a grain never in contact since the launch lifts
+//! off at the launch. Each record also carries the time since the incident grain's first
+//! contact ([`Ejectum::t_contact`]).
+//!
 //! # Stopping rule
 //! Checked every [`CHECK_EVERY`] steps; the injection ends ("settled") when all of these hold
 //! for the grains still in the simulation:
@@ -87,6 +102,15 @@ pub struct Ejectum {
     pub x: f64,
     /// Recorded after the incident grain's rebound crossing (always false for the rebound).
     pub after_rebound: bool,
+    /// Which of `sweep.heights` this is the crossing of (0: the primary height).
+    pub height_index: u32,
+    /// Time since launch (s) and velocity (m/s) at lift-off (module doc).
+    pub lift_t: f64,
+    pub lift_vx: f64,
+    pub lift_vz: f64,
+    /// Time of the crossing since the incident grain's first contact (s; NaN if it never
+    /// touched).
+    pub t_contact: f64,
 }
 
 /// What one injection produced.
@@ -96,8 +120,13 @@ pub struct InjectionResult {
     pub speed: f64,
     pub angle: f64,
     pub x0: f64,
-    /// Recorded grains in order of recording (the rebound among them if it happened).
+    /// Grains recorded at the primary height, in order of recording (the rebound among them if
+    /// it happened).
     pub ejecta: Vec<Ejectum>,
+    /// The records at the other listed heights, in order of recording (empty with one height).
+    pub other_heights: Vec<Ejectum>,
+    /// Time since launch of the incident grain's first contact (s; NaN if it never touched).
+    pub first_contact: f64,
     /// Physical time (s) and steps from launch to the stop.
     pub duration: f64,
     pub steps: u64,
@@ -112,6 +141,18 @@ impl InjectionResult {
 
     pub fn rebound(&self) -> Option<&Ejectum> {
         self.ejecta.iter().find(|e| e.is_rebound)
+    }
+
+    /// The records at height `k` of the sweep's list (0: the primary height, `ejecta`).
+    pub fn at_height(&self, k: u32) -> Vec<&Ejectum> {
+        if k == 0 {
+            self.ejecta.iter().collect()
+        } else {
+            self.other_heights
+                .iter()
+                .filter(|e| e.height_index == k)
+                .collect()
+        }
     }
 
     /// Total kinetic energy of the bed ejecta at their crossings (J; the rebound excluded).
@@ -333,19 +374,30 @@ struct Injection {
     sim: Simulation,
     mode: SweepMode,
     inc: usize,
+    /// The lowest of the heights' z0 (m): the stopping rule's, the freeze's, the skip's.
     z0: f64,
+    /// z0 of each listed height (m), the primary first.
+    z0s: Vec<f64>,
     e_inc: f64,
     t_start: f64,
     s_start: u64,
-    /// Grain at or above z0 after the last step: a grain crossed z0 upward in a step when
-    /// this changes from false to true (z_prev < z0 <= z_now).
-    up: Vec<bool>,
-    recorded: Vec<bool>,
-    /// Grain has been at or above z0 since the launch (the incident grain from the start).
+    /// Per height, grain at or above its z0 after the last step: a grain crossed z0 upward in a
+    /// step when this changes from false to true (z_prev < z0 <= z_now).
+    up: Vec<Vec<bool>>,
+    /// Per height, grain recorded there.
+    recorded: Vec<Vec<bool>>,
+    /// Grain has been at or above the lowest z0 since the launch (the incident grain from the
+    /// start).
     above: Vec<bool>,
+    /// Grain in contact after the last step (acceleration other than free fall).
+    contact: Vec<bool>,
+    /// Time since launch and velocity at each grain's last lift-off (module doc).
+    lift: Vec<(f64, f64, f64)>,
     touched: bool,
+    first_contact: f64,
     rebound_done: bool,
     ejecta: Vec<Ejectum>,
+    other: Vec<Ejectum>,
     /// 0, 1, ..., n - 1.
     all_grains: Vec<u32>,
     /// The bed's index of each simulated grain (the bed is simulated in spatial order).
@@ -363,13 +415,23 @@ impl Injection {
         mode: SweepMode,
     ) -> Result<Injection, String> {
         let g = params.gravity;
-        let z0 = bed.z_top() + D_INCIDENT;
+        let z_top = bed.z_top();
+        let z_launch = z_top + D_INCIDENT;
+        let z0s: Vec<f64> = cfg
+            .sweep
+            .heights
+            .iter()
+            .map(|&h| z_top + h * D_INCIDENT)
+            .collect();
+        let z0 = z0s.iter().copied().fold(f64::INFINITY, f64::min);
         let th = angle_deg.to_radians();
         let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
         let m_inc = cfg.mass(D_INCIDENT);
         // Simulated in spatial order (faster); records name the grains by their bed index.
         let (mut state, mut bed_index) = in_spatial_order(bed);
-        state.grains.push(x0, z0, vx, vz, g, D_INCIDENT, m_inc);
+        state
+            .grains
+            .push(x0, z_launch, vx, vz, g, D_INCIDENT, m_inc);
         let inc = state.grains.len() - 1;
         bed_index.push(inc as u32);
         let mut sim = Simulation::new(*params, state)?;
@@ -377,7 +439,15 @@ impl Injection {
             sim.enable_active_set(cfg.active_set_params());
         }
         let n = sim.g.len();
-        let up: Vec<bool> = sim.g.z.iter().map(|&z| z >= z0).collect();
+        let up: Vec<Vec<bool>> = z0s
+            .iter()
+            .map(|&z0| sim.g.z.iter().map(|&z| z >= z0).collect())
+            .collect();
+        let grav = sim.p.gravity;
+        let contact: Vec<bool> = (0..n)
+            .map(|i| sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav)
+            .collect();
+        let lift: Vec<(f64, f64, f64)> = (0..n).map(|i| (0.0, sim.g.vx[i], sim.g.vz[i])).collect();
         Ok(Injection {
             mode,
             inc,
@@ -385,12 +455,17 @@ impl Injection {
             e_inc: 0.5 * m_inc * speed * speed,
             t_start: sim.t,
             s_start: sim.steps,
-            up: up.clone(),
-            recorded: vec![false; n],
-            above: up,
+            recorded: vec![vec![false; n]; z0s.len()],
+            above: sim.g.z.iter().map(|&z| z >= z0).collect(),
+            up,
+            z0s,
+            contact,
+            lift,
             touched: false,
+            first_contact: f64::NAN,
             rebound_done: false,
             ejecta: Vec::new(),
+            other: Vec::new(),
             all_grains: (0..n as u32).collect(),
             bed_index,
             sim,
@@ -406,68 +481,118 @@ impl Injection {
         self.sim.steps - self.s_start
     }
 
-    /// One time step and the crossings it made.
+    /// One time step, the lift-offs and the crossings it made.
     fn step(&mut self) {
         let sim = &mut self.sim;
-        let (inc, z0) = (self.inc, self.z0);
+        let inc = self.inc;
         sim.step();
-        if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -sim.p.gravity) {
+        let grav = sim.p.gravity;
+        if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -grav) {
             self.touched = true;
+            self.first_contact = sim.t - self.t_start;
+        }
+        // Lift-offs: grains whose contact state changed in this step (few in any step; with
+        // every grain moving, a packed pass finds whether any did).
+        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
+        let in_contact = |i: usize| sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav;
+        let any_change = match sim.awake() {
+            Some(_) => true,
+            None => {
+                let n = sim.g.len();
+                let (ax, az, c) = (&sim.g.ax[..n], &sim.g.az[..n], &self.contact[..n]);
+                ax.iter()
+                    .zip(az)
+                    .zip(c)
+                    .fold(false, |ch, ((&ax, &az), &c)| {
+                        ch | ((ax != 0.0 || az != -grav) != c)
+                    })
+            }
+        };
+        if any_change {
+            for &i in moved {
+                let i = i as usize;
+                let now = in_contact(i);
+                if self.contact[i] && !now {
+                    self.lift[i] = (sim.t - self.t_start, sim.g.vx[i], sim.g.vz[i]);
+                }
+                self.contact[i] = now;
+            }
         }
         let mut leaving = Vec::new();
-        // Only a grain that went to the other side of z0 in this step can have crossed it
-        // upward; in most steps none did. Every grain moved: a packed pass finds whether any did.
-        if sim.awake().is_none() {
-            let n = sim.g.z.len();
-            let (z, up) = (&sim.g.z[..n], &self.up[..n]);
-            let changed = z
-                .iter()
-                .zip(up)
-                .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
-            if !changed {
-                return;
+        for h in 0..self.z0s.len() {
+            let z0 = self.z0s[h];
+            // Only a grain that went to the other side of z0 in this step can have crossed it
+            // upward; in most steps none did. Every grain moved: a packed pass finds whether
+            // any did.
+            if sim.awake().is_none() {
+                let n = sim.g.z.len();
+                let (z, up) = (&sim.g.z[..n], &self.up[h][..n]);
+                let changed = z
+                    .iter()
+                    .zip(up)
+                    .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
+                if !changed {
+                    continue;
+                }
             }
-        }
-        // Only the grains that moved in this step can have crossed z0.
-        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
-        for &i in moved {
-            let i = i as usize;
-            let up = sim.g.z[i] >= z0;
-            if up == self.up[i] {
-                continue;
-            }
-            self.up[i] = up;
-            if !up {
-                continue;
-            }
-            self.above[i] = true;
-            if self.recorded[i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
-                continue;
-            }
-            let is_rebound = i == inc;
-            if is_rebound && !self.touched {
-                continue;
-            }
-            self.recorded[i] = true;
-            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
-            self.ejecta.push(Ejectum {
-                grain: self.bed_index[i],
-                d: sim.g.d[i],
-                m: sim.g.m[i],
-                is_rebound,
-                vx,
-                vz,
-                speed: (vx * vx + vz * vz).sqrt(),
-                angle: libm::atan2(vz, vx).to_degrees(),
-                t: sim.t - self.t_start,
-                x: sim.g.x[i],
-                after_rebound: self.rebound_done,
-            });
-            if is_rebound {
-                self.rebound_done = true;
-            }
-            if self.mode == SweepMode::SingleImpact {
-                leaving.push(i);
+            // Only the grains that moved in this step can have crossed z0.
+            for &i in moved {
+                let i = i as usize;
+                let up = sim.g.z[i] >= z0;
+                if up == self.up[h][i] {
+                    continue;
+                }
+                self.up[h][i] = up;
+                if !up {
+                    continue;
+                }
+                if z0 == self.z0 {
+                    self.above[i] = true;
+                }
+                if self.recorded[h][i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+                    continue;
+                }
+                let is_rebound = i == inc;
+                if is_rebound && !self.touched {
+                    continue;
+                }
+                self.recorded[h][i] = true;
+                let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+                let t = sim.t - self.t_start;
+                let (lift_t, lift_vx, lift_vz) = if self.contact[i] {
+                    (t, vx, vz)
+                } else {
+                    self.lift[i]
+                };
+                let e = Ejectum {
+                    grain: self.bed_index[i],
+                    d: sim.g.d[i],
+                    m: sim.g.m[i],
+                    is_rebound,
+                    vx,
+                    vz,
+                    speed: (vx * vx + vz * vz).sqrt(),
+                    angle: libm::atan2(vz, vx).to_degrees(),
+                    t,
+                    x: sim.g.x[i],
+                    after_rebound: self.rebound_done,
+                    height_index: h as u32,
+                    lift_t,
+                    lift_vx,
+                    lift_vz,
+                    t_contact: t - self.first_contact,
+                };
+                if h > 0 {
+                    self.other.push(e);
+                    continue;
+                }
+                self.ejecta.push(e);
+                if is_rebound {
+                    self.rebound_done = true;
+                }
+                if self.mode == SweepMode::SingleImpact {
+                    leaving.push(i);
+                }
             }
         }
         for i in leaving {
@@ -483,6 +608,8 @@ impl Injection {
             duration: self.elapsed(),
             steps: self.steps(),
             ejecta: self.ejecta,
+            other_heights: self.other,
+            first_contact: self.first_contact,
             stop,
         }
     }
@@ -512,14 +639,15 @@ pub fn inject(
             if cfg.sweep.free_flight {
                 let left = cfg.sweep.max_time - run.elapsed();
                 if let Some((flying, n)) =
-                    free_flight_plan(&run.sim, cfg, run.z0, &run.recorded, left)
+                    free_flight_plan(&run.sim, cfg, &run.z0s, &run.recorded, left)
                 {
                     run.sim.skip_free_flight(&flying, n);
-                    // Nothing unrecorded reached z0 meanwhile (see `free_flight_plan`).
+                    // Nothing unrecorded reached its z0 meanwhile (see `free_flight_plan`).
                     for &i in &flying {
-                        let up = run.sim.g.z[i] >= run.z0;
-                        run.up[i] = up;
-                        run.above[i] |= up;
+                        for (h, &z0) in run.z0s.iter().enumerate() {
+                            run.up[h][i] = run.sim.g.z[i] >= z0;
+                        }
+                        run.above[i] |= run.sim.g.z[i] >= run.z0;
                     }
                 }
             }
@@ -667,8 +795,8 @@ impl StopState {
 fn free_flight_plan(
     sim: &Simulation,
     cfg: &Config,
-    z0: f64,
-    recorded: &[bool],
+    z0s: &[f64],
+    recorded: &[Vec<bool>],
     time_left: f64,
 ) -> Option<(Vec<usize>, u64)> {
     let g = &sim.g;
@@ -729,10 +857,12 @@ fn free_flight_plan(
             return None;
         }
         tau = tau.min((vz + (vz * vz + 2.0 * grav * h).sqrt()) / grav);
-        if !recorded[i] && z < z0 && vz > 0.0 {
-            let disc = vz * vz - 2.0 * grav * (z0 - z);
-            if disc >= 0.0 {
-                tau = tau.min((vz - disc.sqrt()) / grav);
+        for (&z0, rec) in z0s.iter().zip(recorded) {
+            if !rec[i] && z < z0 && vz > 0.0 {
+                let disc = vz * vz - 2.0 * grav * (z0 - z);
+                if disc >= 0.0 {
+                    tau = tau.min((vz - disc.sqrt()) / grav);
+                }
             }
         }
     }
@@ -861,6 +991,11 @@ mod tests {
             t: 0.0,
             x: 0.0,
             after_rebound: false,
+            height_index: 0,
+            lift_t: 0.0,
+            lift_vx: 0.0,
+            lift_vz: 0.0,
+            t_contact: 0.0,
         };
         let rec = |k: u64, ejecta: Vec<Ejectum>| InjectionRecord {
             index: k,
@@ -872,6 +1007,8 @@ mod tests {
                 angle: 30.0,
                 x0: 0.0,
                 ejecta,
+                other_heights: vec![],
+                first_contact: 0.0,
                 duration: 0.01,
                 steps: 100,
                 stop: StopReason::Settled,

@@ -65,6 +65,11 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
                             t: 1e-3,
                             x: 0.0,
                             after_rebound: false,
+                            height_index: 0,
+                            lift_t: 0.0,
+                            lift_vx: 0.0,
+                            lift_vz: 0.0,
+                            t_contact: 0.0,
                         }
                     })
                     .collect();
@@ -78,6 +83,8 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
                         angle: a,
                         x0: 0.01,
                         ejecta,
+                        other_heights: vec![],
+                        first_contact: 0.0,
                         duration: 0.01,
                         steps: 100,
                         stop: StopReason::Settled,
@@ -93,6 +100,7 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
         mode: "study".into(),
         total: index,
         shard: None,
+        heights: vec![1.0],
         cells: splash::inject::cell_summary(&records),
         records,
     }
@@ -355,4 +363,71 @@ fn h5py_check(w: &Path, f: &Path, n: usize) {
         "h5py: {out} {}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// `[weighting] height` picks the records of one ejection height: on a file whose second height
+/// holds every ejectum at half its speed, the weighted mean speeds halve; a height the sweep did
+/// not record is refused, naming the heights it did.
+#[test]
+fn weight_analyses_the_chosen_height() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut e = synthetic(&[2.0], &[10.0, 60.0], 20);
+    e.heights = vec![1.0, 0.5];
+    let mut cfg = Config::from_toml(&e.config_toml, "synthetic").unwrap();
+    cfg.sweep.heights = e.heights.clone();
+    e.config_toml = cfg.to_toml();
+    for r in &mut e.records {
+        r.result.other_heights = r
+            .result
+            .ejecta
+            .iter()
+            .map(|x| {
+                let mut y = x.clone();
+                y.height_index = 1;
+                (y.vx, y.vz, y.speed) = (0.5 * x.vx, 0.5 * x.vz, 0.5 * x.speed);
+                y
+            })
+            .collect();
+    }
+    let ej = d.join("ejecta.h5");
+    write_ejecta(&ej, &e).unwrap();
+    let mean = |height: &str| -> f64 {
+        let c = d.join(format!("h{height}.toml"));
+        let mut text = e.config_toml.clone();
+        text = text.replace(
+            "[weighting]\n",
+            &format!("[weighting]\nheight = {height}\n"),
+        );
+        std::fs::write(&c, text).unwrap();
+        let w = d.join(format!("w{height}.h5"));
+        splash(&[
+            "weight",
+            "--ejecta",
+            s(&ej),
+            "--config",
+            s(&c),
+            "--out",
+            s(&w),
+        ]);
+        let f = splash::io::analysis_file::read_weighted(&w).unwrap();
+        f.speeds[0].populations[0].mean_speed
+    };
+    let (one, half) = (mean("1.0"), mean("0.5"));
+    assert!((half - 0.5 * one).abs() < 1e-12 * one, "{one} {half}");
+    let c = d.join("h2.toml");
+    std::fs::write(
+        &c,
+        e.config_toml
+            .replace("[weighting]\n", "[weighting]\nheight = 2.0\n"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(["weight", "--ejecta", s(&ej), "--config", s(&c), "--out"])
+        .arg(d.join("w2.h5"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("[1.0, 0.5]"), "{err}");
+    assert!(err.contains("height = 2 is not among them"), "{err}");
 }

@@ -4,8 +4,11 @@
 //! relaxed into a bed, and its sweep run in each of the six computations: exact, active set,
 //! active set with the free-flight skip, in study and in single-impact mode. Every file's
 //! content hash (SHA-256 over its datasets and attributes, `splash verify`'s) must equal the
-//! value recorded below. The values were recorded at commit 908fda4. A deliberate change of
-//! results updates them in the same commit and says why in its message.
+//! value recorded below. A deliberate change of results updates them in the same commit and
+//! says why in its message. History: the beds' values were recorded at commit 908fda4, the
+//! ejecta's there too and again for ejecta format 2 (lift-off velocity and time, time since the
+//! first contact, ejection heights: new datasets only; every dataset and attribute of format 1
+//! compared bit-identical with 908fda4's files of the same six sweeps, through h5py).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -23,27 +26,27 @@ const GOLD: [(&str, &str); 8] = [
     ),
     (
         "study exact",
-        "bf6b6ab494eb39d604eb037ec8ac6d9a80b1e452daddfd3030f685501793204d",
+        "3ef765ff42c7af5eb3dc7d0bc515016a8cf0f1c7978daccd2ff067d47aa98e5e",
     ),
     (
         "study active",
-        "eed9d30b011bf52820b9399a0ea38a1a9041c737aa5cabcd7f9cb871c0fb9ff7",
+        "96d8df2554e034935c2128a3b0495ee53ee4d8e1a2093511d00c9610b7d16d37",
     ),
     (
         "study active free-flight",
-        "5b8655961772622ca5cf8ed968f3496bf87c55e79ed78677cf34acd82079e9b4",
+        "e1ccf50c0e4072135ec0cb1c3d4ddd50e399e9007f7fe0e398ae5a58c8b5eaeb",
     ),
     (
         "single-impact exact",
-        "256cc1bcb1cbc21b3ee23221e7f022e159c783cee0b32cd4abd556c96fec105b",
+        "ea165fbaf25bbf894771257479d2c66aba2904855058379c9767729e4057ee1e",
     ),
     (
         "single-impact active",
-        "a239b6c5721121bdfeaa0f44d6911593f800ed456dda7c02455f44043cb48851",
+        "ff5f4f34dadbdcd887309813ffc8671bdbbb15357eeef9bf4f1a2746df5fbad1",
     ),
     (
         "single-impact active free-flight",
-        "d0997f4fb21f064132e80e8865b8abd51005f8f600b58cc150ee0688c09cf9df",
+        "4c05c57eb9faa5e4ab596100c509ddd71f40cfe6a041448533e78efd30d59464",
     ),
 ];
 

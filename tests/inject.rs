@@ -435,6 +435,12 @@ struct Crossing {
     x: f64,
     vx: f64,
     vz: f64,
+    /// Lift-off: time since the launch and velocity after the last step in which the grain went
+    /// from contact (acceleration other than free fall) to none; the crossing's own values when
+    /// it is in contact after the crossing step; the launch's for a grain never in contact.
+    lift: (f64, f64, f64),
+    /// Time since the launch of the incident grain's first contact.
+    first_contact: f64,
 }
 
 /// The injection `inject` runs (bed in spatial order, the incident grain launched at
@@ -466,11 +472,25 @@ fn crossings_by_stepping(
     let t_start = sim.t;
     let n = sim.g.len();
     let (mut recorded, mut touched) = (vec![false; n], false);
+    let in_contact = |g: &splash::dem::Grains, i: usize| g.ax[i] != 0.0 || g.az[i] != -p.gravity;
+    let mut contact: Vec<bool> = (0..n).map(|i| in_contact(&sim.g, i)).collect();
+    let mut lift: Vec<(f64, f64, f64)> = (0..n).map(|i| (0.0, sim.g.vx[i], sim.g.vz[i])).collect();
+    let mut first_contact = f64::NAN;
     let mut found = Vec::new();
     for step in 1..=steps {
         let z_before = sim.g.z.clone();
         sim.step();
-        touched |= sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -p.gravity;
+        if !touched && in_contact(&sim.g, inc) {
+            touched = true;
+            first_contact = sim.t - t_start;
+        }
+        for i in 0..n {
+            let now = in_contact(&sim.g, i);
+            if contact[i] && !now {
+                lift[i] = (sim.t - t_start, sim.g.vx[i], sim.g.vz[i]);
+            }
+            contact[i] = now;
+        }
         let mut leaving = Vec::new();
         for i in 0..n {
             let (zb, za) = (z_before[i], sim.g.z[i]);
@@ -491,6 +511,12 @@ fn crossings_by_stepping(
                 x: sim.g.x[i],
                 vx: sim.g.vx[i],
                 vz: sim.g.vz[i],
+                lift: if contact[i] {
+                    (sim.t - t_start, sim.g.vx[i], sim.g.vz[i])
+                } else {
+                    lift[i]
+                },
+                first_contact,
             });
             if mode == SweepMode::SingleImpact {
                 leaving.push(i);
@@ -578,7 +604,104 @@ fn one_injection_obeys_the_crossing_rule() {
                 "{mode:?}: {e:?} {c:?}"
             );
             assert_eq!(e.speed, (e.vx * e.vx + e.vz * e.vz).sqrt());
+            // Its lift-off and the time since the first contact, as the stepping found them.
+            assert_eq!(
+                [e.lift_t, e.lift_vx, e.lift_vz].map(f64::to_bits),
+                [c.lift.0, c.lift.1, c.lift.2].map(f64::to_bits),
+                "{mode:?}: lift-off {e:?} {c:?}"
+            );
+            assert_eq!(e.t_contact.to_bits(), (c.t - c.first_contact).to_bits());
+            assert!(e.t_contact > 0.0 && e.lift_t <= e.t, "{e:?}");
+            // From lift-off to the crossing it flew free: v_x unchanged to the bit (no force),
+            // v_z less g (t - t_lift) up to the round-off of the steps.
+            assert_eq!(e.vx.to_bits(), e.lift_vx.to_bits(), "{mode:?}: {e:?}");
+            let vz = e.lift_vz - p.gravity * (e.t - e.lift_t);
+            assert!(
+                (e.vz - vz).abs() < 1e-9,
+                "{mode:?}: v_z {} vs {vz}: {e:?}",
+                e.vz
+            );
         }
+        // Some ejecta did leave contact on the way up (not all lift off at the crossing).
+        assert!(r.ejecta.iter().any(|e| e.lift_t < e.t), "{mode:?}");
+        assert!(r.first_contact > 0.0 && r.first_contact < r.ejecta[0].t);
+    }
+}
+
+/// Several ejection heights (`[sweep] heights = [1.0, 0.5, 2.0]`): each grain is recorded once
+/// per height, a grain recorded at 2 d_bar crossed 1 d_bar no later; the primary height's
+/// records contain, bit for bit and in order, every record of the one-height run (the physics is
+/// the same; the stop, which waits for the lowest height, comes no earlier); in single-impact
+/// mode a grain leaves at the first listed height. The records survive the ejecta file.
+#[test]
+fn several_heights_record_each_crossing_once_per_height() {
+    let f = fixture();
+    let mut cfg = f.cfg.clone();
+    cfg.sweep.max_time = 0.05;
+    let p = cfg.sim_params();
+    let (v, a, x0) = (3.0, 30.0, 0.001);
+    let mut multi = cfg.clone();
+    multi.sweep.heights = vec![1.0, 0.5, 2.0];
+    for mode in [SweepMode::Study, SweepMode::SingleImpact] {
+        let one = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
+        let r = inject(&p, &f.state, &multi, v, a, x0, mode).unwrap();
+        assert!(one.other_heights.is_empty());
+        assert!(r.steps >= one.steps, "{mode:?}");
+        assert_eq!(&r.ejecta[..one.ejecta.len()], &one.ejecta[..], "{mode:?}");
+        for k in 0..3u32 {
+            let at = r.at_height(k);
+            assert!(at.iter().all(|e| e.height_index == k));
+            let mut g: Vec<u32> = at.iter().map(|e| e.grain).collect();
+            g.sort();
+            g.dedup();
+            assert_eq!(g.len(), at.len(), "{mode:?}: a grain twice at height {k}");
+        }
+        let (half, double) = (r.at_height(1), r.at_height(2));
+        assert!(
+            half.len() >= r.ejecta.len().min(1),
+            "{mode:?}: nothing at 0.5 d_bar"
+        );
+        for e in &double {
+            let low = r.ejecta.iter().find(|x| x.grain == e.grain);
+            if mode == SweepMode::Study {
+                let low = low.unwrap_or_else(|| panic!("{e:?} not recorded at 1 d_bar"));
+                assert!(low.t <= e.t, "{low:?} {e:?}");
+            }
+        }
+        if mode == SweepMode::SingleImpact {
+            // A grain leaves at 1 d_bar: it is never recorded at 2 d_bar, and at 0.5 d_bar
+            // only before it left.
+            assert!(double.is_empty(), "{double:?}");
+            for e in &half {
+                if let Some(p) = r.ejecta.iter().find(|x| x.grain == e.grain) {
+                    assert!(e.t <= p.t, "{e:?} after {p:?}");
+                }
+            }
+        } else {
+            assert!(!double.is_empty(), "nothing reached 2 d_bar");
+        }
+        // Through the file.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("heights.h5");
+        let rec = splash::inject::InjectionRecord {
+            index: 0,
+            cell: 0,
+            k: 0,
+            seed: 1,
+            result: r,
+        };
+        let file = splash::io::EjectaFile {
+            config_toml: multi.to_toml(),
+            bed_hash: "test".into(),
+            mode: mode.as_str().into(),
+            total: 1,
+            shard: None,
+            heights: multi.sweep.heights.clone(),
+            cells: splash::inject::cell_summary(std::slice::from_ref(&rec)),
+            records: vec![rec],
+        };
+        splash::io::write_ejecta(&path, &file).unwrap();
+        assert_eq!(read_ejecta(&path).unwrap(), file);
     }
 }
 

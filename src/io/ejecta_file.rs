@@ -8,7 +8,16 @@
 //!   `steps`, `stop_reason` (0 settled, 1 time cap), `ejecta_energy` (J, bed ejecta only);
 //! - `/ejecta/*`, one row per recorded grain: `injection` (row in `/injections`), `grain`,
 //!   `d` (m), `m` (kg), `is_rebound`, `vx`, `vz`, `speed` (m/s), `angle` (deg), `t` (s since
-//!   launch), `x` (m), `after_rebound`.
+//!   launch), `x` (m), `after_rebound` (all at the upward crossing of z0), `height_index` (which
+//!   of `/heights`; an injection's rows at the primary height 0 come first), `lift_t` (s since
+//!   launch), `lift_vx`, `lift_vz` (m/s) at the grain's last lift-off before the crossing, and
+//!   `t_contact` (s since the incident grain's first contact);
+//! - `/heights`: the ejection heights of the sweep, in mean diameters above z_b (the first is
+//!   the primary one, the published 1.0 by default);
+//! - `/cells/*`: the per-cell summary of the primary height's records.
+//!
+//! `/injections` also holds `first_contact` (s since launch of the incident grain's first
+//! contact, NaN if it never touched).
 //!
 //! Root attributes beyond the standard ones: `mode`, `total_injections` (of the whole sweep),
 //! `bed_content_sha256` (with several beds, their hashes in order, comma-separated), and for a
@@ -21,7 +30,8 @@ use crate::inject::{CellSummary, Ejectum, Estimate, InjectionRecord, InjectionRe
 use std::path::Path;
 
 /// Version of the ejecta layout.
-pub const EJECTA_FORMAT_VERSION: u64 = 1;
+/// 2: lift-off velocity and time, time since first contact, ejection heights.
+pub const EJECTA_FORMAT_VERSION: u64 = 2;
 
 const EJECTA_HINT: &str = "regenerate it with `splash inject`";
 
@@ -39,6 +49,8 @@ pub struct EjectaFile {
     pub total: u64,
     /// (I, N) for shard I of N; None for a complete sweep.
     pub shard: Option<(u64, u64)>,
+    /// The ejection heights (mean diameters above z_b), the primary first.
+    pub heights: Vec<f64>,
     /// Sorted by index.
     pub records: Vec<InjectionRecord>,
     /// The per-cell summary of the records (`crate::inject::cell_summary`), stored as `/cells`.
@@ -95,7 +107,8 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
             "1",
             Column::U8(r.iter().map(|x| x.result.stop.code()).collect()),
         )
-        .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()));
+        .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()))
+        .push("first_contact", "s", f(&|x| x.result.first_contact));
     w.table("/injections", &inj);
     // The splash function per cell, each figure with its standard error.
     let cells = &e.cells;
@@ -131,8 +144,20 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
     let rows: Vec<(u64, &Ejectum)> = r
         .iter()
         .enumerate()
-        .flat_map(|(row, x)| x.result.ejecta.iter().map(move |e| (row as u64, e)))
+        .flat_map(|(row, x)| {
+            x.result
+                .ejecta
+                .iter()
+                .chain(&x.result.other_heights)
+                .map(move |e| (row as u64, e))
+        })
         .collect();
+    if rows
+        .iter()
+        .any(|(_, x)| x.height_index as usize >= e.heights.len())
+    {
+        w.refuse("a record names a height the sweep does not list");
+    }
     let ef = |g: &dyn Fn(&Ejectum) -> f64| -> Vec<f64> { rows.iter().map(|(_, e)| g(e)).collect() };
     let eb = |g: &dyn Fn(&Ejectum) -> bool| -> Column {
         Column::from_bools(&rows.iter().map(|(_, e)| g(e)).collect::<Vec<_>>())
@@ -157,8 +182,18 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
     .push("angle", "deg", ef(&|e| e.angle))
     .push("t", "s", ef(&|e| e.t))
     .push("x", "m", ef(&|e| e.x))
-    .push("after_rebound", "1", eb(&|e| e.after_rebound));
+    .push("after_rebound", "1", eb(&|e| e.after_rebound))
+    .push(
+        "height_index",
+        "1",
+        Column::U32(rows.iter().map(|(_, e)| e.height_index).collect()),
+    )
+    .push("lift_t", "s", ef(&|e| e.lift_t))
+    .push("lift_vx", "m/s", ef(&|e| e.lift_vx))
+    .push("lift_vz", "m/s", ef(&|e| e.lift_vz))
+    .push("t_contact", "s", ef(&|e| e.t_contact));
     w.table("/ejecta", &ej);
+    w.dataset("/heights", "mean diameters above z_b", e.heights.clone());
     w.write(path)
 }
 
@@ -220,6 +255,13 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
     let after = ej
         .bools("after_rebound")
         .ok_or_else(|| need("ejecta", "after_rebound", "u8 0/1"))?;
+    let hidx = col!(ej, "ejecta", "height_index", u32, "u32");
+    let lift_t = col!(ej, "ejecta", "lift_t", f64, "f64");
+    let lift_vx = col!(ej, "ejecta", "lift_vx", f64, "f64");
+    let lift_vz = col!(ej, "ejecta", "lift_vz", f64, "f64");
+    let t_contact = col!(ej, "ejecta", "t_contact", f64, "f64");
+    let first_contact = col!(inj, "injections", "first_contact", f64, "f64");
+    let heights = f.read_f64("/heights")?;
     let mut records = Vec::with_capacity(inj.rows());
     for i in 0..inj.rows() {
         if i > 0 && index[i - 1] >= index[i] {
@@ -241,6 +283,8 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
                 angle: angle[i],
                 x0: x0[i],
                 ejecta: Vec::new(),
+                other_heights: Vec::new(),
+                first_contact: first_contact[i],
                 duration: duration[i],
                 steps: steps[i],
                 stop,
@@ -254,7 +298,20 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
                 "/ejecta/injection[{j}] = {r}: out of range or out of order"
             )));
         }
-        records[r].result.ejecta.push(Ejectum {
+        if hidx[j] as usize >= heights.len() {
+            return Err(f.invalid(format!(
+                "/ejecta/height_index[{j}] = {}: /heights lists {} heights",
+                hidx[j],
+                heights.len()
+            )));
+        }
+        let res = &mut records[r].result;
+        let list = if hidx[j] == 0 {
+            &mut res.ejecta
+        } else {
+            &mut res.other_heights
+        };
+        list.push(Ejectum {
             grain: grain[j],
             d: d[j],
             m: m[j],
@@ -266,6 +323,11 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
             t: t[j],
             x: x[j],
             after_rebound: after[j],
+            height_index: hidx[j],
+            lift_t: lift_t[j],
+            lift_vx: lift_vx[j],
+            lift_vz: lift_vz[j],
+            t_contact: t_contact[j],
         });
     }
     for (i, r) in records.iter().enumerate() {
@@ -291,6 +353,7 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
         mode: f.attr_str("/", "mode")?,
         total: f.attr_u64("/", "total_injections")?,
         shard,
+        heights,
         records,
         cells,
     })

@@ -199,6 +199,8 @@ mod tests {
                 angle: 30.0,
                 x0: 0.01,
                 ejecta: vec![],
+                other_heights: vec![],
+                first_contact: 0.0,
                 duration: 0.1,
                 steps: 10,
                 stop: StopReason::Settled,

@@ -188,6 +188,7 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
             mode: cfg.sweep.mode.as_str().to_string(),
             total: records.len() as u64,
             shard: None,
+            heights: cfg.sweep.heights.clone(),
             cells: crate::inject::cell_summary(&records),
             records,
         };

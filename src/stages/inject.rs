@@ -69,7 +69,9 @@ pub fn journal_path(out: &Path) -> PathBuf {
 /// content hash, the shard. A journal with another key belongs to another sweep.
 pub fn journal_key(config_toml: &str, bed_hash: &str, shard: Option<(u64, u64)>) -> String {
     let shard_text = shard.map_or("all".to_string(), |(i, n)| format!("{i}/{n}"));
-    sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}").as_bytes())
+    // The record layout's version: a journal of records of another layout is another sweep's.
+    let v = crate::io::EJECTA_FORMAT_VERSION;
+    sha256_hex(format!("{config_toml}\n{bed_hash}\n{shard_text}\nrecords {v}").as_bytes())
 }
 
 /// The content hashes of a sweep's beds as one string: the hash of the bed, or the hashes of
@@ -221,6 +223,7 @@ pub fn run_locked(
         mode: sweep.mode.as_str().to_string(),
         total,
         shard: opt.shard,
+        heights: sweep.heights.clone(),
         cells: crate::inject::cell_summary(&records),
         records,
     };
@@ -339,6 +342,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<()> {
         mode: f0.mode,
         total: f0.total,
         shard: None,
+        heights: f0.heights,
         cells: crate::inject::cell_summary(&records),
         records,
     };

@@ -86,6 +86,16 @@ pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
                         p.mode
                     );
                 }
+                if e.heights != p.heights {
+                    bail!(
+                        "{}: records the ejection heights {:?}, {} records {:?}; pool only \
+                         sweeps of the same heights",
+                        path.display(),
+                        e.heights,
+                        files[0].display(),
+                        p.heights
+                    );
+                }
                 p.total += e.total;
                 p.records.extend(e.records);
             }
@@ -115,6 +125,15 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
             ejecta.display()
         );
     }
+    let height = cfg.weighting.height;
+    let hk = e.heights.iter().position(|&h| h == height).ok_or_else(|| {
+        anyhow!(
+            "{}: the sweep recorded the ejection heights {:?} (mean diameters above z_b); \
+             [weighting] height = {height} is not among them",
+            ejecta.display(),
+            e.heights
+        )
+    })? as u32;
     let mut speeds: Vec<f64> = Vec::new();
     for r in &e.records {
         if !speeds.contains(&r.result.speed) {
@@ -148,8 +167,8 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
                     .unwrap_or(0),
                 ejecta: r
                     .result
-                    .ejecta
-                    .iter()
+                    .at_height(hk)
+                    .into_iter()
                     .map(|x| Eject {
                         angle: x.angle,
                         speed: x.speed,

@@ -11,11 +11,12 @@ UNITS_INJ = {
     "index": "1", "speed": "m/s", "angle": "deg", "cell": "1", "k": "1", "x0": "m",
     "seed": "1", "bed": "1", "n_bed_ejecta": "1", "rebound": "1", "rebound_speed": "m/s",
     "rebound_angle": "deg", "duration": "s", "steps": "1", "stop_reason": "1",
-    "ejecta_energy": "J",
+    "ejecta_energy": "J", "first_contact": "s",
 }
 UNITS_EJ = {
     "injection": "1", "grain": "1", "d": "m", "m": "kg", "is_rebound": "1", "vx": "m/s",
     "vz": "m/s", "speed": "m/s", "angle": "deg", "t": "s", "x": "m", "after_rebound": "1",
+    "height_index": "1", "lift_t": "s", "lift_vx": "m/s", "lift_vz": "m/s", "t_contact": "s",
 }
 
 
@@ -56,4 +57,14 @@ with h5py.File(path, "r") as f:
     speed = np.hypot(ej["vx"][:], ej["vz"][:])
     assert np.allclose(speed, ej["speed"][:], rtol=1e-12, atol=0)
     assert np.all(ej["vz"][:] > 0)
+    # The heights (the default: the published 1 mean diameter) and the lift-off: no later than
+    # the crossing, and from there a free flight (v_x unchanged, v_z less g t).
+    heights = f["heights"][:]
+    assert units(f["heights"]) == "mean diameters above z_b"
+    assert len(heights) >= 1 and np.all(ej["height_index"][:] < len(heights)), heights
+    t, lt = ej["t"][:], ej["lift_t"][:]
+    assert np.all(lt <= t) and np.all(lt >= 0)
+    assert np.array_equal(ej["vx"][:], ej["lift_vx"][:])
+    assert np.allclose(ej["vz"][:], ej["lift_vz"][:] - 9.81 * (t - lt), rtol=0, atol=1e-9)
+    assert np.all(ej["t_contact"][:] > 0)
 print("OK", n_inj, "injections", len(rows), "ejecta")
