@@ -491,33 +491,45 @@ impl Injection {
             self.touched = true;
             self.first_contact = sim.t - self.t_start;
         }
-        // Lift-offs: grains whose contact state changed in this step (few in any step; with
-        // every grain moving, a packed pass finds whether any did).
-        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
-        let in_contact = |i: usize| sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav;
-        let any_change = match sim.awake() {
-            Some(_) => true,
-            None => {
-                let n = sim.g.len();
-                let (ax, az, c) = (&sim.g.ax[..n], &sim.g.az[..n], &self.contact[..n]);
-                ax.iter()
-                    .zip(az)
-                    .zip(c)
-                    .fold(false, |ch, ((&ax, &az), &c)| {
-                        ch | ((ax != 0.0 || az != -grav) != c)
-                    })
+        // Lift-offs: grains whose contact state changed in this step (few in any step).
+        let t_now = sim.t - self.t_start;
+        let update = |i: usize, contact: &mut [bool], lift: &mut [(f64, f64, f64)]| {
+            let now = sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav;
+            if contact[i] && !now {
+                lift[i] = (t_now, sim.g.vx[i], sim.g.vz[i]);
             }
+            contact[i] = now;
         };
-        if any_change {
-            for &i in moved {
-                let i = i as usize;
-                let now = in_contact(i);
-                if self.contact[i] && !now {
-                    self.lift[i] = (sim.t - self.t_start, sim.g.vx[i], sim.g.vz[i]);
+        match sim.awake() {
+            Some(awake) => {
+                for &i in awake {
+                    update(i as usize, &mut self.contact, &mut self.lift);
                 }
-                self.contact[i] = now;
+            }
+            None => {
+                // Every grain moved: packed passes over blocks of grains find the few blocks
+                // where a grain's contact state changed.
+                const BLOCK: usize = 32;
+                let n = sim.g.len();
+                let (ax, az) = (&sim.g.ax[..n], &sim.g.az[..n]);
+                for start in (0..n).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(n);
+                    let changed = ax[start..end]
+                        .iter()
+                        .zip(&az[start..end])
+                        .zip(&self.contact[start..end])
+                        .fold(false, |ch, ((&ax, &az), &c)| {
+                            ch | (((ax != 0.0) | (az != -grav)) != c)
+                        });
+                    if changed {
+                        for i in start..end {
+                            update(i, &mut self.contact, &mut self.lift);
+                        }
+                    }
+                }
             }
         }
+        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
         let mut leaving = Vec::new();
         for h in 0..self.z0s.len() {
             let z0 = self.z0s[h];
