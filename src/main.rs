@@ -196,9 +196,10 @@ enum Cmd {
         /// Config file (TOML). Its [run] bed names a prepared bed to use instead of generating one.
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Folder of all outputs.
-        #[arg(long, default_value = "results")]
-        out_dir: PathBuf,
+        /// Folder of all outputs (default: results/<the config file's name without .toml>,
+        /// e.g. results/paper for data/paper.toml).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
         /// Stop after this stage.
         #[arg(long, value_enum, default_value = "plot")]
         until: stages::run::Stage,
@@ -435,7 +436,7 @@ fn main() -> ExitCode {
             reference,
         } => stages::run::run(&stages::run::RunOptions {
             config: config.as_deref(),
-            out_dir: &out_dir,
+            out_dir: out_dir.as_deref(),
             until,
             threads,
             reference: reference.as_deref(),

@@ -309,3 +309,17 @@ fn inject_refuses_a_bed_of_another_model_unless_told() {
         s(&out2),
     ]);
 }
+
+/// Without --out-dir, `splash run` writes to results/<the config file's name>.
+#[test]
+fn run_writes_to_results_named_after_the_config() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("tiny.toml"), TINY).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .current_dir(dir.path())
+        .args(["run", "--config", "tiny.toml", "--until", "generate"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.path().join("results/tiny/bed_raw.h5").exists());
+}

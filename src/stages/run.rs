@@ -68,8 +68,8 @@ const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integrati
 pub struct RunOptions<'a> {
     /// The config file (default `data/paper.toml`).
     pub config: Option<&'a Path>,
-    /// Folder of every output (created if needed).
-    pub out_dir: &'a Path,
+    /// Folder of every output (created if needed; default results/<config stem>).
+    pub out_dir: Option<&'a Path>,
     /// Stop after this stage.
     pub until: Stage,
     /// Worker threads of inject.
@@ -189,9 +189,13 @@ pub fn run(opt: &RunOptions) -> Result<()> {
     }
     let cfg = Config::load(config_path)?;
     let reference = Reference::load(opt.reference)?;
-    std::fs::create_dir_all(opt.out_dir)
-        .with_context(|| format!("creating the output folder {}", opt.out_dir.display()))?;
-    let out = Outputs::new(opt.out_dir);
+    let out_dir = match opt.out_dir {
+        Some(d) => d.to_path_buf(),
+        None => Path::new("results").join(config_path.file_stem().unwrap_or("run".as_ref())),
+    };
+    std::fs::create_dir_all(&out_dir)
+        .with_context(|| format!("creating the output folder {}", out_dir.display()))?;
+    let out = Outputs::new(&out_dir);
     let mut timings: Vec<(Stage, f64)> = Vec::new();
     let timed = |stage: Stage, t: Instant, timings: &mut Vec<(Stage, f64)>| {
         timings.push((stage, t.elapsed().as_secs_f64()));
