@@ -405,6 +405,26 @@ pub struct Weighting {
     /// default 1.0, the published one). Written only when not the default.
     #[serde(skip_serializing_if = "is_default_height")]
     pub height: f64,
+    /// Which velocity of an ejectum is analysed: "crossing" (as it crosses z0, the published
+    /// definition; the default) or "lift-off" (when it last lost contact before crossing).
+    /// Written only when not the default.
+    #[serde(skip_serializing_if = "is_default_velocity")]
+    pub velocity: Velocity,
+}
+
+/// Which velocity of an ejectum the analysis uses (`[weighting] velocity`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Velocity {
+    /// At the upward crossing of z0 (the published definition).
+    #[default]
+    Crossing,
+    /// At the grain's last lift-off before the crossing.
+    LiftOff,
+}
+
+fn is_default_velocity(v: &Velocity) -> bool {
+    *v == Velocity::Crossing
 }
 
 fn is_default_height(h: &f64) -> bool {
@@ -424,6 +444,7 @@ impl Default for Weighting {
             vstar_max: 5.0,
             table: WeightTable::default(),
             height: 1.0,
+            velocity: Velocity::Crossing,
         }
     }
 }
@@ -1085,8 +1106,12 @@ mod tests {
         c.sweep.quiet_checks = 2;
         assert!(c.to_toml().contains("quiet_checks = 2"));
         assert_eq!(c, Config::from_toml(&c.to_toml(), "rt").unwrap());
-        // Nor the default ejection height.
-        assert!(!c.to_toml().contains("heights"));
+        // Nor the default ejection height(s) and analysed velocity.
+        assert!(!c.to_toml().contains("height"));
+        assert!(!c.to_toml().contains("velocity"));
+        let v = Config::from_toml("[weighting]\nvelocity = \"lift-off\"\n", "v").unwrap();
+        assert_eq!(v.weighting.velocity, Velocity::LiftOff);
+        assert!(v.to_toml().contains("velocity = \"lift-off\""));
         c.sweep.heights = vec![1.0, 0.5, 2.0];
         assert!(c.to_toml().contains("heights = [1.0, 0.5, 2.0]"));
         assert_eq!(c, Config::from_toml(&c.to_toml(), "rt").unwrap());

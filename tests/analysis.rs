@@ -366,8 +366,8 @@ fn h5py_check(w: &Path, f: &Path, n: usize) {
 }
 
 /// `[weighting] height` picks the records of one ejection height: on a file whose second height
-/// holds every ejectum at half its speed, the weighted mean speeds halve; a height the sweep did
-/// not record is refused, naming the heights it did.
+/// holds every ejectum at half its speed, the weighted mean speeds halve; `velocity` picks the
+/// lift-off velocity; a height the sweep did not record is refused, naming the heights it did.
 #[test]
 fn weight_analyses_the_chosen_height() {
     let dir = tempfile::tempdir().unwrap();
@@ -378,6 +378,9 @@ fn weight_analyses_the_chosen_height() {
     cfg.sweep.heights = e.heights.clone();
     e.config_toml = cfg.to_toml();
     for r in &mut e.records {
+        for x in &mut r.result.ejecta {
+            (x.lift_vx, x.lift_vz) = (2.0 * x.vx, 2.0 * x.vz);
+        }
         r.result.other_heights = r
             .result
             .ejecta
@@ -393,14 +396,15 @@ fn weight_analyses_the_chosen_height() {
     let ej = d.join("ejecta.h5");
     write_ejecta(&ej, &e).unwrap();
     let mean = |height: &str| -> f64 {
-        let c = d.join(format!("h{height}.toml"));
+        let c = d.join(format!("h{}.toml", height.replace(' ', "_")));
         let mut text = e.config_toml.clone();
+        let (h, v) = height.split_once(' ').unwrap_or((height, "crossing"));
         text = text.replace(
             "[weighting]\n",
-            &format!("[weighting]\nheight = {height}\n"),
+            &format!("[weighting]\nheight = {h}\nvelocity = \"{v}\"\n"),
         );
         std::fs::write(&c, text).unwrap();
-        let w = d.join(format!("w{height}.h5"));
+        let w = d.join(format!("w{}.h5", height.replace(' ', "_")));
         splash(&[
             "weight",
             "--ejecta",
@@ -415,6 +419,10 @@ fn weight_analyses_the_chosen_height() {
     };
     let (one, half) = (mean("1.0"), mean("0.5"));
     assert!((half - 0.5 * one).abs() < 1e-12 * one, "{one} {half}");
+    // `[weighting] velocity = "lift-off"` analyses the lift-off velocities (twice the crossing
+    // ones here).
+    let lift = mean("1.0 lift-off");
+    assert!((lift - 2.0 * one).abs() < 1e-12 * one, "{one} {lift}");
     let c = d.join("h2.toml");
     std::fs::write(
         &c,

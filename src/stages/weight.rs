@@ -5,8 +5,10 @@
 //! `splash fit`) to a weighted file. The config is the one given or the one stored in the
 //! (first) ejecta file. Several ejecta files of the same bed and mode (sweeps with different
 //! master seeds, say) are pooled: their injections together, in the order the files are given.
+//! `[weighting] height` picks the ejection height whose records are analysed, `[weighting]
+//! velocity` the velocity (at the z0 crossing, or at lift-off).
 
-use crate::config::{Config, WeightKind};
+use crate::config::{Config, Velocity, WeightKind};
 use crate::io::analysis_file::{
     write_weighted, PopulationHists, StoredHist, WeightedFile, WeightedSpeed,
 };
@@ -170,8 +172,16 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
                     .at_height(hk)
                     .into_iter()
                     .map(|x| Eject {
-                        angle: x.angle,
-                        speed: x.speed,
+                        angle: match cfg.weighting.velocity {
+                            Velocity::Crossing => x.angle,
+                            Velocity::LiftOff => libm::atan2(x.lift_vz, x.lift_vx).to_degrees(),
+                        },
+                        speed: match cfg.weighting.velocity {
+                            Velocity::Crossing => x.speed,
+                            Velocity::LiftOff => {
+                                (x.lift_vx * x.lift_vx + x.lift_vz * x.lift_vz).sqrt()
+                            }
+                        },
                         is_rebound: x.is_rebound,
                     })
                     .collect(),
