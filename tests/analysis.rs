@@ -217,6 +217,18 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         // Log-normal data: the log-normal ranks first by AIC.
         assert_eq!(get("all", "vstar_lognormal_ml").attr_f64("aic_rank"), 1.0);
         assert!(get("bed", "angle_exp_ls").value("B").is_finite());
+        // The log-linear reading of the published fit, beside the Poisson LS one.
+        let (ll, ls) = (get("all", "angle_exp_loglin"), get("all", "angle_exp_ls"));
+        assert_eq!(
+            ll.attr_str("method"),
+            "unweighted straight line through ln(histogram)"
+        );
+        let (bll, bls) = (ll.value("B"), ls.value("B"));
+        assert!(
+            (bll - bls).abs() < 0.2 * bls,
+            "log-linear B {bll}, LS B {bls}"
+        );
+        assert!(ll.params.iter().find(|p| p.name == "B").unwrap().ci_high > bll);
     }
     let csv = std::fs::read_to_string(&t).unwrap();
     assert_eq!(csv.lines().count(), 1 + speeds.len() + 1, "{csv}");

@@ -6,7 +6,9 @@ use rand_chacha::ChaCha8Rng;
 use splash::stats::distributions::{
     ContinuousDistribution, Exponential, Gamma, Levy, LogNormal, Maxwell, TruncatedExponential,
 };
-use splash::stats::lsq::{fit_ls_exponential, fit_ls_gamma, fit_ls_lognormal, fit_ls_maxwell};
+use splash::stats::lsq::{
+    fit_loglin_exponential, fit_ls_exponential, fit_ls_gamma, fit_ls_lognormal, fit_ls_maxwell,
+};
 use splash::stats::mle::{
     fit_gamma, fit_levy, fit_lognormal, fit_maxwell, fit_truncated_exponential,
 };
@@ -141,6 +143,33 @@ fn ls_exponential_tail_fit() {
     let r = fit_ls_exponential(&h, &opts).unwrap().result;
     within(&r, "B", b, 3.0);
     assert_eq!(r.normalisation.as_deref(), Some("percent per bin"));
+}
+
+/// The unweighted line through ln(histogram): exact on the bin averages of an exponential (ln y
+/// is then exactly linear in the bin centre), and within its errors on a sample.
+#[test]
+fn loglin_exponential_fit() {
+    let b = 30.0;
+    let mut exact = Histogram::uniform(0.0, 180.0, 36).unwrap();
+    for k in 0..36 {
+        let (lo, hi) = (5.0 * k as f64, 5.0 * (k + 1) as f64);
+        exact.fill_weighted(0.5 * (lo + hi), (-lo / b).exp() - (-hi / b).exp());
+    }
+    let opts = LsOptions {
+        range: (35.0, 180.0),
+        ..LsOptions::default()
+    };
+    let r = fit_loglin_exponential(&exact, &opts).unwrap();
+    assert_eq!(r.method, FitMethod::LogLinear);
+    assert!((r.value("B") - b).abs() < 1e-9 * b, "{r:?}");
+    assert_eq!(r.n_used, 29);
+    let d = Exponential::density(40.6).unwrap();
+    let h = hist_of(&d.sample_n(&mut rng(31), 20000), 0.0, 180.0, 36);
+    let r = fit_loglin_exponential(&h, &opts).unwrap();
+    within(&r, "B", 40.6, 3.0);
+    // Too few bins, or no decay: an error, not a number.
+    let flat = hist_of(&[50.0, 60.0, 70.0, 80.0], 0.0, 180.0, 36);
+    assert!(fit_loglin_exponential(&flat, &opts).is_err());
 }
 
 #[test]

@@ -5,7 +5,9 @@
 //! - ejection angle: (1/A) exp(−θ/B) on [fit.angle_min, fit.angle_max] by least squares on the
 //!   probability-per-degree histogram (the published method; `angle_exp_ls`) and by maximum
 //!   likelihood of the truncated exponential (`angle_exp_ml`; its A normalises the curve on the
-//!   fit range, so only B compares with the LS fit);
+//!   fit range, so only B compares with the LS fit), and by an unweighted straight line
+//!   through the logarithm of the histogram (`angle_exp_loglin`, what a plotting program's
+//!   "exponential fit" does: a likely reading of the published method);
 //! - v*: alpha × log-normal(mu, sigma) by least squares on the per-unit-v* histogram
 //!   (`vstar_lognormal_ls`); log-normal, gamma, Maxwell and Lévy by maximum likelihood, ranked
 //!   by AIC, smallest first (`vstar_*_ml`, attribute `aic_rank`, 1 = best);
@@ -29,7 +31,7 @@ use crate::io::h5::{Attr, H5File};
 use crate::io::table::Table;
 use crate::reference::{Reference, Table1Row};
 use crate::stats::bootstrap_groups;
-use crate::stats::lsq::{fit_ls_exponential, fit_ls_lognormal};
+use crate::stats::lsq::{fit_loglin_exponential, fit_ls_exponential, fit_ls_lognormal};
 use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
 use crate::stats::{rank_speed_fits, FitResult, LsOptions};
 use crate::weighting::{distributions, weigh, Distributions, Impact, Population};
@@ -40,12 +42,14 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The parameters tracked by the bootstrap, in order.
-pub(crate) const BOOT: [&str; 8] = [
-    "ls:A", "ls:B", "ml:B", "ls:alpha", "ls:mu", "ls:sigma", "ml:mu", "ml:sigma",
+pub(crate) const BOOT: [&str; 10] = [
+    "ls:A", "ls:B", "ml:B", "ls:alpha", "ls:mu", "ls:sigma", "ml:mu", "ml:sigma", "loglin:A",
+    "loglin:B",
 ];
 
 pub(crate) struct Core {
     angle_ls: Option<FitResult>,
+    angle_loglin: Option<FitResult>,
     angle_ml: Option<FitResult>,
     vstar_ls: Option<FitResult>,
     vstar_ml: Option<FitResult>,
@@ -58,6 +62,7 @@ pub(crate) fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
     let angle_ml = fit_truncated_exponential(&d.angles, Some(&d.weights), amin, amax)
         .ok()
         .map(|f| f.result);
+    let angle_loglin = fit_loglin_exponential(&d.angle, &LsOptions::with_range(amin, amax)).ok();
     let vstar_ls = fit_ls_lognormal(&d.vstar, &LsOptions::default())
         .ok()
         .map(|f| f.result);
@@ -66,6 +71,7 @@ pub(crate) fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
         .map(|f| f.result);
     Core {
         angle_ls,
+        angle_loglin,
         angle_ml,
         vstar_ls,
         vstar_ml,
@@ -83,6 +89,8 @@ pub(crate) fn core_values(c: &Core) -> Vec<f64> {
         v(&c.vstar_ls, "sigma"),
         v(&c.vstar_ml, "mu"),
         v(&c.vstar_ml, "sigma"),
+        v(&c.angle_loglin, "A"),
+        v(&c.angle_loglin, "B"),
     ]
 }
 
@@ -309,6 +317,7 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
             for (name, var, prefix, r) in [
                 ("angle_exp_ls", "angle", "ls", &core.angle_ls),
                 ("angle_exp_ml", "angle", "ml", &core.angle_ml),
+                ("angle_exp_loglin", "angle", "loglin", &core.angle_loglin),
                 ("vstar_lognormal_ls", "vstar", "ls", &core.vstar_ls),
             ] {
                 match r {

@@ -12,6 +12,9 @@ pub enum FitMethod {
     LeastSquaresHistogram,
     /// Maximum likelihood on the raw (optionally weighted) sample.
     MaximumLikelihood,
+    /// An unweighted straight line through the logarithm of the histogram bins (what a
+    /// plotting program's "exponential fit" does).
+    LogLinear,
 }
 
 impl FitMethod {
@@ -20,6 +23,7 @@ impl FitMethod {
         match self {
             FitMethod::LeastSquaresHistogram => "least-squares on histogram",
             FitMethod::MaximumLikelihood => "maximum likelihood",
+            FitMethod::LogLinear => "unweighted straight line through ln(histogram)",
         }
     }
 }

@@ -324,6 +324,72 @@ pub fn fit_ls_exponential(h: &Histogram, opts: &LsOptions) -> Result<Fitted<Expo
     )
 }
 
+/// f(θ) = (1/A) exp(−θ/B) by an unweighted least-squares straight line through ln y of the
+/// non-empty bins in range against their centres (`opts.range` and `opts.normalisation`; the
+/// other options do not apply): slope −1/B, intercept −ln A. For the bin averages of an exact
+/// exponential, ln y is exactly linear in the centre, so B is recovered exactly; A carries the
+/// bin-averaging factor (B/w)(e^{w/2B} − e^{−w/2B}) of bins of width w. Standard errors from the
+/// line's residual variance, propagated to A and B.
+pub fn fit_loglin_exponential(h: &Histogram, opts: &LsOptions) -> Result<FitResult> {
+    let bins = select_bins(h, opts)?;
+    let pts: Vec<(f64, f64)> = (0..bins.y.len())
+        .filter(|&i| bins.y[i] > 0.0)
+        .map(|i| (0.5 * (bins.lo[i] + bins.hi[i]), bins.y[i].ln()))
+        .collect();
+    let m = pts.len();
+    if m < 3 {
+        return Err(StatsError::NotEnoughData(format!(
+            "{m} non-empty bins in range; the log-linear fit needs 3"
+        )));
+    }
+    let n = m as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    if !(slope < 0.0 && slope.is_finite()) {
+        return Err(StatsError::FitFailed(format!(
+            "the log-linear slope is {slope}: no decaying exponential"
+        )));
+    }
+    let rss: f64 = pts
+        .iter()
+        .map(|p| (p.1 - intercept - slope * p.0).powi(2))
+        .sum();
+    let s2 = rss / (n - 2.0);
+    let var_slope = s2 / sxx;
+    let var_int = s2 * (1.0 / n + mx * mx / sxx);
+    let cov_is = -mx * s2 / sxx;
+    let (a, b) = ((-intercept).exp(), -1.0 / slope);
+    // A = e^{-c}, B = -1/s: dA = -A dc, dB = ds / s².
+    let (ja, jb) = (-a, 1.0 / (slope * slope));
+    let cov = vec![
+        vec![ja * ja * var_int, ja * jb * cov_is],
+        vec![ja * jb * cov_is, jb * jb * var_slope],
+    ];
+    let lo = pts.first().map_or(f64::NAN, |_| bins.lo[0]);
+    Ok(FitResult {
+        family: "exponential".into(),
+        method: FitMethod::LogLinear,
+        params: params_from(&["A", "B"], &[a, b], &cov),
+        n_free: 2,
+        covariance: cov,
+        gof: GoodnessOfFit {
+            chi2: Some(rss),
+            dof: Some(m - 2),
+            chi2_per_dof: Some(s2),
+            ..GoodnessOfFit::default()
+        },
+        n_used: m,
+        n_effective: h.effective_entries(),
+        range: (lo, *bins.hi.last().unwrap_or(&f64::NAN)),
+        normalisation: Some(opts.normalisation.as_str().to_string()),
+        weighting: "none (residuals of ln y; chi2 is their sum of squares)".into(),
+    })
+}
+
 /// LS fit of alpha × log-normal(μ, σ) to the histogram bins in range. Parameters alpha, mu, sigma.
 pub fn fit_ls_lognormal(h: &Histogram, opts: &LsOptions) -> Result<Fitted<LogNormal>> {
     let (xs, ws, area, lo, hi) = pseudo_sample(h, opts)?;
