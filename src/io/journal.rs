@@ -5,7 +5,7 @@
 //! flushed as injections finish, so a killed run loses at most the frame being written; on
 //! reopening, a torn or corrupt tail is cut off and reported.
 
-use super::IoError;
+use super::{os, IoError};
 use crate::inject::InjectionRecord;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -31,14 +31,6 @@ pub struct Recovered {
 pub struct Journal {
     file: File,
     path: PathBuf,
-}
-
-fn os(path: &Path, action: &'static str, e: std::io::Error) -> IoError {
-    IoError::Os {
-        path: path.display().to_string(),
-        action,
-        source: e,
-    }
 }
 
 fn header(key: &str) -> Vec<u8> {

@@ -21,7 +21,7 @@
 //! altogether (some cluster file systems mounted without lock support) the run warns and
 //! proceeds unlocked, as before this lock existed, rather than not at all.
 
-use super::IoError;
+use super::{os, IoError};
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -42,14 +42,6 @@ pub struct OutputLock {
     /// The open, locked lock file (None: the file system does not lock; nothing is held).
     file: Option<File>,
     path: PathBuf,
-}
-
-fn os(path: &Path, action: &'static str, e: std::io::Error) -> IoError {
-    IoError::Os {
-        path: path.display().to_string(),
-        action,
-        source: e,
-    }
 }
 
 /// This machine's name, when it can be read.

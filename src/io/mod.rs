@@ -110,6 +110,15 @@ pub enum IoError {
     Write { path: String, detail: String },
 }
 
+/// An operating-system error on `path` while trying to `action` it.
+pub(crate) fn os(path: &std::path::Path, action: &'static str, e: std::io::Error) -> IoError {
+    IoError::Os {
+        path: path.display().to_string(),
+        action,
+        source: e,
+    }
+}
+
 impl IoError {
     /// Replace the "what to do" part of the message (e.g. with "regenerate it with
     /// `splash relax`"), for the stage that knows which command makes the file.
