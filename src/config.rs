@@ -1,5 +1,5 @@
 //! The TOML configuration: one struct per section, defaults equal to the published study
-//! (MODEL.md), unknown keys rejected, and every field validated with its name, value and the
+//! (docs/model.md), unknown keys rejected, and every field validated with its name, value and the
 //! allowed range. Stages depend on sections, not on the whole file: [`Config::section_toml`]
 //! gives the canonical text of a section, which provenance hashes.
 
@@ -202,7 +202,7 @@ impl Default for Relax {
     }
 }
 
-/// How ejecta are counted (MODEL.md §5).
+/// How ejecta are counted (docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SweepMode {
@@ -344,7 +344,7 @@ impl Sweep {
     }
 }
 
-/// The impact-angle weight function of MODEL.md §7.
+/// The impact-angle weight function of docs/model.md §7.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WeightKind {
@@ -376,8 +376,8 @@ impl WeightTable {
     }
 }
 
-/// Section `[weighting]`: how the impact-angle cells of one speed are superposed (MODEL.md §7),
-/// and the histogram bins of the weighted distributions.
+/// Section `[weighting]`: how the impact-angle cells of one speed are superposed
+/// (docs/model.md §7), and the histogram bins of the weighted distributions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Weighting {

@@ -1,7 +1,7 @@
-//! One injection (MODEL.md §5), engine-side and without files: a grain of diameter d_bar is shot
-//! into a clone of a prepared bed, and every grain that comes up through the height
+//! One injection (docs/model.md §5), engine-side and without files: a grain of diameter d_bar is
+//! shot into a clone of a prepared bed, and every grain that comes up through the height
 //! z0 = z_b + d_bar is recorded once, at its crossing. Also the seed derivation of the sweep
-//! (MODEL.md §6): each injection's x0 comes from a generator seeded by its *values*
+//! (docs/model.md §6): each injection's x0 comes from a generator seeded by its *values*
 //! (master seed, speed, angle, k), never by its position in a list, a thread or a shard.
 //!
 //! # Crossing rule

@@ -9,7 +9,7 @@
 //! - [`plot`]: the study's figures as SVG and PNG, from plain data.
 //! - [`reference`]: the published and literature values results are compared with
 //!   (`data/reference.toml`), with their sources.
-//! - [`weighting`]: the superposition of impact-angle cells (MODEL.md §7), without files.
+//! - [`weighting`]: the superposition of impact-angle cells (docs/model.md §7), without files.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
 pub mod config;

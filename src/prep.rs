@@ -1,4 +1,4 @@
-//! Bed preparation without files: the random loose column of MODEL.md §4 (generation) and the
+//! Bed preparation without files: the random loose column of docs/model.md §4 (generation) and the
 //! relaxation loop with its rest criterion. The `generate` and `relax` stages wrap these with
 //! file input and output.
 

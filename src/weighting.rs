@@ -1,7 +1,7 @@
-//! The superposition of impact-angle cells (MODEL.md §7), without files: the normalised weight
-//! of each cell of one impact speed, the weight of every ejectum under either normalisation,
-//! and the weighted histograms of ejection angle and of v* = vₑ / ⟨vₑ⟩ for one population
-//! (all ejecta, the rebound only, bed ejecta only).
+//! The superposition of impact-angle cells (docs/model.md §7), without files: the normalised
+//! weight of each cell of one impact speed, the weight of every ejectum under either
+//! normalisation, and the weighted histograms of ejection angle and of v* = vₑ / ⟨vₑ⟩ for one
+//! population (all ejecta, the rebound only, bed ejecta only).
 //!
 //! Weights: cell j of a speed gets wⱼ = f(θⱼ) / Σₖ f(θₖ) over the angles present. With
 //! `per_injection` (the default) every ejectum of an injection in cell j weighs wⱼ / Nⱼ, Nⱼ the

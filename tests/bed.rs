@@ -1,6 +1,6 @@
 //! The shipped relaxed bed (data/beds/paper_seed1.h5, made by `splash generate` and
 //! `splash relax` with data/paper.toml): at rest by the stated criterion, the floor carrying
-//! the weight, and the figures MODEL.md §9 expects.
+//! the weight, and the figures docs/model.md §9 expects.
 
 use splash::config::Config;
 use splash::dem::Simulation;

@@ -1,4 +1,4 @@
-//! Head-on binary collisions against MODEL.md §2's analytic restitution coefficient and
+//! Head-on binary collisions against docs/model.md §2's analytic restitution coefficient and
 //! contact time, at the default time step, for several contact-onset phases within a step;
 //! and a contact across the periodic boundary behaving like one inside the box.
 
@@ -111,7 +111,7 @@ fn check(name: &str, d1: f64, d2: Option<f64>, e_doc: f64, tc_doc: Option<f64>) 
         None => (m1, c.eta_floor),
     };
     let (tc_a, e_a) = contact_time(m_red, c.kn, eta).unwrap();
-    // The analytic values are the ones MODEL.md quotes.
+    // The analytic values are the ones docs/model.md §2.6 quotes.
     assert!(
         (e_a - e_doc).abs() < 0.0015,
         "{name}: analytic e = {e_a}, doc {e_doc}"

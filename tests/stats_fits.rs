@@ -280,8 +280,8 @@ fn ls_levy_and_weighted_pooled_histogram() {
         .result;
     within(&r, "c", 0.5, 3.0);
 
-    // Pool angle histograms of several cells with weights (as in MODEL.md §7): each cell has the
-    // same underlying B, so the pooled, weighted histogram has that B too.
+    // Pool angle histograms of several cells with weights (as in docs/model.md §7): each cell has
+    // the same underlying B, so the pooled, weighted histogram has that B too.
     let d = Exponential::density(40.0).unwrap();
     let cells: Vec<Histogram> = (0..6)
         .map(|c| hist_of(&d.sample_n(&mut rng(60 + c), 4000), 0.0, 180.0, 36))

@@ -1,4 +1,4 @@
-//! The force law of MODEL.md §2, in one place: a linear Kelvin–Voigt normal spring–dashpot, a
+//! The force law of docs/model.md §2, in one place: a linear Kelvin–Voigt normal spring–dashpot, a
 //! tangential spring–dashpot with a Coulomb slider that truncates the spring, and the floor
 //! contact (normal force only, its own damping). Swapping the law (a Hertz law, say) means
 //! replacing this file; nothing else computes a contact force.

@@ -1,4 +1,4 @@
-//! The study's figures (MODEL.md §5, §7–8), built from plain data into [`Figure`]s.
+//! The study's figures (docs/model.md §5, §7–8), built from plain data into [`Figure`]s.
 //!
 //! Each builder only arranges what it is given: it computes no statistics and knows no fitted
 //! distribution's formula except the exponential of the ejection-angle fit, whose parameters it
@@ -7,7 +7,7 @@
 
 use super::{Axis, Content, Disk, Figure, Frame, LegendPos, Panel, Rgb, Series, Snapshots, Style};
 
-/// An exponential fit f(θ) = (1/A) exp(−θ/B) of an ejection-angle histogram (MODEL.md §8).
+/// An exponential fit f(θ) = (1/A) exp(−θ/B) of an ejection-angle histogram (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExpFit {
     /// Normalisation A (in the histogram's normalisation: f is then "probability per degree"

@@ -1,4 +1,4 @@
-//! `splash fit`: fit the weighted distributions of a weighted file (MODEL.md §8) and write a
+//! `splash fit`: fit the weighted distributions of a weighted file (docs/model.md §8) and write a
 //! fits file and the study's Table 1 (CSV and Markdown).
 //!
 //! Per impact speed and population (all ejecta, rebound only, bed only):

@@ -1,5 +1,5 @@
 //! `splash weight`: superpose the impact-angle cells of every impact speed of an ejecta file
-//! with the weights of config section `[weighting]` (MODEL.md §7) and write the weighted
+//! with the weights of config section `[weighting]` (docs/model.md §7) and write the weighted
 //! distributions — ejection angle and v* = vₑ/⟨vₑ⟩ for all ejecta, the rebound only and bed
 //! ejecta only — with the per-ejectum samples and their injections (for the bootstrap of
 //! `splash fit`) to a weighted file. The config is the one given or the one stored in the

@@ -1,5 +1,5 @@
-//! The candidate distribution families of MODEL.md §8, each with its parameters, pdf, log-pdf,
-//! cdf and a sampler (used by tests and synthetic studies).
+//! The candidate distribution families of docs/model.md §8, each with its parameters, pdf,
+//! log-pdf, cdf and a sampler (used by tests and synthetic studies).
 //!
 //! Two families carry a free amplitude because the published fits are curve fits to histograms:
 //! [`Exponential`] is f(θ) = (1/A) exp(−θ/B) and [`LogNormal`] is alpha × the log-normal density.

@@ -269,7 +269,7 @@ impl Histogram {
     }
 
     /// Pool histograms with identical edges, each scaled by its weight (e.g. the weights
-    /// f(θ_i) of MODEL.md §7 over the impact-angle cells).
+    /// f(θ_i) of docs/model.md §7 over the impact-angle cells).
     pub fn pool<'a, I>(parts: I) -> Result<Histogram>
     where
         I: IntoIterator<Item = (&'a Histogram, f64)>,

@@ -1,5 +1,5 @@
 //! Least-squares fits of amplitude × shape to normalised histogram bins — the published method of
-//! MODEL.md §8: f(θ) = (1/A) exp(−θ/B) over a range of angle bins (e.g. θ ≥ 35°) and
+//! docs/model.md §8: f(θ) = (1/A) exp(−θ/B) over a range of angle bins (e.g. θ ≥ 35°) and
 //! alpha × log-normal(μ, σ) over speed bins, plus amplitude × gamma / Maxwell / Lévy for
 //! comparison.
 //!

@@ -1,7 +1,7 @@
-//! Statistics of ejecta samples (MODEL.md §7–8): weighted histograms and their normalisations,
-//! the candidate distribution families, least-squares fits to histograms (the published method),
-//! maximum-likelihood fits to raw samples, goodness of fit and ranking, and the bootstrap by groups.
-//! Pure library code: no files, no command line.
+//! Statistics of ejecta samples (docs/model.md §7–8): weighted histograms and their
+//! normalisations, the candidate distribution families, least-squares fits to histograms (the
+//! published method), maximum-likelihood fits to raw samples, goodness of fit and ranking, and the
+//! bootstrap by groups. Pure library code: no files, no command line.
 //!
 //! - [`histogram`]: fixed-edge weighted histograms, normalisations, pooling and adding.
 //! - [`distributions`]: exponential (plain and truncated), log-normal, Maxwell, gamma, Lévy.
