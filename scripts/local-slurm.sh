@@ -9,8 +9,8 @@
 #   scripts/local-slurm.sh stop      # stop the three daemons
 #
 # The cluster has no accounting database (AccountingStorageType=accounting_storage/none), so
-# `sacct` answers nothing: Snakemake's slurm executor must use squeue for job status (see the
-# README). One partition, "debug", with this machine's cores and memory.
+# `sacct` answers nothing: Snakemake's slurm executor must use squeue for job status (see
+# docs/cluster.md). One partition, "debug", with this machine's cores and memory.
 set -euo pipefail
 conf_dir=/etc/slurm
 state=/var/spool/slurmctld

@@ -1,6 +1,6 @@
 # Snakemake 9 profile for a SLURM cluster: `cd pipeline && snakemake --profile profiles/slurm`.
-# Needs `pip install snakemake snakemake-executor-plugin-slurm`. Pitfalls: README, "Running on a
-# cluster". Resources: runtime in minutes, mem_mb in MB; a rule's threads become --cpus-per-task.
+# Needs `pip install snakemake snakemake-executor-plugin-slurm`. Pitfalls: docs/cluster.md.
+# Resources: runtime in minutes, mem_mb in MB; a rule's threads become --cpus-per-task.
 executor: slurm
 jobs: 100                  # jobs queued at once (one per shard at most for inject)
 latency-wait: 60           # seconds to wait for outputs on a shared filesystem
