@@ -410,6 +410,11 @@ pub struct Weighting {
     /// Written only when not the default.
     #[serde(skip_serializing_if = "is_default_velocity")]
     pub velocity: Velocity,
+    /// Analyse only the injections made on one bed of a several-bed sweep (`[run] beds`):
+    /// its 0-based position in that list (injection k ran on bed k mod their number). Absent
+    /// (the default): every injection.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bed: Option<u64>,
 }
 
 /// Which velocity of an ejectum the analysis uses (`[weighting] velocity`).
@@ -445,6 +450,7 @@ impl Default for Weighting {
             table: WeightTable::default(),
             height: 1.0,
             velocity: Velocity::Crossing,
+            bed: None,
         }
     }
 }
@@ -1046,6 +1052,20 @@ mod tests {
         assert!(c.sweep.active_set && c.sweep.free_flight);
         (c.sweep.active_set, c.sweep.free_flight) = (false, false);
         assert_eq!(c, Config::default());
+    }
+
+    #[test]
+    fn paper_beds_toml_is_paper_toml_on_the_eight_shipped_beds() {
+        let paper = Config::from_toml(include_str!("../data/paper.toml"), "paper.toml").unwrap();
+        let mut c =
+            Config::from_toml(include_str!("../data/paper-beds.toml"), "paper-beds.toml").unwrap();
+        let beds: Vec<String> = (1..=8).map(|k| format!("beds/paper_seed{k}.h5")).collect();
+        assert_eq!(c.run.beds, beds);
+        // 12 injections per cell on each bed.
+        assert_eq!(c.sweep.injections_per_cell, 96);
+        c.sweep.injections_per_cell = paper.sweep.injections_per_cell;
+        c.run = paper.run.clone();
+        assert_eq!(c, paper);
     }
 
     #[test]

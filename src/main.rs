@@ -211,6 +211,39 @@ enum Cmd {
         #[arg(long)]
         reference: Option<PathBuf>,
     },
+    /// Set fits files side by side (Markdown): per impact speed, B, exp(mu), sigma, bed ejecta
+    /// per impact, backward fraction and mean ejection speeds, each with its bootstrap 95%
+    /// interval
+    Tabulate {
+        /// One row source: LABEL=FITS.h5, or LABEL=FITS.h5#FIT to take B from another angle
+        /// fit (angle_exp_ml, angle_exp_loglin; default angle_exp_ls); the path follows the
+        /// last `=`. Repeat it.
+        #[arg(long = "row", required = true)]
+        rows: Vec<String>,
+        /// Write the table here instead of printing it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The bed-to-bed variation: each bed's surface figures, its fitted figures per speed,
+    /// the spread between beds against the spread within one, and which surface figure
+    /// correlates with B and the backward fraction (Markdown)
+    BedVariation {
+        /// A bed file. Repeat it, one per --fits, in the same order.
+        #[arg(long = "bed", required = true)]
+        beds: Vec<PathBuf>,
+        /// The fits file of that bed's injections alone (`[weighting] bed`).
+        #[arg(long = "fits", required = true)]
+        fits: Vec<PathBuf>,
+        /// The fits file of all beds pooled.
+        #[arg(long)]
+        pooled: Option<PathBuf>,
+        /// The fits file of the one-bed study, for comparison.
+        #[arg(long)]
+        single: Option<PathBuf>,
+        /// Write the report here instead of printing it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Summarise any splash file: kind, provenance, and its key figures.
     Inspect {
         /// The file to summarise.
@@ -283,6 +316,11 @@ enum Cmd {
         /// Equivalence margin, a fraction of the reference value.
         #[arg(long, default_value_t = 0.05)]
         margin: f64,
+        /// Compare only the injections (seed, speed, angle, k) both sides hold, e.g. a sweep
+        /// of 25 injections per cell against the first 25 of each cell of a larger one.
+        /// Without it, the two must hold the same injections.
+        #[arg(long)]
+        common: bool,
     },
     /// Validate the stopping rule: run a sample of the sweep past each injection's stop and
     /// count the grains that came up to z0 after it, for the config's rule and for looser and
@@ -441,6 +479,21 @@ fn main() -> ExitCode {
             threads,
             reference: reference.as_deref(),
         }),
+        Cmd::Tabulate { rows, out } => (|| {
+            let specs = rows
+                .iter()
+                .map(|r| stages::tabulate::RowSpec::parse(r))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            stages::tabulate::emit(&stages::tabulate::tabulate(&specs)?, out.as_deref())
+        })(),
+        Cmd::BedVariation {
+            beds,
+            fits,
+            pooled,
+            single,
+            out,
+        } => stages::tabulate::bed_variation(&beds, &fits, pooled.as_deref(), single.as_deref())
+            .and_then(|t| stages::tabulate::emit(&t, out.as_deref())),
         Cmd::Inspect { file } => stages::inspect::run(&file),
         Cmd::Verify { file } => stages::verify(&file),
         Cmd::Compare {
@@ -449,6 +502,7 @@ fn main() -> ExitCode {
             fits,
             weighted,
             margin,
+            common,
         } => stages::compare::run(&stages::compare::CompareOptions {
             reference: &reference,
             candidate: &candidate,
@@ -457,6 +511,7 @@ fn main() -> ExitCode {
                 .as_deref()
                 .map(|f| (f[0].as_path(), f[1].as_path())),
             margin,
+            common,
         }),
         Cmd::CheckStop {
             bed,

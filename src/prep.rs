@@ -135,6 +135,84 @@ pub fn area_fraction(g: &Grains, box_l: f64, z_lo: f64, z_hi: f64) -> f64 {
     a / (box_l * (z_hi - z_lo))
 }
 
+/// The shape of a bed's surface, the figures that may make two beds of one recipe splash
+/// differently. The surface is the upper envelope of the grain discs, h(x) = max over grains
+/// of z_i + sqrt(r_i² − (x − x_i)²), sampled at `SURFACE_SAMPLES` points across the periodic
+/// box. The launch positions x0 are uniform over the box, so averages over x are averages over
+/// the launches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// Mean grain diameter d̄ (m).
+    pub d_mean: f64,
+    /// z_b, the highest grain top (m).
+    pub z_b: f64,
+    /// Median of h(x) (m).
+    pub median: f64,
+    /// Root-mean-square deviation of h(x) from its mean (m): the roughness.
+    pub roughness: f64,
+    /// z_b − median (m): how far the one highest grain stands above the typical surface.
+    pub z_b_above_median: f64,
+    /// Mean of z0 − h(x) with z0 = z_b + d̄ (m): the height a grain rises above the local
+    /// surface before it is counted, on average over the launches.
+    pub z0_above_surface: f64,
+    /// Root-mean-square surface slope over one d̄, (h(x + d̄/2) − h(x − d̄/2)) / d̄, as an
+    /// angle (deg).
+    pub slope_rms: f64,
+    /// Area fraction of the grains in the band [median − 3 d̄, median]: packing near the top.
+    pub top_packing: f64,
+}
+
+/// Points at which [`surface`] samples h(x).
+pub const SURFACE_SAMPLES: usize = 4096;
+
+/// The surface figures of grains `g` in a periodic box of length `box_l` (m).
+pub fn surface(g: &Grains, box_l: f64) -> Surface {
+    let n = SURFACE_SAMPLES;
+    let dx = box_l / n as f64;
+    let mut h = vec![f64::NEG_INFINITY; n];
+    for i in 0..g.len() {
+        let r = 0.5 * g.d[i];
+        let lo = ((g.x[i] - r) / dx).floor() as i64;
+        let hi = ((g.x[i] + r) / dx).ceil() as i64;
+        for s in lo..=hi {
+            let xs = (s as f64 + 0.5) * dx;
+            let u = xs - g.x[i];
+            if u.abs() <= r {
+                let k = s.rem_euclid(n as i64) as usize;
+                h[k] = h[k].max(g.z[i] + (r * r - u * u).sqrt());
+            }
+        }
+    }
+    let d_mean = g.d.iter().sum::<f64>() / g.len().max(1) as f64;
+    let z_b = (0..g.len())
+        .map(|i| g.z[i] + 0.5 * g.d[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mean = h.iter().sum::<f64>() / n as f64;
+    let roughness = (h.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let mut sorted = h.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = 0.5 * (sorted[(n - 1) / 2] + sorted[n / 2]);
+    let half = ((0.5 * d_mean / dx).round() as usize).max(1);
+    let slope_ms = (0..n)
+        .map(|k| {
+            let a = h[(k + n - half % n) % n];
+            let b = h[(k + half) % n];
+            (((b - a) / (2 * half) as f64 / dx).atan().to_degrees()).powi(2)
+        })
+        .sum::<f64>()
+        / n as f64;
+    Surface {
+        d_mean,
+        z_b,
+        median,
+        roughness,
+        z_b_above_median: z_b - median,
+        z0_above_surface: z_b + d_mean - mean,
+        slope_rms: slope_ms.sqrt(),
+        top_packing: area_fraction(g, box_l, median - 3.0 * d_mean, median),
+    }
+}
+
 /// Summarise a running simulation's state at its last evaluation.
 pub fn summarize(sim: &Simulation) -> BedSummary {
     let (ke, vmax) = sim.kinetic_and_max_speed();
@@ -208,5 +286,40 @@ pub fn relax(
         }
         sim.run(n);
         progress(sim);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One row of touching discs of radius r on z = r: h(x) = r + sqrt(r² − u²) over each
+    /// disc, u uniform on [−r, r], so mean r (1 + π/4), median r (1 + √3/2), variance
+    /// r² (2/3 − π²/16); the slope over one diameter compares two points one period apart: 0.
+    #[test]
+    fn surface_of_one_row_of_touching_discs_is_the_analytic_one() {
+        // 64 discs: one diameter is exactly 64 samples, so the slope window is one period.
+        let (n, d) = (64usize, 256e-6);
+        let r = 0.5 * d;
+        let box_l = n as f64 * d;
+        let mut g = Grains::default();
+        for i in 0..n {
+            g.push((i as f64 + 0.5) * d, r, 0.0, 0.0, 9.81, d, 1e-9);
+        }
+        let s = surface(&g, box_l);
+        let rel = |a: f64, b: f64| ((a - b) / b).abs();
+        let mean = r * (1.0 + std::f64::consts::FRAC_PI_4);
+        assert_eq!(s.z_b, d);
+        assert!(rel(s.median, r * (1.0 + 0.75f64.sqrt())) < 1e-3, "{s:?}");
+        let var = r * r * (2.0 / 3.0 - std::f64::consts::PI.powi(2) / 16.0);
+        assert!(rel(s.roughness, var.sqrt()) < 1e-2, "{s:?}");
+        assert!(rel(s.z0_above_surface, 2.0 * d - mean) < 1e-3, "{s:?}");
+        assert!(rel(s.z_b_above_median, d - s.median) < 1e-12);
+        assert!(s.slope_rms < 1e-9, "{s:?}");
+        // The band [median − 3 d, median] holds the row's discs below the median line: the
+        // row's area fraction over the band's own height.
+        let expect = area_fraction(&g, box_l, s.median - 3.0 * s.d_mean, s.median);
+        assert_eq!(s.top_packing, expect);
+        assert!(s.top_packing > 0.2 && s.top_packing < 0.3, "{s:?}");
     }
 }

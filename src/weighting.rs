@@ -124,6 +124,55 @@ pub fn all_samples(
     smp.iter().map(|&(_, v, w)| (w, v / mean)).unzip()
 }
 
+/// The figures of one population at one speed that are not fits: ejecta per impact (cell
+/// j's mean count Mⱼ / Nⱼ weighted by wⱼ, whatever `per_injection` says), the weighted mean
+/// ejection speed (m/s) and the weighted fraction leaving backward (θₑ > 90°), both with the
+/// configured weighting, as the histograms use it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Figures {
+    /// Weighted ejecta of the population per impact.
+    pub per_impact: f64,
+    /// Weighted mean ejection speed (m/s).
+    pub mean_speed: f64,
+    /// Weighted fraction with θₑ > 90° (against the incident grain's horizontal motion).
+    pub backward_fraction: f64,
+}
+
+/// [`Figures`] of `pop` among `impacts`.
+pub fn figures(
+    impacts: &[&Impact],
+    cell_w: &[f64],
+    per_injection: bool,
+    pop: Population,
+) -> Figures {
+    // Cells without an impact (possible in a bootstrap resample) drop out, and the weights of
+    // the cells present are renormalised.
+    let mut present = vec![false; cell_w.len()];
+    for i in impacts {
+        present[i.cell] = true;
+    }
+    let w_present: f64 = cell_w
+        .iter()
+        .zip(&present)
+        .filter(|x| *x.1)
+        .map(|x| x.0)
+        .sum();
+    let per_impact = weigh(impacts, cell_w, true, pop)
+        .iter()
+        .map(|x| x.2)
+        .sum::<f64>()
+        / w_present;
+    let s = weigh(impacts, cell_w, per_injection, pop);
+    let (sw, sb) = s.iter().fold((0.0, 0.0), |(a, b), &(th, _, w)| {
+        (a + w, b + if th > 90.0 { w } else { 0.0 })
+    });
+    Figures {
+        per_impact,
+        mean_speed: mean_speed(&s),
+        backward_fraction: if sw > 0.0 { sb / sw } else { f64::NAN },
+    }
+}
+
 /// Weighted mean of the speeds (NaN without weight).
 pub fn mean_speed(s: &[(f64, f64, f64)]) -> f64 {
     let (sw, swv) = s
@@ -215,6 +264,64 @@ mod tests {
             v.push(Impact { cell, ejecta });
         }
         v
+    }
+
+    #[test]
+    fn figures_are_the_weighted_counts_speeds_and_backward_share() {
+        let e = |angle: f64, speed: f64, is_rebound: bool| Eject {
+            angle,
+            speed,
+            is_rebound,
+        };
+        // Cell 0 (weight 0.25): two impacts with 1 and 3 bed ejecta; cell 1 (weight 0.75):
+        // one impact with 2 bed ejecta, one of them backward, and a rebound.
+        let imp = [
+            Impact {
+                cell: 0,
+                ejecta: vec![e(40.0, 1.0, false)],
+            },
+            Impact {
+                cell: 0,
+                ejecta: vec![
+                    e(50.0, 1.0, false),
+                    e(60.0, 1.0, false),
+                    e(70.0, 1.0, false),
+                ],
+            },
+            Impact {
+                cell: 1,
+                ejecta: vec![
+                    e(20.0, 4.0, true),
+                    e(120.0, 2.0, false),
+                    e(80.0, 2.0, false),
+                ],
+            },
+        ];
+        let refs: Vec<&Impact> = imp.iter().collect();
+        let cw = [0.25, 0.75];
+        let f = figures(&refs, &cw, true, Population::Bed);
+        // 0.25 x (1 + 3) / 2 + 0.75 x 2 / 1
+        assert!((f.per_impact - 2.0).abs() < 1e-15, "{f:?}");
+        // Weights: 0.125 for each of cell 0's four, 0.75 for each of cell 1's two.
+        assert!(
+            (f.mean_speed - (0.5 * 1.0 + 1.5 * 2.0) / 2.0).abs() < 1e-15,
+            "{f:?}"
+        );
+        assert!((f.backward_fraction - 0.75 / 2.0).abs() < 1e-15, "{f:?}");
+        // Per cell: each cell's bed ejecta weigh w_j / M_j; the count per impact does not change.
+        let g = figures(&refs, &cw, false, Population::Bed);
+        assert!((g.per_impact - 2.0).abs() < 1e-15);
+        assert!(
+            (g.mean_speed - (0.25 * 1.0 + 0.75 * 2.0)).abs() < 1e-15,
+            "{g:?}"
+        );
+        assert!((g.backward_fraction - 0.375).abs() < 1e-15, "{g:?}");
+        // Without cell 1's impact, cell 0 alone: its own mean, 2.
+        let only0: Vec<&Impact> = imp.iter().filter(|i| i.cell == 0).collect();
+        assert!((figures(&only0, &cw, true, Population::Bed).per_impact - 2.0).abs() < 1e-15);
+        let r = figures(&refs, &cw, true, Population::Rebound);
+        assert!((r.per_impact - 0.75).abs() < 1e-15 && r.mean_speed == 4.0);
+        assert_eq!(r.backward_fraction, 0.0);
     }
 
     #[test]

@@ -24,7 +24,10 @@
 //! `aic_rank` for the ranked speed families, `bootstrap_resamples`; one length-1 dataset per
 //! parameter (value, with `units`) with attributes `std_error`, `bootstrap_std_error`,
 //! `ci_low`, `ci_high` (95% percentile interval, NaN where not bootstrapped), `derived`.
-//! `/table1/*` repeats the study's Table 1 (also written as CSV and Markdown).
+//! `/speed_K/POP/figures/` holds the weighted figures that are not fits, in the same form
+//! (`per_impact` ejecta, `mean_speed` in m/s, `backward_fraction` with θₑ > 90°; `std_error`
+//! NaN, the bootstrap's interval set). `/table1/*` repeats the study's Table 1 (also written
+//! as CSV and Markdown).
 
 use super::h5::{Attr, FileKind, H5File, H5Writer};
 use super::table::Table;

@@ -42,6 +42,9 @@ pub struct CompareOptions<'a> {
     pub weighted: Option<(&'a Path, &'a Path)>,
     /// Equivalence margin, a fraction of the reference value.
     pub margin: f64,
+    /// Compare only the injections both sweeps hold (a sweep of fewer injections per cell
+    /// against the first ones of a larger one).
+    pub common: bool,
 }
 
 /// One compared figure.
@@ -286,8 +289,8 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" + ")
     };
-    let (a, _) = super::weight::pool(opt.reference)?;
-    let (b, _) = super::weight::pool(opt.candidate)?;
+    let (mut a, _) = super::weight::pool(opt.reference)?;
+    let (mut b, _) = super::weight::pool(opt.candidate)?;
     let key = |r: &InjectionRecord| {
         (
             r.seed,
@@ -296,6 +299,25 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
             r.k,
         )
     };
+    if opt.common && opt.weighted.is_some() {
+        bail!(
+            "--common with --weighted: the weighted files hold every injection of their sweeps, \
+             so their bootstrap cannot be paired on the common ones; use --fits"
+        );
+    }
+    if opt.common {
+        let in_a: std::collections::BTreeSet<_> = a.records.iter().map(key).collect();
+        let in_b: std::collections::BTreeSet<_> = b.records.iter().map(key).collect();
+        a.records.retain(|r| in_b.contains(&key(r)));
+        b.records.retain(|r| in_a.contains(&key(r)));
+        if a.records.is_empty() {
+            bail!(
+                "{} and {} have no injection (seed, speed, angle, k) in common",
+                names(opt.reference),
+                names(opt.candidate)
+            );
+        }
+    }
     let ka: Vec<_> = a.records.iter().map(key).collect();
     let kb: Vec<_> = b.records.iter().map(key).collect();
     if ka != kb {

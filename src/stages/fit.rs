@@ -34,18 +34,36 @@ use crate::stats::bootstrap_groups;
 use crate::stats::lsq::{fit_loglin_exponential, fit_ls_exponential, fit_ls_lognormal};
 use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
 use crate::stats::{rank_speed_fits, FitResult, LsOptions};
-use crate::weighting::{distributions, weigh, Distributions, Impact, Population};
+use crate::weighting::{distributions, figures, weigh, Distributions, Impact, Population};
 use anyhow::Result;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The parameters tracked by the bootstrap, in order.
-pub(crate) const BOOT: [&str; 10] = [
-    "ls:A", "ls:B", "ml:B", "ls:alpha", "ls:mu", "ls:sigma", "ml:mu", "ml:sigma", "loglin:A",
+/// The parameters tracked by the bootstrap, in order: the core fits' (`core_values`), then the
+/// figures of `figure_values`.
+pub(crate) const BOOT: [&str; 13] = [
+    "ls:A",
+    "ls:B",
+    "ml:B",
+    "ls:alpha",
+    "ls:mu",
+    "ls:sigma",
+    "ml:mu",
+    "ml:sigma",
+    "loglin:A",
     "loglin:B",
+    "figures:per_impact",
+    "figures:mean_speed",
+    "figures:backward_fraction",
 ];
+
+/// The figures of one population that are not fits (`weighting::figures`), in `BOOT` order.
+fn figure_values(draw: &[&Impact], cw: &[f64], per_injection: bool, pop: Population) -> [f64; 3] {
+    let f = figures(draw, cw, per_injection, pop);
+    [f.per_impact, f.mean_speed, f.backward_fraction]
+}
 
 pub(crate) struct Core {
     angle_ls: Option<FitResult>,
@@ -114,7 +132,8 @@ fn bootstrap(
         |draw: &[&Impact]| {
             let s = weigh(draw, cw, cfg.weighting.per_injection, pop);
             let d = distributions(&cfg.weighting, &s);
-            let v = core_values(&core_fits(&d, amin, amax));
+            let mut v = core_values(&core_fits(&d, amin, amax));
+            v.extend(figure_values(draw, cw, cfg.weighting.per_injection, pop));
             let first = v[0];
             reps.borrow_mut().push(v);
             if first.is_finite() {
@@ -251,6 +270,61 @@ fn stored_fit(
     }
 }
 
+/// The group `figures` of one speed and population: ejecta per impact, mean ejection speed and
+/// backward fraction (`weighting::figures`), each with its bootstrap interval.
+fn stored_figures(
+    values: [f64; 3],
+    (k, speed, pop): (usize, f64, Population),
+    boot: &BTreeMap<&str, Boot>,
+    n_boot: usize,
+) -> StoredFit {
+    let mut attrs: BTreeMap<String, Attr> = BTreeMap::new();
+    attrs.insert(
+        "description".into(),
+        "weighted figures, not fits: per_impact = sum over angle cells of the cell weight x the \
+         cell's mean number of ejecta of the population per impact; mean_speed and \
+         backward_fraction (theta_e > 90 deg) weighted as the histograms are"
+            .into(),
+    );
+    attrs.insert("bootstrap_resamples".into(), (n_boot as u64).into());
+    attrs.insert(
+        "bootstrap".into(),
+        "whole injections resampled with replacement; 95% percentile interval".into(),
+    );
+    let params = [
+        ("per_impact", "1"),
+        ("mean_speed", "m/s"),
+        ("backward_fraction", "1"),
+    ]
+    .iter()
+    .zip(values)
+    .map(|(&(name, units), value)| {
+        let b = boot
+            .get(format!("figures:{name}").as_str())
+            .copied()
+            .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        StoredParam {
+            name: name.into(),
+            units: units.into(),
+            value,
+            std_error: f64::NAN,
+            bootstrap_std_error: b.0,
+            ci_low: b.1,
+            ci_high: b.2,
+            derived: false,
+        }
+    })
+    .collect();
+    StoredFit {
+        speed_index: k,
+        speed,
+        population: pop.as_str().into(),
+        name: "figures".into(),
+        attrs,
+        params,
+    }
+}
+
 /// On small samples the least-squares log-normal can collapse onto one histogram bin: sigma far
 /// narrower than a bin (in ln v*, a bin near v* = 1 is about its width wide) or not determined
 /// at all (standard error above the value). Such a fit is kept but flagged; read the
@@ -300,6 +374,22 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
         Some((wf.speeds.len() * 3) as u64),
         "fit {bar:30} {pos}/{len} speed x population, ETA {eta}",
     );
+    // The bootstraps, the costly part, one job per (speed, population), in parallel: each
+    // has its own seed, so the result does not depend on the thread count.
+    let jobs: Vec<(usize, Population)> = (0..wf.speeds.len())
+        .flat_map(|k| Population::ALL.map(|pop| (k, pop)))
+        .collect();
+    let boots: Vec<Vec<Boot>> = {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .map(|&(k, pop)| {
+                let s = &wf.speeds[k];
+                let b = bootstrap(&cfg, &s.impacts, &s.cell_weights, pop, k);
+                pb.inc(1);
+                b
+            })
+            .collect()
+    };
     let mut fits = Vec::new();
     // Table 1 rows: per speed, population -> BOOT name -> (value, se, ci low, ci high).
     let mut rows: Vec<Row> = vec![];
@@ -310,7 +400,7 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
             let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
             let d = distributions(&cfg.weighting, &smp);
             let core = core_fits(&d, amin, amax);
-            let b = bootstrap(&cfg, &s.impacts, &s.cell_weights, pop, k);
+            let b = &boots[k * Population::ALL.len() + pop as usize];
             let boot: BTreeMap<&str, Boot> = BOOT.iter().copied().zip(b.iter().copied()).collect();
             let key = (k, s.speed, pop);
             let mut prow = BTreeMap::new();
@@ -387,8 +477,13 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
                     pop.as_str()
                 ),
             }
+            fits.push(stored_figures(
+                figure_values(&refs, &s.cell_weights, cfg.weighting.per_injection, pop),
+                key,
+                &boot,
+                n_boot,
+            ));
             row.insert(pop.as_str(), prow);
-            pb.inc(1);
         }
         rows.push((s.speed, row));
     }

@@ -88,6 +88,22 @@ fn inspect_bed(path: &Path) -> Result<()> {
     if let Some(f) = i.floor_force_over_weight {
         println!("  floor / weight  {f:.6}");
     }
+    let cfg = crate::config::Config::from_toml(
+        &bed.config_toml,
+        &format!("{} (stored config)", path.display()),
+    )?;
+    let sf = crate::prep::surface(&s.grains, cfg.box_.length);
+    println!(
+        "  surface         median {:.4} mm, roughness (rms) {:.1} um, z_b - median {:.1} um, \
+         z0 = z_b + d_mean above it {:.1} um on average, slope over d_mean {:.1} deg rms, \
+         area fraction {:.3} in the 3 d_mean below the median",
+        sf.median * 1e3,
+        sf.roughness * 1e6,
+        sf.z_b_above_median * 1e6,
+        sf.z0_above_surface * 1e6,
+        sf.slope_rms,
+        sf.top_packing
+    );
     Ok(())
 }
 
@@ -195,7 +211,15 @@ fn inspect_fits(path: &Path) -> Result<()> {
     let show = |x: &crate::io::analysis_file::StoredParam| {
         format!(
             "{} = {:.4} ± {:.4} [{:.4}, {:.4}]",
-            x.name, x.value, x.std_error, x.ci_low, x.ci_high
+            x.name,
+            x.value,
+            if x.std_error.is_nan() {
+                x.bootstrap_std_error
+            } else {
+                x.std_error
+            },
+            x.ci_low,
+            x.ci_high
         )
     };
     for (k, v) in speeds {
@@ -206,7 +230,13 @@ fn inspect_fits(path: &Path) -> Result<()> {
                 .iter()
                 .filter(|x| x.speed_index == k && x.population == pop)
                 .collect();
-            for name in ["angle_exp_ls", "angle_exp_ml", "vstar_lognormal_ls"] {
+            for name in [
+                "angle_exp_ls",
+                "angle_exp_ml",
+                "angle_exp_loglin",
+                "vstar_lognormal_ls",
+                "figures",
+            ] {
                 if let Some(x) = here.iter().find(|x| x.name == name) {
                     let ps: Vec<String> =
                         x.params.iter().filter(|p| !p.derived).map(show).collect();

@@ -6,7 +6,8 @@
 //! (first) ejecta file. Several ejecta files of the same bed and mode (sweeps with different
 //! master seeds, say) are pooled: their injections together, in the order the files are given.
 //! `[weighting] height` picks the ejection height whose records are analysed, `[weighting]
-//! velocity` the velocity (at the z0 crossing, or at lift-off).
+//! velocity` the velocity (at the z0 crossing, or at lift-off), `[weighting] bed` one bed of a
+//! several-bed sweep.
 
 use crate::config::{Config, Velocity, WeightKind};
 use crate::io::analysis_file::{
@@ -136,6 +137,19 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
             e.heights
         )
     })? as u32;
+    let n_beds = e.bed_hash.split(',').count() as u64;
+    if let Some(b) = cfg.weighting.bed {
+        if b >= n_beds {
+            bail!(
+                "{}: the sweep ran on {n_beds} bed(s); [weighting] bed = {b} is not among them \
+                 (0-based: 0 to {})",
+                ejecta.display(),
+                n_beds - 1
+            );
+        }
+    }
+    let on_bed =
+        |r: &crate::inject::InjectionRecord| cfg.weighting.bed.is_none_or(|b| r.k % n_beds == b);
     let mut speeds: Vec<f64> = Vec::new();
     for r in &e.records {
         if !speeds.contains(&r.result.speed) {
@@ -149,7 +163,7 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
             .records
             .iter()
             .enumerate()
-            .filter(|(_, r)| r.result.speed == v)
+            .filter(|(_, r)| r.result.speed == v && on_bed(r))
             .collect();
         let mut angles: Vec<f64> = Vec::new();
         for (_, r) in &recs {

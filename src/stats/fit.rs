@@ -336,7 +336,7 @@ where
                 lambda = (lambda / 10.0).max(1e-12);
                 j = jac(&p).ok_or_else(|| StatsError::FitFailed("Jacobian not defined".into()))?;
                 (a, g) = normal(&j, &r);
-                if small || dchi <= 1e-14 * chi2.max(1e-300) {
+                if small || dchi <= 1e-10 * chi2.max(1e-300) {
                     break;
                 }
             }

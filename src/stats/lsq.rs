@@ -191,11 +191,28 @@ where
     }
     let model = |p: &[f64]| -> Option<Vec<f64>> {
         let d = curve(p)?;
-        Some(
-            (0..m)
-                .map(|i| bin_value(&d, bins.lo[i], bins.hi[i], opts.bin_average))
-                .collect(),
-        )
+        if !opts.bin_average {
+            return Some(
+                (0..m)
+                    .map(|i| bin_value(&d, bins.lo[i], bins.hi[i], false))
+                    .collect(),
+            );
+        }
+        // Bin averages (cdf(hi) − cdf(lo)) / (hi − lo), the cdf at an edge shared by two
+        // neighbouring bins computed once (the same values as `bin_value`, half the cost).
+        let mut out = Vec::with_capacity(m);
+        let mut prev: Option<(f64, f64)> = None;
+        for i in 0..m {
+            let (lo, hi) = (bins.lo[i], bins.hi[i]);
+            let c_lo = match prev {
+                Some((edge, c)) if edge == lo => c,
+                _ => d.cdf(lo),
+            };
+            let c_hi = d.cdf(hi);
+            out.push((c_hi - c_lo) / (hi - lo));
+            prev = Some((hi, c_hi));
+        }
+        Some(out)
     };
     let ratio = h.total_w2() / h.total_weight();
     let sigmas_for = |p: &[f64]| -> Option<Vec<f64>> {
@@ -229,7 +246,7 @@ where
             .params
             .iter()
             .zip(&p)
-            .any(|(a, b)| (a - b).abs() > 1e-9 * b.abs().max(1e-12));
+            .any(|(a, b)| (a - b).abs() > 1e-7 * b.abs().max(1e-12));
         p = out.params.clone();
         lm = Some(out);
         if !moved {

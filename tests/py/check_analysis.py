@@ -81,6 +81,18 @@ def main():
             for a in ["std_error", "ci_low", "ci_high", "bootstrap_std_error"]:
                 if a not in b.attrs:
                     fail(f"B: attribute {a} missing")
+            for pop in ["all", "rebound", "bed"]:
+                fg = f[f"/speed_{k}/{pop}/figures"]
+                for name, units in [("per_impact", "1"), ("mean_speed", "m/s"),
+                                    ("backward_fraction", "1")]:
+                    d = fg[name]
+                    if d.attrs["units"] not in (units, units.encode()):
+                        fail(f"figures/{name}: units {d.attrs['units']!r}, not {units}")
+                    if d.shape != (1,):
+                        fail(f"figures/{name}: shape {d.shape}")
+            w = f[f"/speed_{k}/bed/figures/backward_fraction"][0]
+            if not (np.isnan(w) or 0.0 <= w <= 1.0):
+                fail(f"backward_fraction {w} outside [0, 1]")
             r = f[f"/speed_{k}/all/vstar_lognormal_ml"]
             if "aic_rank" not in r.attrs or "aic" not in r.attrs:
                 fail("vstar_lognormal_ml: aic / aic_rank missing")

@@ -1,0 +1,464 @@
+//! `splash tabulate` and `splash bed-variation`: the results of several fits files side by side,
+//! as Markdown, for the sensitivity study (`scripts/sensitivity.sh`) and the bed-to-bed
+//! variation.
+//!
+//! `tabulate` gives, per impact speed and row (a fits file, optionally with another ejection-
+//! angle fit than the least-squares one): B, exp(μ) and σ of all ejecta, bed ejecta per
+//! impact, the backward fraction and the mean ejection speed of all ejecta, the rebound and bed
+//! ejecta, each with its bootstrap 95 % interval (from the fits file's `figures` groups and
+//! fits; nothing is recomputed).
+//!
+//! `bed-variation` takes one fits file per bed with its bed file and gives the bed's surface
+//! figures (`prep::surface`), the same per-speed figures per bed, the spread between beds
+//! against the spread within a bed (the beds' standard deviation against their mean bootstrap
+//! standard error, and χ²/dof of the beds about their weighted mean), and the correlation over
+//! beds of each surface figure with B and with the backward fraction.
+
+use crate::io::analysis_file::{read_fits, FitsFile, StoredFit, StoredParam};
+use crate::io::bed_file::read_bed;
+use crate::prep::{surface, Surface};
+use anyhow::{anyhow, bail, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One row source: a label, a fits file, and the ejection-angle fit that gives B.
+pub struct RowSpec {
+    pub label: String,
+    pub fits: PathBuf,
+    pub angle_fit: String,
+}
+
+impl RowSpec {
+    /// Parse `LABEL=PATH` or `LABEL=PATH#FIT` (FIT one of angle_exp_ls, angle_exp_ml,
+    /// angle_exp_loglin; default angle_exp_ls). The path is what follows the last `=`, so a
+    /// label may hold `=` ("h = 1") and a path may not.
+    pub fn parse(s: &str) -> Result<RowSpec> {
+        let (label, rest) = s
+            .rsplit_once('=')
+            .ok_or_else(|| anyhow!("--row {s:?}: expected LABEL=FITS.h5 or LABEL=FITS.h5#FIT"))?;
+        let (path, fit) = match rest.rsplit_once('#') {
+            Some((p, f)) => (p, f),
+            None => (rest, "angle_exp_ls"),
+        };
+        if !["angle_exp_ls", "angle_exp_ml", "angle_exp_loglin"].contains(&fit) {
+            bail!(
+                "--row {s:?}: the angle fit {fit:?} is not one of angle_exp_ls, angle_exp_ml, \
+                 angle_exp_loglin"
+            );
+        }
+        Ok(RowSpec {
+            label: label.to_string(),
+            fits: PathBuf::from(path),
+            angle_fit: fit.to_string(),
+        })
+    }
+}
+
+/// The figures of one speed of one fits file, each (value, ci low, ci high).
+#[derive(Clone, Copy, Debug)]
+struct SpeedFigures {
+    speed: f64,
+    b: Val,
+    exp_mu: Val,
+    sigma: Val,
+    per_impact: Val,
+    backward: Val,
+    v_all: Val,
+    v_rebound: Val,
+    v_bed: Val,
+}
+
+/// A value with its bootstrap standard error and 95 % interval.
+#[derive(Clone, Copy, Debug)]
+struct Val {
+    value: f64,
+    se: f64,
+    lo: f64,
+    hi: f64,
+}
+
+const NO_VAL: Val = Val {
+    value: f64::NAN,
+    se: f64::NAN,
+    lo: f64::NAN,
+    hi: f64::NAN,
+};
+
+impl Val {
+    fn of(p: Option<&StoredParam>) -> Val {
+        p.map_or(NO_VAL, |p| Val {
+            value: p.value,
+            se: p.bootstrap_std_error,
+            lo: p.ci_low,
+            hi: p.ci_high,
+        })
+    }
+    fn exp(self) -> Val {
+        Val {
+            value: self.value.exp(),
+            se: self.value.exp() * self.se,
+            lo: self.lo.exp(),
+            hi: self.hi.exp(),
+        }
+    }
+    fn cell(self, digits: usize) -> String {
+        if self.value.is_nan() {
+            return "–".into();
+        }
+        if self.lo.is_nan() {
+            return format!("{:.*}", digits, self.value);
+        }
+        format!(
+            "{:.*} [{:.*}, {:.*}]",
+            digits, self.value, digits, self.lo, digits, self.hi
+        )
+    }
+}
+
+fn find<'a>(f: &'a FitsFile, k: usize, pop: &str, name: &str) -> Option<&'a StoredFit> {
+    f.fits
+        .iter()
+        .find(|x| x.speed_index == k && x.population == pop && x.name == name)
+}
+
+fn speed_figures(f: &FitsFile, path: &Path, angle_fit: &str) -> Result<Vec<SpeedFigures>> {
+    let mut speeds: Vec<(usize, f64)> = f.fits.iter().map(|x| (x.speed_index, x.speed)).collect();
+    speeds.dedup();
+    if speeds.is_empty() {
+        bail!("{}: the fits file holds no fits", path.display());
+    }
+    if find(f, speeds[0].0, "all", "figures").is_none() {
+        bail!(
+            "{}: no weighted figures (group speed_K/POP/figures): made by an older splash; \
+             rerun `splash fit` on its weighted file",
+            path.display()
+        );
+    }
+    Ok(speeds
+        .iter()
+        .map(|&(k, speed)| {
+            let p = |pop: &str, fit: &str, name: &str| {
+                Val::of(find(f, k, pop, fit).and_then(|x| x.param(name)))
+            };
+            SpeedFigures {
+                speed,
+                b: p("all", angle_fit, "B"),
+                exp_mu: p("all", "vstar_lognormal_ls", "mu").exp(),
+                sigma: p("all", "vstar_lognormal_ls", "sigma"),
+                per_impact: p("bed", "figures", "per_impact"),
+                backward: p("all", "figures", "backward_fraction"),
+                v_all: p("all", "figures", "mean_speed"),
+                v_rebound: p("rebound", "figures", "mean_speed"),
+                v_bed: p("bed", "figures", "mean_speed"),
+            }
+        })
+        .collect())
+}
+
+const HEADER: &str = "| B (deg) | exp(mu) | sigma | bed ejecta per impact | backward fraction | mean v_e all (m/s) | rebound (m/s) | bed (m/s) |";
+
+fn figure_cells(s: &SpeedFigures) -> String {
+    format!(
+        "| {} | {} | {} | {} | {} | {} | {} | {} |",
+        s.b.cell(1),
+        s.exp_mu.cell(3),
+        s.sigma.cell(3),
+        s.per_impact.cell(2),
+        s.backward.cell(3),
+        s.v_all.cell(3),
+        s.v_rebound.cell(3),
+        s.v_bed.cell(3)
+    )
+}
+
+/// The Markdown table of `rows`: per speed (in order), one line per row.
+pub fn tabulate(rows: &[RowSpec]) -> Result<String> {
+    let mut data = Vec::new();
+    for r in rows {
+        let f = read_fits(&r.fits)?;
+        data.push((r, speed_figures(&f, &r.fits, &r.angle_fit)?));
+    }
+    let mut speeds: Vec<f64> = data
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|s| s.speed))
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut out =
+        format!("| v_i (m/s) | choice {HEADER}\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for v in speeds {
+        for (r, figs) in &data {
+            if let Some(s) = figs.iter().find(|s| s.speed == v) {
+                writeln!(out, "| {v} | {} {}", r.label, figure_cells(s))?;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Pearson's correlation coefficient (NaN for fewer than 3 finite pairs or no spread).
+fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let p: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    let n = p.len() as f64;
+    if p.len() < 3 {
+        return f64::NAN;
+    }
+    let (mx, my) = (
+        p.iter().map(|q| q.0).sum::<f64>() / n,
+        p.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    let syy: f64 = p.iter().map(|q| (q.1 - my).powi(2)).sum();
+    sxy / (sxx * syy).sqrt()
+}
+
+/// The two-sided 5 % critical value of |r| for n pairs (Student's t with n − 2 degrees of
+/// freedom, t from a short table of the 97.5 % quantiles).
+fn r_critical(n: usize) -> f64 {
+    const T975: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    if n < 3 {
+        return f64::NAN;
+    }
+    let df = n - 2;
+    let t = if df <= T975.len() { T975[df - 1] } else { 1.96 };
+    t / (t * t + df as f64).sqrt()
+}
+
+/// Between-bed spread against within-bed error of one figure over beds: (mean, standard
+/// deviation over beds, mean bootstrap standard error, χ²/dof about the inverse-variance
+/// weighted mean).
+fn spread(v: &[Val]) -> (f64, f64, f64, f64) {
+    let x: Vec<&Val> = v.iter().filter(|x| x.value.is_finite()).collect();
+    let n = x.len() as f64;
+    if x.len() < 2 {
+        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    }
+    let mean = x.iter().map(|a| a.value).sum::<f64>() / n;
+    let sd = (x.iter().map(|a| (a.value - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let se = x.iter().map(|a| a.se).sum::<f64>() / n;
+    let w: Vec<f64> = x.iter().map(|a| 1.0 / (a.se * a.se)).collect();
+    let wm = x.iter().zip(&w).map(|(a, w)| a.value * w).sum::<f64>() / w.iter().sum::<f64>();
+    let chi2 = x
+        .iter()
+        .map(|a| ((a.value - wm) / a.se).powi(2))
+        .sum::<f64>()
+        / (n - 1.0);
+    (mean, sd, se, chi2)
+}
+
+/// The bed-to-bed variation report: `beds[i]` is the bed of `fits[i]`; `pooled` (optional) a
+/// fits file of all beds together, `single` (optional) the one-bed study.
+pub fn bed_variation(
+    beds: &[PathBuf],
+    fits: &[PathBuf],
+    pooled: Option<&Path>,
+    single: Option<&Path>,
+) -> Result<String> {
+    if beds.len() != fits.len() || beds.is_empty() {
+        bail!(
+            "bed-variation: give one --fits per --bed, in the same order ({} beds, {} fits files)",
+            beds.len(),
+            fits.len()
+        );
+    }
+    let mut surf: Vec<Surface> = Vec::new();
+    let mut figs: Vec<Vec<SpeedFigures>> = Vec::new();
+    for (b, f) in beds.iter().zip(fits) {
+        let bed = read_bed(b)?;
+        let cfg = crate::config::Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", b.display()),
+        )?;
+        surf.push(surface(&bed.state.grains, cfg.box_.length));
+        figs.push(speed_figures(&read_fits(f)?, f, "angle_exp_ls")?);
+    }
+    let label = |i: usize| super::file_label(&beds[i]);
+    let mut out = String::new();
+    writeln!(
+        out,
+        "### Surface of each bed\n\nThe surface h(x) is the upper envelope of the grain discs \
+         ({} samples across the box); z0 = z_b + d̄.\n",
+        crate::prep::SURFACE_SAMPLES
+    )?;
+    writeln!(out, "| bed | z_b (mm) | median surface (mm) | roughness, rms (µm) | z_b − median (µm) | z0 above the surface, mean (µm) | slope over d̄, rms (deg) | area fraction, 3 d̄ below the median |\n|---|---|---|---|---|---|---|---|")?;
+    for (i, s) in surf.iter().enumerate() {
+        writeln!(
+            out,
+            "| {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} |",
+            label(i),
+            s.z_b * 1e3,
+            s.median * 1e3,
+            s.roughness * 1e6,
+            s.z_b_above_median * 1e6,
+            s.z0_above_surface * 1e6,
+            s.slope_rms,
+            s.top_packing
+        )?;
+    }
+    let extra: Vec<(String, Vec<SpeedFigures>)> =
+        [("all beds pooled", pooled), ("one-bed study", single)]
+            .iter()
+            .filter_map(|(n, p)| p.map(|p| (n, p)))
+            .map(|(n, p)| {
+                Ok((
+                    n.to_string(),
+                    speed_figures(&read_fits(p)?, p, "angle_exp_ls")?,
+                ))
+            })
+            .collect::<Result<_>>()?;
+    let speeds: Vec<f64> = figs[0].iter().map(|s| s.speed).collect();
+    writeln!(
+        out,
+        "\n### Per bed, per impact speed\n\nValue [bootstrap 95 % interval over injections].\n"
+    )?;
+    writeln!(
+        out,
+        "| v_i (m/s) | bed {HEADER}\n|---|---|---|---|---|---|---|---|---|---|"
+    )?;
+    for &v in &speeds {
+        for (i, f) in figs.iter().enumerate() {
+            if let Some(s) = f.iter().find(|s| s.speed == v) {
+                writeln!(out, "| {v} | {} {}", label(i), figure_cells(s))?;
+            }
+        }
+        for (n, f) in &extra {
+            if let Some(s) = f.iter().find(|s| s.speed == v) {
+                writeln!(out, "| {v} | **{n}** {}", figure_cells(s))?;
+            }
+        }
+    }
+    writeln!(
+        out,
+        "\n### Between beds against within a bed\n\nPer figure and speed: the mean over beds, \
+         the standard deviation of the beds' values, the beds' mean bootstrap standard error \
+         (the spread within a bed), their ratio, and χ²/dof of the beds' values about their \
+         inverse-variance weighted mean (about 1 if the beds differed only by sampling).\n"
+    )?;
+    writeln!(out, "| figure | v_i (m/s) | mean over beds | SD between beds | SE within a bed | ratio | χ²/dof |\n|---|---|---|---|---|---|---|")?;
+    type Pick = fn(&SpeedFigures) -> Val;
+    let picks: [(&str, Pick); 5] = [
+        ("B (deg)", |s| s.b),
+        ("exp(mu)", |s| s.exp_mu),
+        ("sigma", |s| s.sigma),
+        ("bed ejecta per impact", |s| s.per_impact),
+        ("backward fraction", |s| s.backward),
+    ];
+    let at = |i: usize, v: f64, p: Pick| figs[i].iter().find(|s| s.speed == v).map_or(NO_VAL, p);
+    for (name, p) in picks {
+        for &v in &speeds {
+            let vals: Vec<Val> = (0..figs.len()).map(|i| at(i, v, p)).collect();
+            let (m, sd, se, chi2) = spread(&vals);
+            writeln!(
+                out,
+                "| {name} | {v} | {m:.3} | {sd:.3} | {se:.3} | {:.2} | {chi2:.2} |",
+                sd / se
+            )?;
+        }
+    }
+    let n = beds.len();
+    writeln!(
+        out,
+        "\n### What goes with B and the backward fraction\n\nPearson's r over the {n} beds of \
+         each surface figure with each speed's B and backward fraction; |r| > {:.2} is \
+         significant at 5 % (two-sided) for {n} beds.\n",
+        r_critical(n)
+    )?;
+    type SurfPick = fn(&Surface) -> f64;
+    let sp: [(&str, SurfPick); 6] = [
+        ("z_b", |s| s.z_b),
+        ("roughness", |s| s.roughness),
+        ("z_b − median", |s| s.z_b_above_median),
+        ("z0 above the surface", |s| s.z0_above_surface),
+        ("slope rms", |s| s.slope_rms),
+        ("packing near the top", |s| s.top_packing),
+    ];
+    let mut head = String::from("| surface figure |");
+    let mut rule = String::from("|---|");
+    for &v in &speeds {
+        write!(head, " r with B at {v} m/s |")?;
+        rule.push_str("---|");
+    }
+    for &v in &speeds {
+        write!(head, " r with backward fraction at {v} m/s |")?;
+        rule.push_str("---|");
+    }
+    writeln!(out, "{head}\n{rule}")?;
+    for (name, f) in sp {
+        let x: Vec<f64> = surf.iter().map(f).collect();
+        let mut line = format!("| {name} |");
+        for p in [(|s: &SpeedFigures| s.b) as Pick, |s| s.backward] {
+            for &v in &speeds {
+                let y: Vec<f64> = (0..n).map(|i| at(i, v, p).value).collect();
+                write!(line, " {:+.2} |", pearson(&x, &y))?;
+            }
+        }
+        writeln!(out, "{line}")?;
+    }
+    Ok(out)
+}
+
+/// Write `text` to `out` (atomically) or print it.
+pub fn emit(text: &str, out: Option<&Path>) -> Result<()> {
+    match out {
+        Some(p) => {
+            crate::io::h5::write_atomic(p, text.as_bytes())?;
+            println!("wrote {}", p.display());
+        }
+        None => print!("{text}"),
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pearson_and_its_critical_value() {
+        let x = [1.0, 2.0, 3.0, 4.0];
+        assert!((pearson(&x, &[2.0, 4.0, 6.0, 8.0]) - 1.0).abs() < 1e-15);
+        assert!((pearson(&x, &[8.0, 6.0, 4.0, 2.0]) + 1.0).abs() < 1e-15);
+        assert!(pearson(&x, &[1.0, 1.0, 1.0, 1.0]).is_nan());
+        // 8 beds: df 6, t = 2.447, r = 0.707 (the tabulated critical value).
+        assert!((r_critical(8) - 0.7067).abs() < 1e-3);
+    }
+
+    #[test]
+    fn spread_of_beds_that_differ_only_by_their_errors() {
+        let v = |value: f64| Val {
+            value,
+            se: 1.0,
+            lo: value - 2.0,
+            hi: value + 2.0,
+        };
+        let (m, sd, se, chi2) = spread(&[v(9.0), v(10.0), v(11.0)]);
+        assert_eq!((m, sd, se), (10.0, 1.0, 1.0));
+        assert!((chi2 - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn row_specs_parse_and_refuse() {
+        let r = RowSpec::parse("loglin=a/fits.h5#angle_exp_loglin").unwrap();
+        assert_eq!(
+            (r.label.as_str(), r.angle_fit.as_str()),
+            ("loglin", "angle_exp_loglin")
+        );
+        assert_eq!(r.fits, PathBuf::from("a/fits.h5"));
+        assert_eq!(RowSpec::parse("x=f.h5").unwrap().angle_fit, "angle_exp_ls");
+        let h = RowSpec::parse("h = 1 (sweep)=d/f.h5").unwrap();
+        assert_eq!(
+            (h.label.as_str(), h.fits.to_str()),
+            ("h = 1 (sweep)", Some("d/f.h5"))
+        );
+        assert!(RowSpec::parse("f.h5").is_err());
+        assert!(RowSpec::parse("x=f.h5#gamma").is_err());
+    }
+}
