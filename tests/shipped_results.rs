@@ -1,0 +1,127 @@
+//! The shipped results (`results/*/`): every HDF5 file passes `splash verify`, and every Table 1
+//! CSV matches the `/table1` of the fits file beside it, read through h5py
+//! (`tests/py/check_table1.py`). The study itself, `results/paper/`, must be there complete.
+//!
+//! Ignored until `results/paper/` holds the finished study (its sweep is still running); then
+//! the `ignore` attributes go.
+//!
+//! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the h5py part is skipped with a
+//! message, except when `CI=true`, where it fails.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn results() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("results")
+}
+
+/// Every file under `dir` whose name ends with `suffix`, sorted.
+fn files(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(files(&p, suffix));
+        } else if p.to_string_lossy().ends_with(suffix) {
+            out.push(p);
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+#[ignore = "results/paper/ is not shipped yet"]
+fn the_study_is_shipped_complete() {
+    let paper = results().join("paper");
+    for f in [
+        "ejecta.h5",
+        "weighted.h5",
+        "fits.h5",
+        "table1.csv",
+        "table1.md",
+        "README.md",
+    ] {
+        assert!(paper.join(f).is_file(), "results/paper/{f} is missing");
+    }
+    assert!(
+        !paper.join("ejecta.h5.journal").exists(),
+        "results/paper/ejecta.h5.journal: the sweep is unfinished"
+    );
+    let figures = files(&paper.join("figures"), ".png");
+    assert!(
+        figures.len() >= 5,
+        "results/paper/figures: {} PNG figures",
+        figures.len()
+    );
+    for png in &figures {
+        assert!(
+            png.with_extension("svg").is_file(),
+            "{}: no SVG beside it",
+            png.display()
+        );
+    }
+}
+
+#[test]
+#[ignore = "results/paper/ is not shipped yet"]
+fn every_shipped_file_verifies() {
+    let exe = env!("CARGO_BIN_EXE_splash");
+    let all = files(&results(), ".h5");
+    assert!(!all.is_empty(), "no HDF5 file under results/");
+    for f in all {
+        let o = Command::new(exe).arg("verify").arg(&f).output().unwrap();
+        assert!(
+            o.status.success(),
+            "splash verify {}: {}{}",
+            f.display(),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+#[test]
+#[ignore = "results/paper/ is not shipped yet"]
+fn every_shipped_table1_matches_its_fits_file_through_h5py() {
+    let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let have = Command::new(&python)
+        .args(["-c", "import h5py, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !have {
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("`{python}` with h5py and numpy is needed (CI=true, so this is a failure)");
+        }
+        eprintln!("shipped_results: SKIPPED: `{python}` has no h5py/numpy");
+        return;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_table1.py");
+    let tables = files(&results(), "table1.csv");
+    assert!(
+        tables
+            .iter()
+            .any(|t| t.starts_with(results().join("paper"))),
+        "no results/paper/table1.csv"
+    );
+    for csv in tables {
+        let fits = csv.with_file_name("fits.h5");
+        let o = Command::new(&python)
+            .arg(&script)
+            .arg(&fits)
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}: {}{}",
+            csv.display(),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
