@@ -136,6 +136,10 @@ enum Cmd {
         /// Also draw the splash function's figures (PNG + SVG, sf_*) into this folder.
         #[arg(long)]
         figures: Option<PathBuf>,
+        /// Reference values whose measured laws the figures draw (default: the copy of
+        /// data/reference.toml built into splash); their hash is recorded in the output.
+        #[arg(long)]
+        reference: Option<PathBuf>,
     },
     /// Fit the weighted distributions (exponential, log-normal, others ranked by AIC) with
     /// bootstrap intervals over whole injections; write fits.h5 and Table 1.
@@ -460,7 +464,10 @@ fn main() -> ExitCode {
             config,
             out,
             figures,
-        } => stages::splash_function::run(&ejecta, config.as_deref(), &out, figures.as_deref()),
+            reference,
+        } => splash::reference::Reference::load(reference.as_deref()).and_then(|r| {
+            stages::splash_function::run(&ejecta, config.as_deref(), &out, figures.as_deref(), &r)
+        }),
         Cmd::Fit {
             weighted,
             out,

@@ -110,11 +110,40 @@ pub struct Study {
     pub mean_speed_2ms: MeanSpeeds,
 }
 
+/// A measured restitution law e(θ) = a − b sin θ.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestitutionLaw {
+    /// Short label for legends.
+    pub label: String,
+    /// Paper, and table, figure or page where known.
+    pub source: String,
+    /// What was shot onto what.
+    pub grains: String,
+    pub a: Value,
+    pub b: Value,
+}
+
+impl RestitutionLaw {
+    /// e at impact angle `theta_deg` (degrees).
+    pub fn eval(&self, theta_deg: f64) -> f64 {
+        self.a.value - self.b.value * theta_deg.to_radians().sin()
+    }
+}
+
+/// Measured splash laws beside the splash function.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Literature {
+    pub restitution: Vec<RestitutionLaw>,
+}
+
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Tables {
     wind_tunnel: WindTunnel,
     study: Study,
+    literature: Literature,
 }
 
 /// The reference values with the hash of the text they were read from.
@@ -122,6 +151,7 @@ struct Tables {
 pub struct Reference {
     pub wind_tunnel: WindTunnel,
     pub study: Study,
+    pub literature: Literature,
     /// Where they were read from: a file's name, or "built-in data/reference.toml".
     pub origin: String,
     sha256: String,
@@ -181,8 +211,25 @@ impl Reference {
         if tb.source.trim().is_empty() || t.study.mean_speed_2ms.source.trim().is_empty() {
             anyhow::bail!("reference values {origin}: a [study] table has an empty source");
         }
+        for (i, l) in t.literature.restitution.iter().enumerate() {
+            if l.source.trim().is_empty() || l.a.source.trim().is_empty() || l.b.source.trim().is_empty() {
+                anyhow::bail!(
+                    "reference values {origin}: literature.restitution[{i}] ({}) has an empty \
+                     source: every value names its source",
+                    l.label
+                );
+            }
+            if !(l.a.value.is_finite() && l.b.value.is_finite()) {
+                anyhow::bail!(
+                    "reference values {origin}: literature.restitution[{i}] ({}): a and b must \
+                     be finite numbers",
+                    l.label
+                );
+            }
+        }
         Ok(Reference {
             study: t.study,
+            literature: t.literature,
             wind_tunnel: t.wind_tunnel,
             origin: origin.to_string(),
             sha256: crate::io::h5::sha256_hex(text.as_bytes()),
@@ -228,6 +275,9 @@ mod tests {
         assert_eq!((row.b, row.mu), (17.3, 0.64f64.ln()));
         assert!(r.study.table1.row(2.5).is_none());
         assert_eq!(r.study.mean_speed_2ms.rebound.value, 0.61);
+        let bel = &r.literature.restitution[0];
+        assert!(bel.label.starts_with("Beladjine"));
+        assert!((bel.eval(90.0) - 0.15).abs() < 1e-12 && bel.eval(0.0) == 0.87);
     }
 
     #[test]

@@ -458,7 +458,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             None,
             &cfg,
             sections_of(Stage::SplashFunction),
-            &[&ejecta_hash],
+            &[&ejecta_hash, reference.sha256()],
         );
         if why.is_none() && !(csv.exists() && json.exists()) {
             why = Some("no CSV or JSON yet".into());
@@ -470,6 +470,7 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                 Some(config_path),
                 &out.splash_function,
                 Some(&out.figures),
+                &reference,
             )?;
             timed(Stage::SplashFunction, t, &mut timings);
         }

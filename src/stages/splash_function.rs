@@ -2,7 +2,10 @@
 //! `splash weight`) in the form saltation models take it — per-cell rebound and ejecta figures
 //! with bootstrap errors, the fitted laws, the ejection distributions per speed
 //! (`splash_function::*`) — written to an HDF5 file and, beside it, a CSV and a JSON of the
-//! same name (`io::splash_function_file`).
+//! same name (`io::splash_function_file`). The figures draw the measured laws of
+//! `data/reference.toml` (`[[literature.restitution]]`) beside the fitted ones; the file records
+//! the reference values' hash as its input "reference", so that `splash run` redraws them when
+//! the values change.
 
 use crate::config::Config;
 use crate::inject::D_INCIDENT;
@@ -12,6 +15,7 @@ use crate::io::splash_function_file::{
 };
 use crate::plot::figures::{law_panel, Curve, LawGroup};
 use crate::plot::{write_figure, Axis, Figure};
+use crate::reference::Reference;
 use crate::splash_function::{
     cell_figures, ejection_histograms, fit_laws, weighted_over_angles, CellFigures, Group,
     LawRecord,
@@ -33,6 +37,7 @@ pub fn run(
     config: Option<&Path>,
     out: &Path,
     figures: Option<&Path>,
+    reference: &Reference,
 ) -> Result<()> {
     for f in files {
         super::check_distinct(f, out)?;
@@ -47,7 +52,8 @@ pub fn run(
             ));
         }
     }
-    let (e, inputs) = super::weight::pool(files)?;
+    let (e, mut inputs) = super::weight::pool(files)?;
+    inputs.push(("reference".into(), reference.sha256().to_string()));
     let cfg = match config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
@@ -91,7 +97,7 @@ pub fn run(
     if let Some(dir) = figures {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
-        for (stem, fig) in draw(&f) {
+        for (stem, fig) in draw(&f, reference) {
             let p = dir.join(stem);
             write_figure(&p, &fig).with_context(|| format!("writing {}", p.display()))?;
         }
@@ -150,8 +156,29 @@ fn group_points(cells: &[&CellFigures], fig: &str, of_angle: bool) -> (Vec<(f64,
         .unzip()
 }
 
+/// The measured restitution laws of the reference values as dashed curves over θ = 3–90°.
+fn literature_restitution(reference: &Reference) -> Vec<Curve> {
+    reference
+        .literature
+        .restitution
+        .iter()
+        .map(|l| Curve {
+            label: format!(
+                "{}: e = {} − {} sin θ",
+                l.label, l.a.value, l.b.value
+            ),
+            points: (0..=60)
+                .map(|i| {
+                    let t = 3.0 + 87.0 * i as f64 / 60.0;
+                    (t, l.eval(t))
+                })
+                .collect(),
+        })
+        .collect()
+}
+
 /// The splash function's figures: (file stem, figure).
-fn draw(f: &SplashFunctionFile) -> Vec<(&'static str, Figure)> {
+fn draw(f: &SplashFunctionFile, reference: &Reference) -> Vec<(&'static str, Figure)> {
     let mut speeds: Vec<f64> = f.cells.iter().map(|c| c.speed).collect();
     speeds.dedup();
     let mut angles: Vec<f64> = f.cells.iter().map(|c| c.angle).collect();
@@ -215,9 +242,9 @@ fn draw(f: &SplashFunctionFile) -> Vec<(&'static str, Figure)> {
                 law_panel(
                     "(a) restitution e = |v_out| / |v_in|",
                     angle_axis(),
-                    Axis::linear("e (dimensionless)"),
+                    Axis::linear("e (dimensionless)").range(0.0, 1.4),
                     &by_speed("restitution", Some("restitution_sine")),
-                    &[],
+                    &literature_restitution(reference),
                 ),
                 law_panel(
                     "(b) vertical restitution e_z = v_z,out / |v_z,in|",
