@@ -415,6 +415,13 @@ pub struct Weighting {
     /// (the default): every injection.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bed: Option<u64>,
+    /// Ejection-time windows (s, time of the z0 crossing since the incident grain's first
+    /// contact): the edges between them, e.g. `[0.002]` for "the first 2 ms" and "after". With
+    /// edges, `splash weight` also stores each window's bed ejecta (v* and v_z*) and `splash
+    /// fit` fits them with a power law above a fitted cut-off and the other families. Empty
+    /// (the default): no windows. Written only when not empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub time_windows: Vec<f64>,
 }
 
 /// Which velocity of an ejectum the analysis uses (`[weighting] velocity`).
@@ -451,6 +458,7 @@ impl Default for Weighting {
             height: 1.0,
             velocity: Velocity::Crossing,
             bed: None,
+            time_windows: Vec::new(),
         }
     }
 }
@@ -896,6 +904,16 @@ impl Config {
             w.vstar_bin_width > 0.0 && w.vstar_bin_width <= w.vstar_max / 2.0,
             "must be > 0 and at most weighting.vstar_max / 2",
         )?;
+        for (i, &t) in w.time_windows.iter().enumerate() {
+            let after_previous = i == 0 || t > w.time_windows[i - 1];
+            check(
+                p,
+                &format!("weighting.time_windows[{i}]"),
+                t,
+                t > 0.0 && after_previous,
+                "must be a finite time > 0 (s), each edge after the one before",
+            )?;
+        }
         if w.kind == WeightKind::Table {
             let t = &w.table;
             if t.speeds.is_empty() || t.angles.is_empty() {
@@ -1129,6 +1147,14 @@ mod tests {
         // Nor the default ejection height(s) and analysed velocity.
         assert!(!c.to_toml().contains("height"));
         assert!(!c.to_toml().contains("velocity"));
+        assert!(!c.to_toml().contains("time_windows"));
+        let t = Config::from_toml("[weighting]\ntime_windows = [0.002, 0.005]\n", "t").unwrap();
+        assert_eq!(t.weighting.time_windows, [0.002, 0.005]);
+        assert!(t.to_toml().contains("time_windows = [0.002, 0.005]"));
+        let e = Config::from_toml("[weighting]\ntime_windows = [0.005, 0.002]\n", "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("weighting.time_windows[1]"), "{e}");
         let v = Config::from_toml("[weighting]\nvelocity = \"lift-off\"\n", "v").unwrap();
         assert_eq!(v.weighting.velocity, Velocity::LiftOff);
         assert!(v.to_toml().contains("velocity = \"lift-off\""));

@@ -212,7 +212,10 @@ impl Reference {
             anyhow::bail!("reference values {origin}: a [study] table has an empty source");
         }
         for (i, l) in t.literature.restitution.iter().enumerate() {
-            if l.source.trim().is_empty() || l.a.source.trim().is_empty() || l.b.source.trim().is_empty() {
+            if l.source.trim().is_empty()
+                || l.a.source.trim().is_empty()
+                || l.b.source.trim().is_empty()
+            {
                 anyhow::bail!(
                     "reference values {origin}: literature.restitution[{i}] ({}) has an empty \
                      source: every value names its source",

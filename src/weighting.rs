@@ -111,6 +111,40 @@ pub fn weigh(
     out
 }
 
+/// The bed ejecta of `impacts` that crossed z0 in the ejection-time window [lo, hi):
+/// `times[i][j]` is ejectum j of impact i's time since the incident grain's first contact (s;
+/// NaN, never in a window, if it never touched). Weighted as [`weigh`] weighs the population
+/// `Bed` restricted to the window (so without `per_injection` each cell's window sample is
+/// normalised). Returns (speed, vertical speed, weight) per ejectum; the vertical speed is
+/// speed × sin(angle), the angle being atan2(v_z, v_x).
+pub fn in_time_window(
+    impacts: &[Impact],
+    times: &[Vec<f64>],
+    cell_w: &[f64],
+    per_injection: bool,
+    (lo, hi): (f64, f64),
+) -> Vec<(f64, f64, f64)> {
+    let kept: Vec<Impact> = impacts
+        .iter()
+        .zip(times)
+        .map(|(i, t)| Impact {
+            cell: i.cell,
+            ejecta: i
+                .ejecta
+                .iter()
+                .zip(t)
+                .filter(|(e, &t)| !e.is_rebound && t >= lo && t < hi)
+                .map(|(e, _)| *e)
+                .collect(),
+        })
+        .collect();
+    let refs: Vec<&Impact> = kept.iter().collect();
+    weigh(&refs, cell_w, per_injection, Population::Bed)
+        .into_iter()
+        .map(|(a, v, w)| (v, v * a.to_radians().sin(), w))
+        .collect()
+}
+
 /// The weight and v* of every ejectum of `impacts` in the population "all" (what the weighted
 /// file stores per ejectum): impacts in order, each impact's ejecta in order.
 pub fn all_samples(

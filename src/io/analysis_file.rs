@@ -15,7 +15,12 @@
 //!   `angle_sum_w2`, `angle_density` (1/deg), `vstar_edges`, `vstar_counts`, `vstar_sum_w2`,
 //!   `vstar_density`, `mean_speed` (m/s, the weighted ⟨vₑ⟩ that v* divides by); group
 //!   attributes `speed`, `angle_normalisation`, `vstar_normalisation`, `n_ejecta`,
-//!   `effective_entries`. Root attributes `weight_kind`, `per_injection`.
+//!   `effective_entries`. Root attributes `weight_kind`, `per_injection`;
+//! - only with `[weighting] time_windows`: `/time_windows/*`, one row per (speed, ejection-time
+//!   window): `speed_index`, `window`, `t_lo`, `t_hi` (s since the incident grain's first
+//!   contact; the last window's `t_hi` is +inf), `mean_speed` and `mean_vz` (m/s, the weighted
+//!   means v* and v_z* divide by), `n_ejecta`; and `/time_window_samples/*`, one row per bed
+//!   ejectum of a window: `row` (in `/time_windows`), `v_star`, `vz_star`, `weight`.
 //!
 //! Fits layout: `/speed_K/POP/FIT/` per speed, population and fit (e.g. `angle_exp_ls`,
 //! `vstar_lognormal_ml`) with attributes `family`, `method`, `variable`, `range_lo`,
@@ -85,6 +90,24 @@ pub struct WeightedSpeed {
     pub populations: Vec<PopulationHists>,
 }
 
+/// The bed ejecta of one impact speed that crossed z0 within one ejection-time window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeWindowSample {
+    pub speed_index: usize,
+    /// Index of the window, 0 the earliest.
+    pub window: usize,
+    /// The window, in s since the incident grain's first contact: [t_lo, t_hi).
+    pub t_lo: f64,
+    pub t_hi: f64,
+    /// Weighted mean speed and vertical speed of the window's ejecta (m/s).
+    pub mean_speed: f64,
+    pub mean_vz: f64,
+    /// v* = vₑ / mean_speed, v_z* = v_z / mean_vz and the weight of every ejectum.
+    pub v_star: Vec<f64>,
+    pub vz_star: Vec<f64>,
+    pub weights: Vec<f64>,
+}
+
 /// A weighted file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeightedFile {
@@ -94,6 +117,8 @@ pub struct WeightedFile {
     pub weight_kind: String,
     pub per_injection: bool,
     pub speeds: Vec<WeightedSpeed>,
+    /// Per speed and ejection-time window (empty without `[weighting] time_windows`).
+    pub time_windows: Vec<TimeWindowSample>,
 }
 
 fn hist_datasets(w: &mut H5Writer, g: &str, name: &str, units: &str, dunits: &str, h: &StoredHist) {
@@ -200,6 +225,57 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
         .push("weight", "1", smp.4)
         .push("v_star", "1", smp.5);
     w.table("/samples", &t);
+    if !f.time_windows.is_empty() {
+        let tw = &f.time_windows;
+        let mut t = Table::new();
+        t.push(
+            "speed_index",
+            "1",
+            tw.iter().map(|x| x.speed_index as u64).collect::<Vec<_>>(),
+        )
+        .push(
+            "window",
+            "1",
+            tw.iter().map(|x| x.window as u64).collect::<Vec<_>>(),
+        )
+        .push("t_lo", "s", tw.iter().map(|x| x.t_lo).collect::<Vec<_>>())
+        .push("t_hi", "s", tw.iter().map(|x| x.t_hi).collect::<Vec<_>>())
+        .push(
+            "mean_speed",
+            "m/s",
+            tw.iter().map(|x| x.mean_speed).collect::<Vec<_>>(),
+        )
+        .push(
+            "mean_vz",
+            "m/s",
+            tw.iter().map(|x| x.mean_vz).collect::<Vec<_>>(),
+        )
+        .push(
+            "n_ejecta",
+            "1",
+            tw.iter().map(|x| x.v_star.len() as u64).collect::<Vec<_>>(),
+        );
+        w.table("/time_windows", &t);
+        let (mut row, mut vs, mut vzs, mut ws) = (vec![], vec![], vec![], vec![]);
+        for (r, x) in tw.iter().enumerate() {
+            if x.vz_star.len() != x.v_star.len() || x.weights.len() != x.v_star.len() {
+                return Err(IoError::Write {
+                    path: path.display().to_string(),
+                    detail: format!("time window {r}: samples of unequal lengths"),
+                });
+            }
+            row.extend(std::iter::repeat_n(r as u64, x.v_star.len()));
+            vs.extend_from_slice(&x.v_star);
+            vzs.extend_from_slice(&x.vz_star);
+            ws.extend_from_slice(&x.weights);
+        }
+        let mut t = Table::new();
+        t.push("row", "1", row)
+            .push("v_star", "1", vs)
+            .push("vz_star", "1", vzs)
+            .push("weight", "1", ws);
+        w.table("/time_window_samples", &t);
+    }
     w.write(path)
 }
 
@@ -323,12 +399,69 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
             });
         }
     }
+    let mut time_windows = Vec::new();
+    if f.has_group("/time_windows") {
+        let tw = f.read_table("/time_windows")?;
+        let ts = f.read_table("/time_window_samples")?;
+        fn col<'t>(
+            t: &'t super::table::Table,
+            g: &str,
+            n: &str,
+            need: &dyn Fn(&str, &str) -> IoError,
+        ) -> Result<&'t [f64], IoError> {
+            t.f64(n).ok_or_else(|| need(g, n))
+        }
+        let col = |t, g, n| col(t, g, n, &need);
+        let si = tw
+            .u64("speed_index")
+            .ok_or_else(|| need("/time_windows", "speed_index"))?;
+        let wi = tw
+            .u64("window")
+            .ok_or_else(|| need("/time_windows", "window"))?;
+        let (lo, hi) = (
+            col(&tw, "/time_windows", "t_lo")?,
+            col(&tw, "/time_windows", "t_hi")?,
+        );
+        let (ms, mz) = (
+            col(&tw, "/time_windows", "mean_speed")?,
+            col(&tw, "/time_windows", "mean_vz")?,
+        );
+        for r in 0..tw.rows() {
+            time_windows.push(TimeWindowSample {
+                speed_index: si[r] as usize,
+                window: wi[r] as usize,
+                t_lo: lo[r],
+                t_hi: hi[r],
+                mean_speed: ms[r],
+                mean_vz: mz[r],
+                v_star: vec![],
+                vz_star: vec![],
+                weights: vec![],
+            });
+        }
+        let g = "/time_window_samples";
+        let row = ts.u64("row").ok_or_else(|| need(g, "row"))?;
+        let (vs, vz, w) = (
+            col(&ts, g, "v_star")?,
+            col(&ts, g, "vz_star")?,
+            col(&ts, g, "weight")?,
+        );
+        for r in 0..ts.rows() {
+            let x = time_windows
+                .get_mut(row[r] as usize)
+                .ok_or_else(|| f.invalid(format!("{g}/row[{r}] out of range")))?;
+            x.v_star.push(vs[r]);
+            x.vz_star.push(vz[r]);
+            x.weights.push(w[r]);
+        }
+    }
     Ok(WeightedFile {
         config_toml: prov.config,
         inputs: prov.inputs,
         weight_kind: f.attr_str("/", "weight_kind")?,
         per_injection: f.attr_bool("/", "per_injection")?,
         speeds,
+        time_windows,
     })
 }
 

@@ -390,3 +390,43 @@ pub fn law_panel(title: &str, x: Axis, y: Axis, groups: &[LawGroup], extra: &[Cu
         legend: LegendPos::Auto,
     }
 }
+
+/// One ejection-time window in a [`tail_panel`]: the empirical survival function of its sample
+/// and the fitted tails.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TailGroup {
+    /// Legend text of the empirical line, e.g. "t = 2–5 ms (412 ejecta)".
+    pub label: String,
+    /// (x, P(X ≥ x)) of the sample.
+    pub survival: Vec<(f64, f64)>,
+    /// Fitted tails, evaluated as P(X ≥ x), drawn dashed in the group's colour.
+    pub fits: Vec<Curve>,
+}
+
+/// A panel of survival functions on log–log axes, one colour per group (ejecta by ejection
+/// time): the sample solid, its fitted tails dashed.
+pub fn tail_panel(title: &str, x_label: &str, groups: &[TailGroup]) -> Panel {
+    let mut series = Vec::new();
+    for (i, g) in groups.iter().enumerate() {
+        let c = Rgb::palette(i);
+        series.push(
+            Series::new(Some(&g.label), &g.survival, Style::Line)
+                .color(c)
+                .width(2.0),
+        );
+        for f in &g.fits {
+            series.push(
+                Series::new(Some(&f.label), &f.points, Style::Dashed)
+                    .color(c)
+                    .width(1.5),
+            );
+        }
+    }
+    Panel {
+        title: title.to_owned(),
+        x: Axis::log(x_label),
+        y: Axis::log("P(X ≥ x) (dimensionless)"),
+        series,
+        legend: LegendPos::LowerLeft,
+    }
+}

@@ -449,6 +449,7 @@ mod tests {
                 sample_v_star: vec![],
                 populations: vec![],
             }],
+            time_windows: vec![],
         }
     }
 

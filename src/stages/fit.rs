@@ -22,6 +22,9 @@
 //! with the wind-tunnel reference fits of `data/reference.toml` (the built-in copy or
 //! `--reference`), whose hash the fits file records as its input "reference".
 //!
+//! With `[weighting] time_windows`, each ejection-time window's bed ejecta are fitted too
+//! (`super::time_windows`).
+//!
 //! The `[fit]` section is the given config's (`--config`), else the one stored in the weighted
 //! file; everything else (the weighting the bootstrap recomputes) is the weighted file's.
 
@@ -495,6 +498,9 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
         rows.push((s.speed, row));
     }
     pb.finish_and_clear();
+    fits.extend(super::time_windows::fits(&wf.time_windows, |k| {
+        wf.speeds.get(k).map_or(f64::NAN, |s| s.speed)
+    }));
     let table1 = table1(&rows, opt.reference);
     let f = FitsFile {
         config_toml: cfg.to_toml(),

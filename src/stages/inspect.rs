@@ -257,11 +257,68 @@ fn inspect_fits(path: &Path) -> Result<()> {
                 println!("    {pop:<8} v* families by AIC: {}", r.join(" < "));
             }
         }
+        time_window_lines(&f.fits, k);
     }
     let (_, md) = super::fit::table_text(&f.table1);
     println!();
     print!("{md}");
     Ok(())
+}
+
+/// The ejection-time windows' tail fits of speed index `k`, one line per window and variable:
+/// the cut-off, the tail's share and the families by AIC (difference to the best).
+fn time_window_lines(fits: &[crate::io::analysis_file::StoredFit], k: usize) {
+    let mut pops: Vec<&str> = fits
+        .iter()
+        .filter(|x| x.speed_index == k && x.population.starts_with("time_window_"))
+        .map(|x| x.population.as_str())
+        .collect();
+    pops.sort_by_key(|p| {
+        p.trim_start_matches("time_window_")
+            .parse::<usize>()
+            .unwrap_or(0)
+    });
+    pops.dedup();
+    for pop in pops {
+        for var in ["vstar", "vzstar"] {
+            let mut here: Vec<_> = fits
+                .iter()
+                .filter(|x| {
+                    x.speed_index == k
+                        && x.population == pop
+                        && x.name.starts_with(&format!("{var}_"))
+                })
+                .collect();
+            here.sort_by(|a, b| a.attr_f64("aic_rank").total_cmp(&b.attr_f64("aic_rank")));
+            let Some(best) = here.first() else { continue };
+            let ms = |t: f64| (t * 1e4).round() / 10.0;
+            let ranked: Vec<String> = here
+                .iter()
+                .map(|x| {
+                    let ps: Vec<String> = x
+                        .params
+                        .iter()
+                        .map(|p| format!("{} = {:.3}", p.name, p.value))
+                        .collect();
+                    format!(
+                        "{} {:+.1} ({})",
+                        x.attr_str("family"),
+                        x.attr_f64("aic") - best.attr_f64("aic"),
+                        ps.join(", ")
+                    )
+                })
+                .collect();
+            println!(
+                "    t {:>4}–{:<4} ms {var:<6} cut-off {:.3} ({:.0} % of {} ejecta above): {}",
+                ms(best.attr_f64("t_lo")),
+                ms(best.attr_f64("t_hi")),
+                best.attr_f64("x_min"),
+                100.0 * best.attr_f64("tail_fraction"),
+                best.attr_f64("n_window"),
+                ranked.join(" < ")
+            );
+        }
+    }
 }
 
 /// The laws of a splash-function file fitted to the cells weighted over angles and to all

@@ -14,6 +14,7 @@ pub mod relax;
 pub mod run;
 pub mod splash_function;
 pub mod tabulate;
+pub mod time_windows;
 pub mod trajectory;
 pub mod weight;
 

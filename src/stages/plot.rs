@@ -4,12 +4,16 @@
 //! other families and the wind-tunnel log-normal), Fig 4 (ejection angle against speed, (a)
 //! rebound, (b) bed ejecta, per speed) and the splash function (bed ejecta per impact and the
 //! rebound's restitution against impact angle, per speed, mean ± standard error).
+//! With ejection-time windows in the weighted file (`[weighting] time_windows`), also
+//! `vstar_time_windows`: per speed, the survival function of each window's v* and v_z* with
+//! the fitted power-law tail and the best other family.
 //! With `--trajectory` also Fig 1, snapshots of one collision. All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
 
+use crate::io::analysis_file::TimeWindowSample;
 use crate::io::analysis_file::{read_fits, read_weighted, StoredFit};
 use crate::io::read_ejecta;
 use crate::io::trajectory_file::{read_trajectory, Trajectory};
-use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit};
+use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit, TailGroup};
 use crate::plot::{write_figure, Disk, GrainRole};
 use crate::reference::Reference;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
@@ -259,6 +263,15 @@ pub fn run(
         }
     }
 
+    if !wf.time_windows.is_empty() {
+        put(
+            "vstar_time_windows",
+            &time_window_figure(&wf.time_windows, &ff.fits, |k| {
+                wf.speeds.get(k).map_or(f64::NAN, |s| s.speed)
+            }),
+        )?;
+    }
+
     // Fig 4 and the splash function, from the ejecta file.
     let mut speeds: Vec<f64> = Vec::new();
     for r in &ej.records {
@@ -338,4 +351,144 @@ pub fn run(
         out_dir.display()
     );
     Ok(())
+}
+
+/// (x, P(X ≥ x)) of a weighted sample, at most about 300 points.
+fn survival_points(xs: &[f64], ws: &[f64]) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = xs
+        .iter()
+        .zip(ws)
+        .filter(|(x, w)| x.is_finite() && **x > 0.0 && **w > 0.0)
+        .map(|(&x, &w)| (x, w))
+        .collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = p.iter().map(|x| x.1).sum();
+    let step = p.len().div_ceil(300).max(1);
+    let mut above = total;
+    let mut out = Vec::new();
+    for (i, &(x, w)) in p.iter().enumerate() {
+        if i % step == 0 || i + 1 == p.len() {
+            out.push((x, above / total));
+        }
+        above -= w;
+    }
+    out
+}
+
+/// The fitted distribution of a stored tail fit (not the power law).
+fn tail_family(f: &StoredFit) -> Option<Box<dyn ContinuousDistribution>> {
+    let b = |d: Box<dyn ContinuousDistribution>| Some(d);
+    match f.attr_str("family").as_str() {
+        "log-normal" => b(Box::new(
+            LogNormal::density(f.value("mu"), f.value("sigma")).ok()?,
+        )),
+        "gamma" => b(Box::new(Gamma::new(f.value("k"), f.value("theta")).ok()?)),
+        "Maxwell" => b(Box::new(Maxwell::new(f.value("a")).ok()?)),
+        "Levy" => b(Box::new(Levy::new(0.0, f.value("c")).ok()?)),
+        _ => None,
+    }
+}
+
+/// Per speed (rows) the survival functions of v* and v_z* (columns) of every ejection-time
+/// window, with the fitted power law above its cut-off and the best other family by AIC.
+fn time_window_figure(
+    windows: &[TimeWindowSample],
+    fits: &[StoredFit],
+    speed: impl Fn(usize) -> f64,
+) -> crate::plot::Figure {
+    let mut ks: Vec<usize> = windows.iter().map(|w| w.speed_index).collect();
+    ks.dedup();
+    let ms = |t: f64| format!("{}", (t * 1e4).round() / 10.0);
+    let mut panels = Vec::new();
+    for &k in &ks {
+        for (var, label) in [
+            ("vstar", "v* = vₑ/⟨vₑ⟩ of the window"),
+            ("vzstar", "v_z* = v_z/⟨v_z⟩ of the window"),
+        ] {
+            let groups: Vec<TailGroup> = windows
+                .iter()
+                .filter(|w| w.speed_index == k)
+                .map(|w| {
+                    let xs = if var == "vstar" {
+                        &w.v_star
+                    } else {
+                        &w.vz_star
+                    };
+                    let pop = format!("time_window_{}", w.window);
+                    let here: Vec<&StoredFit> = fits
+                        .iter()
+                        .filter(|f| {
+                            f.speed_index == k
+                                && f.population == pop
+                                && f.name.starts_with(&format!("{var}_"))
+                        })
+                        .collect();
+                    let best_aic = here
+                        .iter()
+                        .map(|f| f.attr_f64("aic"))
+                        .fold(f64::INFINITY, f64::min);
+                    let mut curves = Vec::new();
+                    if let Some(pl) = here.iter().find(|f| f.attr_str("family") == "power law") {
+                        let (x0, x1) = (pl.attr_f64("x_min"), pl.attr_f64("range_hi"));
+                        let (a, frac) = (pl.value("alpha"), pl.attr_f64("tail_fraction"));
+                        curves.push(Curve {
+                            label: format!(
+                                "power law α = {a:.2} above {x0:.2} (ΔAIC {:+.1})",
+                                pl.attr_f64("aic") - best_aic
+                            ),
+                            points: (0..=40)
+                                .map(|i| {
+                                    let x = x0 * (x1 / x0).powf(i as f64 / 40.0);
+                                    (x, frac * (x / x0).powf(1.0 - a))
+                                })
+                                .collect(),
+                        });
+                    }
+                    let other = here
+                        .iter()
+                        .filter(|f| f.attr_str("family") != "power law")
+                        .min_by(|a, b| a.attr_f64("aic").total_cmp(&b.attr_f64("aic")));
+                    if let Some((f, d)) = other.and_then(|f| Some((f, tail_family(f)?))) {
+                        let (x0, x1) = (f.attr_f64("x_min"), f.attr_f64("range_hi"));
+                        let (frac, s0) = (f.attr_f64("tail_fraction"), d.survival(x0));
+                        curves.push(Curve {
+                            label: format!(
+                                "{} (ΔAIC {:+.1})",
+                                f.attr_str("family"),
+                                f.attr_f64("aic") - best_aic
+                            ),
+                            points: (0..=40)
+                                .map(|i| {
+                                    let x = x0 * (x1 / x0).powf(i as f64 / 40.0);
+                                    (x, frac * d.survival(x) / s0)
+                                })
+                                .filter(|p| p.1 > 0.0 && p.1.is_finite())
+                                .collect(),
+                        });
+                    }
+                    let t = if w.t_hi.is_finite() {
+                        format!("t = {}–{} ms", ms(w.t_lo), ms(w.t_hi))
+                    } else {
+                        format!("t ≥ {} ms", ms(w.t_lo))
+                    };
+                    TailGroup {
+                        label: format!("{t} ({} ejecta)", xs.len()),
+                        survival: survival_points(xs, &w.weights),
+                        fits: curves,
+                    }
+                })
+                .collect();
+            panels.push(figures::tail_panel(
+                &format!("vᵢ = {} m/s, bed ejecta by ejection time", speed(k)),
+                label,
+                &groups,
+            ));
+        }
+    }
+    crate::plot::Figure {
+        panel_size: (640, 520),
+        // Eight panels: a lighter PNG (the SVG is exact at any size).
+        png_scale: 1.25,
+        ..crate::plot::Figure::panels(None, 2, panels)
+    }
 }

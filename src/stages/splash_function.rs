@@ -163,10 +163,7 @@ fn literature_restitution(reference: &Reference) -> Vec<Curve> {
         .restitution
         .iter()
         .map(|l| Curve {
-            label: format!(
-                "{}: e = {} − {} sin θ",
-                l.label, l.a.value, l.b.value
-            ),
+            label: format!("{}: e = {} − {} sin θ", l.label, l.a.value, l.b.value),
             points: (0..=60)
                 .map(|i| {
                     let t = 3.0 + 87.0 * i as f64 / 60.0;

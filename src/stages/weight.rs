@@ -7,18 +7,21 @@
 //! master seeds, say) are pooled: their injections together, in the order the files are given.
 //! `[weighting] height` picks the ejection height whose records are analysed, `[weighting]
 //! velocity` the velocity (at the z0 crossing, or at lift-off), `[weighting] bed` one bed of a
-//! several-bed sweep.
+//! several-bed sweep. With `[weighting] time_windows`, each window's bed ejecta (by the time of
+//! their z0 crossing since the incident grain's first contact) are stored per speed too, with
+//! their v* and v_z* and weights, for `splash fit` to fit.
 
 use crate::config::{Config, Velocity, WeightKind};
 use crate::io::analysis_file::{
-    write_weighted, PopulationHists, StoredHist, WeightedFile, WeightedSpeed,
+    write_weighted, PopulationHists, StoredHist, TimeWindowSample, WeightedFile, WeightedSpeed,
 };
 use crate::io::h5::H5File;
 use crate::io::read_ejecta;
 use crate::io::EjectaFile;
 use crate::stats::Histogram;
 use crate::weighting::{
-    all_samples, cell_weights, distributions, weigh, Eject, Impact, Population, NORM,
+    all_samples, cell_weights, distributions, in_time_window, mean_speed, weigh, Eject, Impact,
+    Population, NORM,
 };
 use anyhow::{anyhow, bail, Result};
 use std::path::{Path, PathBuf};
@@ -158,7 +161,17 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
     }
     speeds.sort_by(f64::total_cmp);
     let mut out_speeds = Vec::new();
-    for &v in &speeds {
+    let mut time_windows = Vec::new();
+    // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.
+    let edges: Vec<f64> = if cfg.weighting.time_windows.is_empty() {
+        vec![]
+    } else {
+        std::iter::once(0.0)
+            .chain(cfg.weighting.time_windows.iter().copied())
+            .chain(std::iter::once(f64::INFINITY))
+            .collect()
+    };
+    for (k, &v) in speeds.iter().enumerate() {
         let recs: Vec<(usize, &crate::inject::InjectionRecord)> = e
             .records
             .iter()
@@ -212,6 +225,32 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
             populations: vec![],
         };
         s.populations = population_hists(&cfg, &s);
+        let times: Vec<Vec<f64>> = recs
+            .iter()
+            .map(|(_, r)| r.result.at_height(hk).iter().map(|x| x.t_contact).collect())
+            .collect();
+        for (w, win) in edges.windows(2).enumerate() {
+            let smp = in_time_window(
+                &s.impacts,
+                &times,
+                &s.cell_weights,
+                cfg.weighting.per_injection,
+                (win[0], win[1]),
+            );
+            let mean = mean_speed(&smp.iter().map(|&(v, _, w)| (0.0, v, w)).collect::<Vec<_>>());
+            let mean_vz = mean_speed(&smp.iter().map(|&(_, z, w)| (0.0, z, w)).collect::<Vec<_>>());
+            time_windows.push(TimeWindowSample {
+                speed_index: k,
+                window: w,
+                t_lo: win[0],
+                t_hi: win[1],
+                mean_speed: mean,
+                mean_vz,
+                v_star: smp.iter().map(|x| x.0 / mean).collect(),
+                vz_star: smp.iter().map(|x| x.1 / mean_vz).collect(),
+                weights: smp.iter().map(|x| x.2).collect(),
+            });
+        }
         (s.sample_weights, s.sample_v_star) =
             all_samples(&s.impacts, &s.cell_weights, cfg.weighting.per_injection);
         out_speeds.push(s);
@@ -228,6 +267,7 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
         },
         per_injection: cfg.weighting.per_injection,
         speeds: out_speeds,
+        time_windows,
     };
     write_weighted(out, &f)?;
     let n: usize = f.speeds.iter().map(|s| s.impacts.len()).sum();

@@ -12,7 +12,7 @@
 use super::{Result, StatsError};
 use rand::Rng;
 use statrs::function::erf::{erf, erfc};
-use statrs::function::gamma::{gamma_lr, ln_gamma};
+use statrs::function::gamma::{gamma_lr, gamma_ur, ln_gamma};
 use std::f64::consts::{PI, SQRT_2};
 
 /// A one-dimensional continuous distribution (or amplitude × distribution, see the module doc).
@@ -29,6 +29,12 @@ pub trait ContinuousDistribution {
     fn ln_pdf(&self, x: f64) -> f64;
     /// Integral of the pdf from the lower end of the support to x.
     fn cdf(&self, x: f64) -> f64;
+    /// Integral of the pdf from x to the upper end of the support, computed without the
+    /// cancellation of 1 − cdf where a family allows (the truncated fits of `stats::tail`
+    /// divide by it far out in the tail).
+    fn survival(&self, x: f64) -> f64 {
+        self.cdf(f64::INFINITY) - self.cdf(x)
+    }
     /// One draw from the normalised shape.
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64
     where
@@ -258,6 +264,13 @@ impl ContinuousDistribution for LogNormal {
             self.alpha * normal_cdf((x.ln() - self.mu) / self.sigma)
         }
     }
+    fn survival(&self, x: f64) -> f64 {
+        if x <= 0.0 {
+            self.alpha
+        } else {
+            self.alpha * 0.5 * erfc((x.ln() - self.mu) / (self.sigma * SQRT_2))
+        }
+    }
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         (self.mu + self.sigma * standard_normal(rng)).exp()
     }
@@ -308,6 +321,13 @@ impl ContinuousDistribution for Maxwell {
         }
         let y = x / self.a;
         erf(y / SQRT_2) - (2.0 / PI).sqrt() * y * (-y * y / 2.0).exp()
+    }
+    fn survival(&self, x: f64) -> f64 {
+        if x <= 0.0 {
+            return 1.0;
+        }
+        let y = x / self.a;
+        erfc(y / SQRT_2) + (2.0 / PI).sqrt() * y * (-y * y / 2.0).exp()
     }
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         let (x, y, z) = (
@@ -389,6 +409,13 @@ impl ContinuousDistribution for Gamma {
             gamma_lr(self.k, x / self.theta)
         }
     }
+    fn survival(&self, x: f64) -> f64 {
+        if x <= 0.0 {
+            1.0
+        } else {
+            gamma_ur(self.k, x / self.theta)
+        }
+    }
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         self.theta * gamma_draw(rng, self.k)
     }
@@ -447,6 +474,14 @@ impl ContinuousDistribution for Levy {
             erfc((self.c / (2.0 * y)).sqrt())
         }
     }
+    fn survival(&self, x: f64) -> f64 {
+        let y = x - self.mu;
+        if y <= 0.0 {
+            1.0
+        } else {
+            erf((self.c / (2.0 * y)).sqrt())
+        }
+    }
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         loop {
             let z = standard_normal(rng);
@@ -459,6 +494,37 @@ impl ContinuousDistribution for Levy {
 
 #[cfg(test)]
 mod tests {
+    /// survival(x) = 1 − cdf(x) where both can be computed, and stays accurate far out.
+    #[test]
+    fn survival_is_one_minus_cdf_and_keeps_its_precision_in_the_tail() {
+        let ds: Vec<Box<dyn ContinuousDistribution>> = vec![
+            Box::new(LogNormal::density(-0.3, 0.7).unwrap()),
+            Box::new(Maxwell::new(0.6).unwrap()),
+            Box::new(Gamma::new(0.4, 0.8).unwrap()),
+            Box::new(Levy::new(0.0, 0.2).unwrap()),
+        ];
+        for d in &ds {
+            for x in [0.05, 0.3, 1.0, 2.5] {
+                let (s, c) = (d.survival(x), d.cdf(x));
+                assert!(
+                    (s - (1.0 - c)).abs() < 1e-12,
+                    "{} at {x}: {s} vs {c}",
+                    d.family()
+                );
+            }
+        }
+        // A gamma of shape 1e-6 keeps mass ~1e-6 E1(x) above x: 1 − cdf rounds it away.
+        let g = Gamma::new(1e-6, 1.0).unwrap();
+        let e1_of_1 = 0.219_383_934_395_520_3;
+        assert!(
+            (g.survival(1.0) / (1e-6 * e1_of_1) - 1.0).abs() < 1e-4,
+            "{}",
+            g.survival(1.0)
+        );
+        let m = Maxwell::new(1.0).unwrap();
+        assert!(m.survival(12.0) > 0.0 && m.cdf(12.0) == 1.0);
+    }
+
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -10,6 +10,7 @@
 //! - [`mle`]: maximum-likelihood fits on (optionally weighted) samples.
 //! - [`gof`]: Kolmogorov–Smirnov distance, AIC, binned χ², and ranking of speed families.
 //! - [`laws`]: the laws of a splash function fitted to per-cell figures with known errors.
+//! - [`tail`]: a power law above a fitted cut-off, and the other families on the same tail.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
 
 // `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
@@ -23,6 +24,7 @@ pub mod histogram;
 pub mod laws;
 pub mod lsq;
 pub mod mle;
+pub mod tail;
 
 pub use bootstrap::{bootstrap_groups, BootstrapResult};
 pub use distributions::{

@@ -1,0 +1,96 @@
+//! Ejecta by ejection time (`[weighting] time_windows`) on the shipped study's ejecta
+//! (`results/paper/ejecta.h5`): without windows `splash weight` writes the shipped weighted file
+//! bit for bit; with them it stores each window's bed ejecta, which an independent reader
+//! (h5py, `tests/py/check_time_windows.py`) recounts from the ejecta file, weights and all;
+//! `splash fit` fits every window with the tail families ranked by AIC, and `splash plot` draws
+//! them.
+//!
+//! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the Python part is skipped with a
+//! message, except when `CI=true`, where it fails.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn splash(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(args)
+        .output()
+        .expect("run splash");
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "splash {args:?} failed: {err}");
+    String::from_utf8_lossy(&o.stdout).to_string() + &err
+}
+
+fn content_hash(p: &Path) -> String {
+    let v = splash(&["verify", p.to_str().unwrap()]);
+    v.split("sha256 ").nth(1).unwrap().trim().to_string()
+}
+
+#[test]
+fn time_windows_are_weighted_fitted_and_drawn() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let ejecta = root.join("results/paper/ejecta.h5");
+    let d = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+
+    // Without windows: the shipped weighted file, bit for bit.
+    let plain = d.path().join("plain.h5");
+    splash(&["weight", "--ejecta", &s(&ejecta), "--out", &s(&plain)]);
+    assert_eq!(
+        content_hash(&plain),
+        content_hash(&root.join("results/paper/weighted.h5"))
+    );
+
+    let cfg = d.path().join("tw.toml");
+    let text = std::fs::read_to_string(root.join("data/paper.toml")).unwrap();
+    let text = text.replacen(
+        "[weighting]",
+        "[weighting]\ntime_windows = [0.002, 0.005]",
+        1,
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let (w, f, figs) = (
+        d.path().join("weighted.h5"),
+        d.path().join("fits.h5"),
+        d.path().join("figures"),
+    );
+    splash(&[
+        "weight",
+        "--ejecta",
+        &s(&ejecta),
+        "--config",
+        &s(&cfg),
+        "--out",
+        &s(&w),
+    ]);
+    splash(&["fit", "--weighted", &s(&w), "--out", &s(&f)]);
+    splash(&[
+        "plot",
+        "--fits",
+        &s(&f),
+        "--weighted",
+        &s(&w),
+        "--ejecta",
+        &s(&ejecta),
+        "--out-dir",
+        &s(&figs),
+    ]);
+    assert!(figs.join("vstar_time_windows.png").is_file());
+    assert!(figs.join("vstar_time_windows.svg").is_file());
+    let Some(python) = common::h5py_python("time_windows") else {
+        return;
+    };
+    let o = Command::new(&python)
+        .arg(root.join("tests/py/check_time_windows.py"))
+        .args([&ejecta, &w, &f])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "check_time_windows.py failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
