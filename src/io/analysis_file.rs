@@ -281,10 +281,10 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
 
 fn read_hist(f: &H5File, g: &str, name: &str) -> Result<StoredHist, IoError> {
     Ok(StoredHist {
-        edges: f.read_f64(&format!("{g}/{name}_edges"))?,
-        counts: f.read_f64(&format!("{g}/{name}_counts"))?,
-        sum_w2: f.read_f64(&format!("{g}/{name}_sum_w2"))?,
-        density: f.read_f64(&format!("{g}/{name}_density"))?,
+        edges: f.read::<f64>(&format!("{g}/{name}_edges"))?,
+        counts: f.read::<f64>(&format!("{g}/{name}_counts"))?,
+        sum_w2: f.read::<f64>(&format!("{g}/{name}_sum_w2"))?,
+        density: f.read::<f64>(&format!("{g}/{name}_density"))?,
     })
 }
 
@@ -389,7 +389,7 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
                 angle: read_hist(&f, &pg, "angle")?,
                 vstar: read_hist(&f, &pg, "vstar")?,
                 mean_speed: f
-                    .read_f64(&format!("{pg}/mean_speed"))?
+                    .read::<f64>(&format!("{pg}/mean_speed"))?
                     .first()
                     .copied()
                     .unwrap_or(f64::NAN),
@@ -581,7 +581,7 @@ pub fn read_fits(path: &Path) -> Result<FitsFile, IoError> {
                     let d = format!("{g}/{pn}");
                     let num = |a: &str| f.attr_f64(&d, a).unwrap_or(f64::NAN);
                     params.push(StoredParam {
-                        value: f.read_f64(&d)?.first().copied().unwrap_or(f64::NAN),
+                        value: f.read::<f64>(&d)?.first().copied().unwrap_or(f64::NAN),
                         units: f.units(&d)?,
                         std_error: num("std_error"),
                         bootstrap_std_error: num("bootstrap_std_error"),

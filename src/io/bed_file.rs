@@ -243,20 +243,20 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
     let prov = f.provenance()?;
 
     let grains = Grains {
-        x: f.read_f64("/grains/x")?,
-        z: f.read_f64("/grains/z")?,
-        vx: f.read_f64("/grains/vx")?,
-        vz: f.read_f64("/grains/vz")?,
-        ax: f.read_f64("/grains/ax")?,
-        az: f.read_f64("/grains/az")?,
-        ax_prev: f.read_f64("/grains/ax_prev")?,
-        az_prev: f.read_f64("/grains/az_prev")?,
-        d: f.read_f64("/grains/d")?,
-        m: f.read_f64("/grains/m")?,
+        x: f.read::<f64>("/grains/x")?,
+        z: f.read::<f64>("/grains/z")?,
+        vx: f.read::<f64>("/grains/vx")?,
+        vz: f.read::<f64>("/grains/vz")?,
+        ax: f.read::<f64>("/grains/ax")?,
+        az: f.read::<f64>("/grains/az")?,
+        ax_prev: f.read::<f64>("/grains/ax_prev")?,
+        az_prev: f.read::<f64>("/grains/az_prev")?,
+        d: f.read::<f64>("/grains/d")?,
+        m: f.read::<f64>("/grains/m")?,
     };
-    let fx = f.read_f64("/floor/x")?;
-    let fz = f.read_f64("/floor/z")?;
-    let fd = f.read_f64("/floor/d")?;
+    let fx = f.read::<f64>("/floor/x")?;
+    let fz = f.read::<f64>("/floor/z")?;
+    let fd = f.read::<f64>("/floor/d")?;
     if fz.len() != fx.len() || fd.len() != fx.len() {
         return Err(f.invalid(format!(
             "/floor/x, /floor/z, /floor/d have {}, {}, {} entries",
@@ -279,11 +279,11 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
             fd[k]
         )));
     }
-    let ci = f.read_u32("/contacts/i")?;
-    let cj = f.read_u32("/contacts/j")?;
-    let cd = f.read_f64("/contacts/delta_t")?;
-    let cf = f.read_f64("/contacts/f_damp")?;
-    let ct = f.read_f64("/contacts/f_t")?;
+    let ci = f.read::<u32>("/contacts/i")?;
+    let cj = f.read::<u32>("/contacts/j")?;
+    let cd = f.read::<f64>("/contacts/delta_t")?;
+    let cf = f.read::<f64>("/contacts/f_damp")?;
+    let ct = f.read::<f64>("/contacts/f_t")?;
     if [cj.len(), cd.len(), cf.len(), ct.len()]
         .iter()
         .any(|&l| l != ci.len())
@@ -306,9 +306,9 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
             f_t: ct[k],
         })
         .collect();
-    let fi = f.read_u32("/floor_contacts/i")?;
-    let fk = f.read_u32("/floor_contacts/k")?;
-    let ff = f.read_f64("/floor_contacts/f_damp")?;
+    let fi = f.read::<u32>("/floor_contacts/i")?;
+    let fk = f.read::<u32>("/floor_contacts/k")?;
+    let ff = f.read::<f64>("/floor_contacts/f_damp")?;
     if fk.len() != fi.len() || ff.len() != fi.len() {
         return Err(f.invalid(format!(
             "/floor_contacts/i, /floor_contacts/k, /floor_contacts/f_damp have {}, {}, {} entries",

@@ -261,7 +261,7 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
     let lift_vz = col!(ej, "ejecta", "lift_vz", f64, "f64");
     let t_contact = col!(ej, "ejecta", "t_contact", f64, "f64");
     let first_contact = col!(inj, "injections", "first_contact", f64, "f64");
-    let heights = f.read_f64("/heights")?;
+    let heights = f.read::<f64>("/heights")?;
     let mut records = Vec::with_capacity(inj.rows());
     for i in 0..inj.rows() {
         if i > 0 && index[i - 1] >= index[i] {

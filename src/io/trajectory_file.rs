@@ -72,11 +72,11 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, IoError> {
         x0: f.attr_f64("/", "x0")?,
         z0: f.attr_f64("/", "z0")?,
         box_length: f.attr_f64("/", "box_length")?,
-        d: f.read_f64("/grains/d")?,
-        role: f.read_u8("/grains/role")?,
-        t: f.read_f64("/frames/t")?,
-        x: f.read_f64("/frames/x")?,
-        z: f.read_f64("/frames/z")?,
+        d: f.read::<f64>("/grains/d")?,
+        role: f.read::<u8>("/grains/role")?,
+        t: f.read::<f64>("/frames/t")?,
+        x: f.read::<f64>("/frames/x")?,
+        z: f.read::<f64>("/frames/z")?,
     };
     if tr.x.len() != tr.t.len() * tr.d.len()
         || tr.z.len() != tr.x.len()

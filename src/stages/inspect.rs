@@ -324,7 +324,7 @@ fn time_window_lines(fits: &[crate::io::analysis_file::StoredFit], k: usize) {
 /// The laws of a splash-function file fitted to the cells weighted over angles and to all
 /// cells, with their 95 % intervals; the per-speed and per-angle fits are counted.
 fn inspect_splash_function(f: &crate::io::H5File) -> Result<()> {
-    println!("  cells           {}", f.read_f64("/cells/speed")?.len());
+    println!("  cells           {}", f.read::<f64>("/cells/speed")?.len());
     let (mut other, mut failed) = (0usize, 0usize);
     for law in f.group_names("/laws")? {
         for group in f.group_names(&format!("/laws/{law}"))? {
@@ -340,7 +340,7 @@ fn inspect_splash_function(f: &crate::io::H5File) -> Result<()> {
             let mut coef = Vec::new();
             for p in f.dataset_names(&g)? {
                 let d = format!("{g}/{p}");
-                let v = f.read_f64(&d)?.first().copied().unwrap_or(f64::NAN);
+                let v = f.read::<f64>(&d)?.first().copied().unwrap_or(f64::NAN);
                 coef.push(format!(
                     "{p} = {v:.4} [{:.4}, {:.4}] {}",
                     f.attr_f64(&d, "ci_low")?,
