@@ -6,7 +6,7 @@ mod common;
 
 use splash::config::{Config, SweepMode};
 use splash::dem::Simulation;
-use splash::inject::inject;
+use splash::inject::{inject, Launch};
 use splash::io::bed_file::{write_bed, BedFile, BedInfo};
 use splash::io::{read_ejecta, H5File};
 use splash::prep;
@@ -39,6 +39,15 @@ struct Fixture {
     other_bed: PathBuf,
     config: PathBuf,
     state: splash::dem::BedState,
+}
+
+fn launch(speed: f64, angle_deg: f64, x0: f64, mode: SweepMode) -> Launch {
+    Launch {
+        speed,
+        angle_deg,
+        x0,
+        mode,
+    }
 }
 
 fn fixture() -> &'static Fixture {
@@ -545,7 +554,7 @@ fn one_injection_obeys_the_crossing_rule() {
     let z0 = f.state.z_top() + splash::inject::D_INCIDENT;
     let (v, a, x0) = (3.0, 30.0, 0.001);
     for mode in [SweepMode::SingleImpact, SweepMode::Study] {
-        let r = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
+        let r = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
         eprintln!(
             "{mode:?}: {} bed ejecta, rebound {:?}, {} steps, {:.4} s, {:?}",
             r.n_bed_ejecta(),
@@ -645,8 +654,8 @@ fn several_heights_record_each_crossing_once_per_height() {
     let mut multi = cfg.clone();
     multi.sweep.heights = vec![1.0, 0.5, 2.0];
     for mode in [SweepMode::Study, SweepMode::SingleImpact] {
-        let one = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
-        let r = inject(&p, &f.state, &multi, v, a, x0, mode).unwrap();
+        let one = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
+        let r = inject(&p, &f.state, &multi, &launch(v, a, x0, mode)).unwrap();
         assert!(one.other_heights.is_empty());
         assert!(r.steps >= one.steps, "{mode:?}");
         assert_eq!(&r.ejecta[..one.ejecta.len()], &one.ejecta[..], "{mode:?}");
@@ -725,8 +734,9 @@ fn stopping_rule_loses_no_ejecta() {
         (SweepMode::SingleImpact, 4.0, 60.0, 0.005),
         (SweepMode::Study, 2.0, 20.0, 0.003),
     ] {
-        let r = inject(&p, &f.state, &cfg, v, a, x0, mode).unwrap();
-        let probe = probe_stop(&p, &f.state, &cfg, v, a, x0, mode, &[], 2.0, 0.05).unwrap();
+        let r = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
+        let probe =
+            probe_stop(&p, &f.state, &cfg, &launch(v, a, x0, mode), &[], 2.0, 0.05).unwrap();
         let t = probe.rule.t.expect("the rule held");
         eprintln!(
             "{mode:?} {v} m/s {a} deg: stop after {t:.4} s ({} steps), probed to {:.4} s, {} recorded",
@@ -775,7 +785,7 @@ fn free_flight_skip_gives_the_ejecta_of_stepping() {
     let run = |free_flight: bool| {
         let mut cfg = cfg.clone();
         cfg.sweep.free_flight = free_flight;
-        inject(&p, &f.state, &cfg, v, a, x0, SweepMode::Study).unwrap()
+        inject(&p, &f.state, &cfg, &launch(v, a, x0, SweepMode::Study)).unwrap()
     };
     let (skip, step) = (run(true), run(false));
     // Steps not integrated: the skip advances the clock, not the step count.

@@ -26,7 +26,8 @@
 use super::h5::{Column, FileKind, H5File, H5Writer};
 use super::table::Table;
 use super::IoError;
-use crate::inject::{CellSummary, Ejectum, Estimate, InjectionRecord, InjectionResult, StopReason};
+use crate::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+use crate::stats::{CellSummary, Estimate};
 use std::path::Path;
 
 /// Version of the ejecta layout.

@@ -128,16 +128,8 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
             .par_iter()
             .map(|p| -> Result<(InjectionRecord, f64)> {
                 let t = Instant::now();
-                let r = inject(
-                    &params,
-                    &bed.state,
-                    &cfg,
-                    p.speed,
-                    p.angle,
-                    p.x0,
-                    cfg.sweep.mode,
-                )
-                .map_err(anyhow::Error::msg)?;
+                let r = inject(&params, &bed.state, &cfg, &p.launch(cfg.sweep.mode))
+                    .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
                 let rec = InjectionRecord {
                     index: p.index,

@@ -20,9 +20,10 @@
 
 use super::fit::{self, core_fits, core_values};
 use crate::config::Config;
-use crate::inject::{Estimate, InjectionRecord};
+use crate::inject::InjectionRecord;
 use crate::io::analysis_file::{read_fits, read_weighted, FitsFile, WeightedFile};
 use crate::stats::bootstrap_groups;
+use crate::stats::Estimate;
 use crate::weighting::{distributions, weigh, Impact, Population};
 use anyhow::{bail, Result};
 use std::cell::RefCell;

@@ -192,10 +192,8 @@ pub fn run_locked(
         todo.par_iter()
             .map(|p| -> Result<InjectionRecord> {
                 let b = (p.k % states.len() as u64) as usize;
-                let result = inject(
-                    &params, &states[b], &cfg, p.speed, p.angle, p.x0, sweep.mode,
-                )
-                .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
+                let result = inject(&params, &states[b], &cfg, &p.launch(sweep.mode))
+                    .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
                 let rec = InjectionRecord {
                     index: p.index,
                     cell: p.cell,

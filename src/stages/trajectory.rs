@@ -5,7 +5,7 @@
 
 use crate::config::Config;
 use crate::dem::Simulation;
-use crate::inject::{inject, injection_seed, launch_x, D_INCIDENT};
+use crate::inject::{inject, injection_seed, launch_x, Launch, D_INCIDENT};
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
 use crate::io::trajectory_file::{write_trajectory, Trajectory};
@@ -74,10 +74,12 @@ pub fn run(
         &params,
         &bed.state,
         &cfg,
-        o.speed,
-        o.angle,
-        x0,
-        cfg.sweep.mode,
+        &Launch {
+            speed: o.speed,
+            angle_deg: o.angle,
+            x0,
+            mode: cfg.sweep.mode,
+        },
     )
     .map_err(|e| anyhow!("{}: {e}", bed_path.display()))?;
     let last = res.ejecta.iter().map(|e| e.t).fold(0.0, f64::max);

@@ -11,6 +11,7 @@
 //! - [`gof`]: Kolmogorov–Smirnov distance, AIC, binned χ², and ranking of speed families.
 //! - [`laws`]: the laws of a splash function fitted to per-cell figures with known errors.
 //! - [`tail`]: a power law above a fitted cut-off, and the other families on the same tail.
+//! - [`estimate`]: a value with its standard error; the per-cell splash-function summary.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
 
 // `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
@@ -18,6 +19,7 @@
 
 pub mod bootstrap;
 pub mod distributions;
+pub mod estimate;
 pub mod fit;
 pub mod gof;
 pub mod histogram;
@@ -30,6 +32,7 @@ pub use bootstrap::{bootstrap_groups, BootstrapResult};
 pub use distributions::{
     ContinuousDistribution, Exponential, Gamma, Levy, LogNormal, Maxwell, TruncatedExponential,
 };
+pub use estimate::{CellSummary, Estimate};
 pub use fit::{FitMethod, FitParameter, FitResult, Fitted, GoodnessOfFit};
 pub use gof::{aic, chi2_binned, ks_distance, rank_speed_fits};
 pub use histogram::{Histogram, Normalisation};

@@ -1,0 +1,315 @@
+//! An injection in progress and [`inject`]: the crossing, lift-off and contact bookkeeping of
+//! each step, the records, and the loop under the stopping rule.
+
+use super::*;
+
+/// An injection in progress: the simulation of bed + incident grain and the crossing
+/// bookkeeping of the module doc. [`inject`] steps it under the stopping rule; [`probe_stop`]
+/// steps it past the rule's stop to check what the rule would have missed.
+pub(super) struct Injection {
+    pub(super) sim: Simulation,
+    pub(super) mode: SweepMode,
+    pub(super) inc: usize,
+    /// The lowest of the heights' z0 (m): the stopping rule's, the freeze's, the skip's.
+    pub(super) z0: f64,
+    /// z0 of each listed height (m), the primary first.
+    pub(super) z0s: Vec<f64>,
+    pub(super) e_inc: f64,
+    pub(super) t_start: f64,
+    pub(super) s_start: u64,
+    /// Per height, grain at or above its z0 after the last step: a grain crossed z0 upward in a
+    /// step when this changes from false to true (z_prev < z0 <= z_now).
+    pub(super) up: Vec<Vec<bool>>,
+    /// Per height, grain recorded there.
+    pub(super) recorded: Vec<Vec<bool>>,
+    /// Grain has been at or above the lowest z0 since the launch (the incident grain from the
+    /// start).
+    pub(super) above: Vec<bool>,
+    /// Grain in contact after the last step (acceleration other than free fall).
+    pub(super) contact: Vec<bool>,
+    /// Time since launch and velocity at each grain's last lift-off (module doc).
+    pub(super) lift: Vec<(f64, f64, f64)>,
+    pub(super) touched: bool,
+    pub(super) first_contact: f64,
+    pub(super) rebound_done: bool,
+    pub(super) ejecta: Vec<Ejectum>,
+    pub(super) other: Vec<Ejectum>,
+    /// 0, 1, ..., n - 1.
+    pub(super) all_grains: Vec<u32>,
+    /// The bed's index of each simulated grain (the bed is simulated in spatial order).
+    pub(super) bed_index: Vec<u32>,
+}
+
+impl Injection {
+    pub(super) fn new(
+        params: &SimParams,
+        bed: &BedState,
+        cfg: &Config,
+        launch: &Launch,
+    ) -> Result<Injection, String> {
+        let &Launch {
+            speed,
+            angle_deg,
+            x0,
+            mode,
+        } = launch;
+        let g = params.gravity;
+        let z_top = bed.z_top();
+        let z_launch = z_top + D_INCIDENT;
+        let z0s: Vec<f64> = cfg
+            .sweep
+            .heights
+            .iter()
+            .map(|&h| z_top + h * D_INCIDENT)
+            .collect();
+        let z0 = z0s.iter().copied().fold(f64::INFINITY, f64::min);
+        let th = angle_deg.to_radians();
+        let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
+        let m_inc = cfg.mass(D_INCIDENT);
+        // Simulated in spatial order (faster); records name the grains by their bed index.
+        let (mut state, mut bed_index) = in_spatial_order(bed);
+        state
+            .grains
+            .push(x0, z_launch, vx, vz, g, D_INCIDENT, m_inc);
+        let inc = state.grains.len() - 1;
+        bed_index.push(inc as u32);
+        let mut sim = Simulation::new(*params, state)?;
+        if cfg.sweep.active_set {
+            sim.enable_active_set(cfg.active_set_params());
+        }
+        let n = sim.g.len();
+        let up: Vec<Vec<bool>> = z0s
+            .iter()
+            .map(|&z0| sim.g.z.iter().map(|&z| z >= z0).collect())
+            .collect();
+        let grav = sim.p.gravity;
+        let contact: Vec<bool> = (0..n)
+            .map(|i| sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav)
+            .collect();
+        let lift: Vec<(f64, f64, f64)> = (0..n).map(|i| (0.0, sim.g.vx[i], sim.g.vz[i])).collect();
+        Ok(Injection {
+            mode,
+            inc,
+            z0,
+            e_inc: 0.5 * m_inc * speed * speed,
+            t_start: sim.t,
+            s_start: sim.steps,
+            recorded: vec![vec![false; n]; z0s.len()],
+            above: sim.g.z.iter().map(|&z| z >= z0).collect(),
+            up,
+            z0s,
+            contact,
+            lift,
+            touched: false,
+            first_contact: f64::NAN,
+            rebound_done: false,
+            ejecta: Vec::new(),
+            other: Vec::new(),
+            all_grains: (0..n as u32).collect(),
+            bed_index,
+            sim,
+        })
+    }
+
+    /// Physical time (s) and steps since launch.
+    pub(super) fn elapsed(&self) -> f64 {
+        self.sim.t - self.t_start
+    }
+
+    pub(super) fn steps(&self) -> u64 {
+        self.sim.steps - self.s_start
+    }
+
+    /// One time step, the lift-offs and the crossings it made.
+    pub(super) fn step(&mut self) {
+        let sim = &mut self.sim;
+        let inc = self.inc;
+        sim.step();
+        let grav = sim.p.gravity;
+        if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -grav) {
+            self.touched = true;
+            self.first_contact = sim.t - self.t_start;
+        }
+        // Lift-offs: grains whose contact state changed in this step (few in any step).
+        let t_now = sim.t - self.t_start;
+        let update = |i: usize, contact: &mut [bool], lift: &mut [(f64, f64, f64)]| {
+            let now = sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav;
+            if contact[i] && !now {
+                lift[i] = (t_now, sim.g.vx[i], sim.g.vz[i]);
+            }
+            contact[i] = now;
+        };
+        match sim.awake() {
+            Some(awake) => {
+                for &i in awake {
+                    update(i as usize, &mut self.contact, &mut self.lift);
+                }
+            }
+            None => {
+                // Every grain moved: packed passes over blocks of grains find the few blocks
+                // where a grain's contact state changed.
+                const BLOCK: usize = 32;
+                let n = sim.g.len();
+                let (ax, az) = (&sim.g.ax[..n], &sim.g.az[..n]);
+                for start in (0..n).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(n);
+                    let changed = ax[start..end]
+                        .iter()
+                        .zip(&az[start..end])
+                        .zip(&self.contact[start..end])
+                        .fold(false, |ch, ((&ax, &az), &c)| {
+                            ch | (((ax != 0.0) | (az != -grav)) != c)
+                        });
+                    if changed {
+                        for i in start..end {
+                            update(i, &mut self.contact, &mut self.lift);
+                        }
+                    }
+                }
+            }
+        }
+        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
+        let mut leaving = Vec::new();
+        for h in 0..self.z0s.len() {
+            let z0 = self.z0s[h];
+            // Only a grain that went to the other side of z0 in this step can have crossed it
+            // upward; in most steps none did. Every grain moved: a packed pass finds whether
+            // any did.
+            if sim.awake().is_none() {
+                let n = sim.g.z.len();
+                let (z, up) = (&sim.g.z[..n], &self.up[h][..n]);
+                let changed = z
+                    .iter()
+                    .zip(up)
+                    .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
+                if !changed {
+                    continue;
+                }
+            }
+            // Only the grains that moved in this step can have crossed z0.
+            for &i in moved {
+                let i = i as usize;
+                let up = sim.g.z[i] >= z0;
+                if up == self.up[h][i] {
+                    continue;
+                }
+                self.up[h][i] = up;
+                if !up {
+                    continue;
+                }
+                if z0 == self.z0 {
+                    self.above[i] = true;
+                }
+                if self.recorded[h][i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+                    continue;
+                }
+                let is_rebound = i == inc;
+                if is_rebound && !self.touched {
+                    continue;
+                }
+                self.recorded[h][i] = true;
+                let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+                let t = sim.t - self.t_start;
+                let (lift_t, lift_vx, lift_vz) = if self.contact[i] {
+                    (t, vx, vz)
+                } else {
+                    self.lift[i]
+                };
+                let e = Ejectum {
+                    grain: self.bed_index[i],
+                    d: sim.g.d[i],
+                    m: sim.g.m[i],
+                    is_rebound,
+                    vx,
+                    vz,
+                    speed: (vx * vx + vz * vz).sqrt(),
+                    angle: libm::atan2(vz, vx).to_degrees(),
+                    t,
+                    x: sim.g.x[i],
+                    after_rebound: self.rebound_done,
+                    height_index: h as u32,
+                    lift_t,
+                    lift_vx,
+                    lift_vz,
+                    t_contact: t - self.first_contact,
+                };
+                if h > 0 {
+                    self.other.push(e);
+                    continue;
+                }
+                self.ejecta.push(e);
+                if is_rebound {
+                    self.rebound_done = true;
+                }
+                if self.mode == SweepMode::SingleImpact {
+                    leaving.push(i);
+                }
+            }
+        }
+        for i in leaving {
+            sim.remove(i);
+        }
+    }
+
+    pub(super) fn finish(self, launch: &Launch, stop: StopReason) -> InjectionResult {
+        InjectionResult {
+            speed: launch.speed,
+            angle: launch.angle_deg,
+            x0: launch.x0,
+            duration: self.elapsed(),
+            steps: self.steps(),
+            ejecta: self.ejecta,
+            other_heights: self.other,
+            first_contact: self.first_contact,
+            stop,
+        }
+    }
+}
+
+/// What is shot and how it is counted: the incident grain's speed (m/s) and angle below the
+/// horizontal (deg), its launch position x0 (m), and the counting mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Launch {
+    pub speed: f64,
+    pub angle_deg: f64,
+    pub x0: f64,
+    pub mode: SweepMode,
+}
+
+/// Run one injection into a clone of `bed` (see the module doc for the rules).
+pub fn inject(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    launch: &Launch,
+) -> Result<InjectionResult, String> {
+    let mut run = Injection::new(params, bed, cfg, launch)?;
+    let ke_max = run.e_inc * cfg.sweep.energy_fraction;
+    let stop = loop {
+        run.step();
+        if run.steps() % CHECK_EVERY == 0 {
+            if run.elapsed() >= cfg.sweep.max_time {
+                break StopReason::TimeCap;
+            }
+            if run.stop_holds(ke_max, cfg.sweep.airborne) {
+                break StopReason::Settled;
+            }
+            if cfg.sweep.free_flight {
+                let left = cfg.sweep.max_time - run.elapsed();
+                if let Some((flying, n)) =
+                    free_flight_plan(&run.sim, cfg, &run.z0s, &run.recorded, left)
+                {
+                    run.sim.skip_free_flight(&flying, n);
+                    // Nothing unrecorded reached its z0 meanwhile (see `free_flight_plan`).
+                    for &i in &flying {
+                        for (h, &z0) in run.z0s.iter().enumerate() {
+                            run.up[h][i] = run.sim.g.z[i] >= z0;
+                        }
+                        run.above[i] |= run.sim.g.z[i] >= run.z0;
+                    }
+                }
+            }
+        }
+    };
+    Ok(run.finish(launch, stop))
+}
