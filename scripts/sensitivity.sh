@@ -12,13 +12,14 @@
 #   report   every variant's weighted and fits files in STUDY/sensitivity/, then the tables
 #            (`splash tabulate`, `splash compare`, `splash bed-variation`) in
 #            STUDY/sensitivity.md and BEDS_DIR/beds.md
-#   all      both (the default)
+#   beds     only the eight-bed part of the report (BEDS_DIR/beds.md), once BEDS_DIR is done
+#   all      sweeps and report (the default)
 #
 # Environment (defaults in brackets): SPLASH the binary [built from this checkout], CONFIG the
 # study's config [data/paper.toml], BED its bed [data/beds/paper_seed1.h5], PER_CELL
 # [25], BEDS_CONFIG [data/paper-beds.toml], BEDS_DIR [results/paper-beds], THREADS
 # [one per core].
-# Usage: scripts/sensitivity.sh [sweeps|report|all] [STUDY]
+# Usage: scripts/sensitivity.sh [sweeps|report|beds|all] [STUDY]
 set -euo pipefail
 what=${1:-all}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -63,6 +64,24 @@ weight_fit() {
     "$splash" fit --weighted "$w" --out "$f" --config "$cfg" >/dev/null
 }
 
+# The beds, each alone ([weighting] bed = k of the eight-bed sweep), and the report of what
+# sets them apart: BEDS_DIR/beds.md.
+run_beds() {
+    local c=$sens
+    local nbeds bed_args=()
+    nbeds=$(sed -n '/^\[run\]/,$p' "$beds_config" | grep -o '"[^"]*\.h5"' | wc -l)
+    for ((k = 0; k < nbeds; k++)); do
+        derive weighting "$beds_config" "$c/bed_$k.toml" "bed=$k"
+        weight_fit "bed_$k" "$beds_dir/ejecta.h5" "$c/bed_$k.toml"
+        local b
+        b=$(sed -n '/^\[run\]/,$p' "$beds_config" | grep -o '"[^"]*\.h5"' | sed -n "$((k + 1))p" | tr -d '"')
+        [[ $b == /* ]] || b=$(dirname "$beds_config")/$b
+        bed_args+=(--bed "$b" --fits "$c/bed_$k.fits.h5")
+    done
+    "$splash" bed-variation "${bed_args[@]}" --pooled "$beds_dir/fits.h5" \
+        --single "$study/fits.h5" --out "$beds_dir/beds.md" >/dev/null
+}
+
 run_report() {
     local c=$sens
     # The fit range: forward ejection only.
@@ -87,19 +106,7 @@ run_report() {
         derive weighting "$sweeps/heights.toml" "$c/height_$h.toml" "height=$h"
         weight_fit "height_$h" "$sweeps/heights.h5" "$c/height_$h.toml"
     done
-    # The beds, each alone: [weighting] bed = k of the eight-bed sweep.
-    local nbeds bed_args=()
-    nbeds=$(sed -n '/^\[run\]/,$p' "$beds_config" | grep -o '"[^"]*\.h5"' | wc -l)
-    for ((k = 0; k < nbeds; k++)); do
-        derive weighting "$beds_config" "$c/bed_$k.toml" "bed=$k"
-        weight_fit "bed_$k" "$beds_dir/ejecta.h5" "$c/bed_$k.toml"
-        local b
-        b=$(sed -n '/^\[run\]/,$p' "$beds_config" | grep -o '"[^"]*\.h5"' | sed -n "$((k + 1))p" | tr -d '"')
-        [[ $b == /* ]] || b=$(dirname "$beds_config")/$b
-        bed_args+=(--bed "$b" --fits "$c/bed_$k.fits.h5")
-    done
-    "$splash" bed-variation "${bed_args[@]}" --pooled "$beds_dir/fits.h5" \
-        --single "$study/fits.h5" --out "$beds_dir/beds.md" >/dev/null
+    run_beds
 
     local d="default"
     {
@@ -171,12 +178,13 @@ run_report() {
 case $what in
 sweeps) run_sweeps ;;
 report) run_report ;;
+beds) run_beds ;;
 all)
     run_sweeps
     run_report
     ;;
 *)
-    echo "usage: $0 [sweeps|report|all] [STUDY]" >&2
+    echo "usage: $0 [sweeps|report|beds|all] [STUDY]" >&2
     exit 2
     ;;
 esac
