@@ -1,6 +1,7 @@
 //! The shipped results (`results/*/`): every HDF5 file passes `splash verify`, and every Table 1
 //! CSV matches the `/table1` of the fits file beside it, read through h5py
-//! (`tests/py/check_table1.py`). The study itself, `results/paper/`, must be there complete.
+//! (`tests/py/check_table1.py`). The study itself, `results/paper/`, and the study on eight beds,
+//! `results/paper-beds/`, must be there complete.
 //!
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the h5py part is skipped with a
 //! message, except when `CI=true`, where it fails.
@@ -62,6 +63,34 @@ fn the_study_is_shipped_complete() {
             png.with_extension("svg").is_file(),
             "{}: no SVG beside it",
             png.display()
+        );
+    }
+}
+
+#[test]
+fn the_eight_bed_study_is_shipped_complete() {
+    let beds = results().join("paper-beds");
+    for f in [
+        "ejecta.h5",
+        "weighted.h5",
+        "fits.h5",
+        "table1.csv",
+        "splash_function.h5",
+        "beds.md",
+        "README.md",
+    ] {
+        assert!(beds.join(f).is_file(), "results/paper-beds/{f} is missing");
+    }
+    assert!(
+        !beds.join("ejecta.h5.journal").exists(),
+        "results/paper-beds/ejecta.h5.journal: the sweep is unfinished"
+    );
+    // Every one of the eight beds has its rows in the report.
+    let report = std::fs::read_to_string(beds.join("beds.md")).unwrap();
+    for k in 1..=8 {
+        assert!(
+            report.contains(&format!("| paper_seed{k}.h5 |")),
+            "beds.md has no row for bed {k}"
         );
     }
 }
