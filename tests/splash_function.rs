@@ -80,3 +80,48 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The shipped splash function of the single-impact sweep (`results/paper/sweeps/single-impact/`)
+/// is the stage's output for `results/paper/sweeps/single.h5` in single-impact mode, and its
+/// CSV and JSON agree with it when read without splash.
+#[test]
+fn the_shipped_single_impact_splash_function_reads_back_without_splash() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("results/paper/sweeps/single-impact");
+    let h5 = dir.join("splash_function.h5");
+    splash(&["verify", h5.to_str().unwrap()]);
+    let shown = splash(&["inspect", h5.to_str().unwrap()]);
+    assert!(
+        shown.contains("single.h5 (content 4f4ccb4e"),
+        "not made from the shipped single-impact sweep: {shown}"
+    );
+    let mode = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args([
+            "inspect",
+            root.join("results/paper/sweeps/single.h5")
+                .to_str()
+                .unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&mode.stdout).contains("single-impact"));
+    let Some(python) = common::h5py_python("splash_function (single-impact)") else {
+        return;
+    };
+    let o = Command::new(&python)
+        .arg(root.join("tests/py/check_splash_function.py"))
+        .args([
+            &h5,
+            &dir.join("splash_function.csv"),
+            &dir.join("splash_function.json"),
+        ])
+        .arg("72")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "check_splash_function.py failed on the single-impact files:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
