@@ -354,7 +354,12 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
             let out = root.join("reference");
             copy_dir(base_out, &out);
             let msg = splash_run(base_cfg, &out, &["--reference", s(reference)]);
-            assert_eq!(ran(&msg), ["fit", "plot"], "reference changed: {msg}");
+            // Fit, the splash function (whose figures draw the measured laws) and plot.
+            assert_eq!(
+                ran(&msg),
+                ["fit", "splash-function", "plot"],
+                "reference changed: {msg}"
+            );
             let table = fs::read_to_string(out.join("table1.csv")).unwrap();
             assert!(table.contains(",41.0000,"), "{table}");
         }));

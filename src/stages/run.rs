@@ -11,9 +11,9 @@
 //!
 //! The sections each stage depends on are [`sections_of`]; every section of the config but
 //! `[run]` belongs to one stage, so a change of one section reruns exactly that stage and the
-//! ones after it. Fit and plot also depend on the reference values (`data/reference.toml`, the
-//! built-in copy or `--reference`): fits.h5 records their hash as an input, the figures' stamp
-//! too.
+//! ones after it. Fit, the splash function and plot also depend on the reference values
+//! (`data/reference.toml`, the built-in copy or `--reference`): fits.h5 and splash_function.h5
+//! record their hash as an input, the figures' stamp too.
 
 use crate::config::Config;
 use crate::io::h5::{FileKind, H5File};
@@ -77,7 +77,8 @@ pub struct RunOptions<'a> {
     pub until: Stage,
     /// Worker threads of inject.
     pub threads: Option<usize>,
-    /// Reference values for fit and plot (default: the built-in data/reference.toml).
+    /// Reference values for fit, the splash function and plot (default: the built-in
+    /// data/reference.toml).
     pub reference: Option<&'a Path>,
 }
 
