@@ -16,6 +16,7 @@ use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit, TailGroup};
 use crate::plot::{write_figure, Disk, GrainRole};
 use crate::reference::Reference;
+use crate::stats::tail::family_distribution;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -375,20 +376,6 @@ fn survival_points(xs: &[f64], ws: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
-/// The fitted distribution of a stored tail fit (not the power law).
-fn tail_family(f: &StoredFit) -> Option<Box<dyn ContinuousDistribution>> {
-    let b = |d: Box<dyn ContinuousDistribution>| Some(d);
-    match f.attr_str("family").as_str() {
-        "log-normal" => b(Box::new(
-            LogNormal::density(f.value("mu"), f.value("sigma")).ok()?,
-        )),
-        "gamma" => b(Box::new(Gamma::new(f.value("k"), f.value("theta")).ok()?)),
-        "Maxwell" => b(Box::new(Maxwell::new(f.value("a")).ok()?)),
-        "Levy" => b(Box::new(Levy::new(0.0, f.value("c")).ok()?)),
-        _ => None,
-    }
-}
-
 /// Per speed (rows) the survival functions of v* and v_z* (columns) of every ejection-time
 /// window, with the fitted power law above its cut-off and the best other family by AIC.
 fn time_window_figure(
@@ -448,7 +435,12 @@ fn time_window_figure(
                         .iter()
                         .filter(|f| f.attr_str("family") != "power law")
                         .min_by(|a, b| a.attr_f64("aic").total_cmp(&b.attr_f64("aic")));
-                    if let Some((f, d)) = other.and_then(|f| Some((f, tail_family(f)?))) {
+                    if let Some((f, d)) = other.and_then(|f| {
+                        Some((
+                            f,
+                            family_distribution(&f.attr_str("family"), |p| f.value(p))?,
+                        ))
+                    }) {
                         let (x0, x1) = (f.attr_f64("x_min"), f.attr_f64("range_hi"));
                         let (frac, s0) = (f.attr_f64("tail_fraction"), d.survival(x0));
                         curves.push(Curve {

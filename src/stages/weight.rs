@@ -20,8 +20,8 @@ use crate::io::read_ejecta;
 use crate::io::EjectaFile;
 use crate::stats::Histogram;
 use crate::weighting::{
-    all_samples, cell_weights, distributions, in_time_window, mean_speed, weigh, Eject, Impact,
-    Population, NORM,
+    all_samples, cell_weights, distributions, in_time_window, weigh, Eject, Impact, Population,
+    NORM,
 };
 use anyhow::{anyhow, bail, Result};
 use std::path::{Path, PathBuf};
@@ -237,8 +237,10 @@ pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
                 cfg.weighting.per_injection,
                 (win[0], win[1]),
             );
-            let mean = mean_speed(&smp.iter().map(|&(v, _, w)| (0.0, v, w)).collect::<Vec<_>>());
-            let mean_vz = mean_speed(&smp.iter().map(|&(_, z, w)| (0.0, z, w)).collect::<Vec<_>>());
+            // Weighted means of the speed and of the vertical speed (NaN for an empty window).
+            let sw: f64 = smp.iter().map(|x| x.2).sum();
+            let mean = smp.iter().map(|x| x.2 * x.0).sum::<f64>() / sw;
+            let mean_vz = smp.iter().map(|x| x.2 * x.1).sum::<f64>() / sw;
             time_windows.push(TimeWindowSample {
                 speed_index: k,
                 window: w,

@@ -221,7 +221,7 @@ fn nelder_mead<F: Fn(&[f64]) -> f64>(f: &F, p0: &[f64], step: f64) -> Vec<f64> {
 struct Family {
     name: &'static str,
     params: &'static [&'static str],
-    /// Natural parameters from unconstrained ones, and back.
+    /// Natural parameters from the unconstrained ones the search moves.
     natural: fn(&[f64]) -> Vec<f64>,
     start: fn(mean_ln: f64, sd_ln: f64, mean: f64) -> Vec<f64>,
     make: fn(&[f64]) -> Option<Box<dyn ContinuousDistribution>>,
@@ -290,6 +290,18 @@ fn result(
         normalisation: None,
         weighting: "weighted sample, truncated to x >= x_min".into(),
     }
+}
+
+/// The distribution of a truncated family of [`tail_fits`] by its name ("log-normal", "gamma",
+/// "Maxwell", "Levy", the Lévy at location 0), with `value` giving each parameter by name:
+/// what a stored fit is redrawn from. `None` for the power law (closed form) and other names.
+pub fn family_distribution(
+    family: &str,
+    value: impl Fn(&str) -> f64,
+) -> Option<Box<dyn ContinuousDistribution>> {
+    let fam = FAMILIES.iter().find(|f| f.name == family)?;
+    let params: Vec<f64> = fam.params.iter().map(|p| value(p)).collect();
+    (fam.make)(&params)
 }
 
 /// Every family fitted to the values at or above `tail.x_min`, the power law first then the
