@@ -14,6 +14,8 @@
 //!   files.
 //! - [`stages`]: the subcommands, each reading its inputs and writing one output.
 
+#![deny(unsafe_code)]
+
 pub mod config;
 pub mod dem;
 pub mod inject;

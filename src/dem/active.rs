@@ -20,7 +20,12 @@
 //! - Contacts between two frozen grains keep their history untouched and are not evaluated;
 //!   contacts between a frozen and an awake grain are evaluated as usual (the frozen grain acts as
 //!   a fixed grain on the awake one).
+//!
+//! [`ActiveSet`] holds the lists (frozen grains, the pairs evaluated, the awake grains) and
+//! decides who freezes and wakes; the `impl Simulation` below applies its decisions to the
+//! grains (zero velocity, no gravity, force sums cleared on waking).
 
+use super::integrate::{Motion, Simulation};
 use super::neighbors::PairList;
 
 /// Steps between freeze checks.
@@ -284,6 +289,121 @@ impl ActiveSet {
         self.frozen[i] = false;
         self.quiet_checks[i] = 0;
         self.n_frozen -= 1;
+    }
+}
+
+/// The active set's rules applied to a simulation: switching it on, freezing, waking.
+impl Simulation {
+    /// Switch the active set on (this module): from now on grains at rest far from moving
+    /// ones are frozen and woken when a neighbour moves. Not the exact computation.
+    pub fn enable_active_set(&mut self, params: ActiveSetParams) {
+        let mut act = ActiveSet::new(params, self.g.len());
+        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_awake(&self.removed);
+        self.active = Some(act);
+        self.scratch.lists_valid = false;
+    }
+
+    /// With an active set, run the packed drift and kick loops while more than 1/`k` of the
+    /// grains are awake (default 3; 0: never). The results do not depend on it, only the speed.
+    pub fn set_packed_above(&mut self, k: usize) {
+        self.packed_above = k;
+    }
+
+    /// Number of frozen grains (0 without an active set).
+    pub fn frozen_count(&self) -> usize {
+        self.active.as_ref().map_or(0, |a| a.n_frozen)
+    }
+
+    /// With an active set, the grains it integrates (awake, still in the simulation), in order;
+    /// the others did not move in the last step. None without an active set.
+    pub fn awake(&self) -> Option<&[u32]> {
+        self.active.as_ref().map(|a| &a.awake[..])
+    }
+
+    /// Whether grain `i` is frozen by the active set.
+    pub fn is_frozen(&self, i: usize) -> bool {
+        self.active.as_ref().is_some_and(|a| a.frozen[i])
+    }
+
+    /// Stop grain `i`: at rest, no gravity, not integrated.
+    fn freeze(&mut self, i: usize) {
+        self.inv_m[i] = 0.0;
+        self.grav[i] = 0.0;
+        let g = &mut self.g;
+        (
+            g.vx[i],
+            g.vz[i],
+            g.ax[i],
+            g.az[i],
+            g.ax_prev[i],
+            g.az_prev[i],
+        ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        self.mo[i] = Motion::default();
+    }
+
+    /// The active set's wake rule, before the drift of a step.
+    pub(super) fn wake_moving_neighbours(&mut self) {
+        let Some(act) = &mut self.active else { return };
+        let g = &self.g;
+        let wake = act.to_wake(&self.nl.pairs.a, &self.nl.pairs.b, |m| {
+            (
+                g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
+                g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
+            )
+        });
+        if wake.is_empty() {
+            return;
+        }
+        self.scratch.lists_valid = false;
+        for &i in &wake {
+            act.mark_awake(i);
+            self.inv_m[i] = 1.0 / self.g.m[i];
+            self.grav[i] = self.p.gravity;
+            // Forces from awake neighbours were summed into it while frozen.
+            (self.fx[i], self.fz[i]) = (0.0, 0.0);
+        }
+        act.woken(&wake, &self.nl.pairs, &self.nl.floor);
+        #[cfg(debug_assertions)]
+        {
+            let mut full = act.clone();
+            full.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+            full.refresh_awake(&self.removed);
+            assert_eq!(
+                (&act.pairs, &act.boundary, &act.floor_pairs, &act.awake),
+                (&full.pairs, &full.boundary, &full.floor_pairs, &full.awake),
+                "incremental wake lists differ from a full refresh"
+            );
+        }
+    }
+
+    /// The active set's freeze rule, every `SLEEP_EVERY` steps.
+    pub(super) fn freeze_quiet(&mut self) {
+        // Quiet grains touch something: a grain at the top of a hop is slow but flying.
+        let coord = self.coordination();
+        let Some(act) = &mut self.active else { return };
+        let (s2, a2) = (
+            act.params.speed * act.params.speed,
+            act.params.accel * act.params.accel,
+        );
+        let g = &self.g;
+        let freeze = act.to_freeze(&self.nl.pairs.a, &self.nl.pairs.b, |i| {
+            coord[i] > 0
+                && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
+                && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
+        });
+        if freeze.is_empty() {
+            return;
+        }
+        self.scratch.lists_valid = false;
+        for &i in &freeze {
+            act.mark_frozen(i);
+        }
+        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_awake(&self.removed);
+        for i in freeze {
+            self.freeze(i);
+        }
     }
 }
 

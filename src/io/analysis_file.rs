@@ -290,11 +290,8 @@ fn read_hist(f: &H5File, g: &str, name: &str) -> Result<StoredHist, IoError> {
 
 /// Read and check a weighted file.
 pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
-    let hint = "regenerate it with `splash weight`";
-    let f = H5File::open(path).map_err(|e| e.with_hint(hint))?;
-    f.expect_kind(FileKind::Weighted, WEIGHTED_FORMAT_VERSION)?;
-    f.check_content_hash().map_err(|e| e.with_hint(hint))?;
-    let prov = f.provenance()?;
+    let hint = Some("regenerate it with `splash weight`");
+    let (f, prov) = H5File::open_checked(path, FileKind::Weighted, WEIGHTED_FORMAT_VERSION, hint)?;
     let need = |g: &str, n: &str| f.invalid(format!("{g}/{n} missing or of the wrong type"));
     let cells = f.read_table("/cells")?;
     let inj = f.read_table("/injections")?;
@@ -559,11 +556,8 @@ pub fn write_fits(path: &Path, f: &FitsFile) -> Result<String, IoError> {
 
 /// Read and check a fits file.
 pub fn read_fits(path: &Path) -> Result<FitsFile, IoError> {
-    let hint = "regenerate it with `splash fit`";
-    let f = H5File::open(path).map_err(|e| e.with_hint(hint))?;
-    f.expect_kind(FileKind::Fits, FITS_FORMAT_VERSION)?;
-    f.check_content_hash().map_err(|e| e.with_hint(hint))?;
-    let prov = f.provenance()?;
+    let hint = Some("regenerate it with `splash fit`");
+    let (f, prov) = H5File::open_checked(path, FileKind::Fits, FITS_FORMAT_VERSION, hint)?;
     let mut fits = Vec::new();
     for sg in f.group_names("/")? {
         let Some(k) = sg

@@ -237,10 +237,7 @@ pub fn read_bed(path: &Path) -> Result<BedFile, IoError> {
 }
 
 fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
-    let f = H5File::open(path)?;
-    f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
-    f.check_content_hash()?;
-    let prov = f.provenance()?;
+    let (f, prov) = H5File::open_checked(path, FileKind::Bed, BED_FORMAT_VERSION, None)?;
 
     let grains = Grains {
         x: f.read::<f64>("/grains/x")?,

@@ -205,10 +205,7 @@ pub fn read_ejecta(path: &Path) -> Result<EjectaFile, IoError> {
 }
 
 fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
-    let f = H5File::open(path)?;
-    f.expect_kind(FileKind::Ejecta, EJECTA_FORMAT_VERSION)?;
-    f.check_content_hash()?;
-    let prov = f.provenance()?;
+    let (f, prov) = H5File::open_checked(path, FileKind::Ejecta, EJECTA_FORMAT_VERSION, None)?;
     let shard = match f.attr_opt("/", "shard")? {
         None => None,
         Some(_) => {

@@ -12,7 +12,8 @@
 //! all) and has to take over a stale file atomically; `flock` has neither problem, and Linux's
 //! NFS client maps it onto NFS locks, so it holds across the hosts of a mount too. `flock` is
 //! called through `libc` (already a dependency of the tree) rather than
-//! `std::fs::File::try_lock`, which would need Rust 1.89; the crate keeps Rust 1.85.
+//! `std::fs::File::try_lock`, which would need Rust 1.89; the crate keeps Rust 1.85. That call is
+//! the crate's only `unsafe` besides `dem/simd.rs` (the crate denies it everywhere else).
 //!
 //! The file's contents (PID, host, command) only serve the refusal message: the holder writes
 //! them once it holds the lock. On release, the holder removes the file while still holding the
@@ -112,6 +113,7 @@ fn describe_holder(text: &str) -> (String, String) {
 
 /// Take the exclusive lock of `file` without waiting: Ok(false) when another open file holds it.
 #[cfg(unix)]
+#[allow(unsafe_code)] // the crate's one `unsafe` outside the engine's SIMD (see the module doc)
 fn try_lock(file: &File) -> std::io::Result<bool> {
     use std::os::unix::io::AsRawFd;
     loop {

@@ -60,10 +60,8 @@ pub fn write_trajectory(path: &Path, tr: &Trajectory) -> Result<String, IoError>
 
 /// Read and check a trajectory file.
 pub fn read_trajectory(path: &Path) -> Result<Trajectory, IoError> {
-    let f = H5File::open(path)?;
-    f.expect_kind(FileKind::Trajectory, TRAJECTORY_FORMAT_VERSION)?;
-    f.check_content_hash()?;
-    let prov = f.provenance()?;
+    let (f, prov) =
+        H5File::open_checked(path, FileKind::Trajectory, TRAJECTORY_FORMAT_VERSION, None)?;
     let tr = Trajectory {
         config_toml: prov.config,
         inputs: prov.inputs,

@@ -393,6 +393,26 @@ impl H5File {
         })
     }
 
+    /// Open `path` as a splash file of `kind` and check it: kind, format version and content
+    /// hash; returns it with its provenance. `hint` (what to do about it) replaces the default
+    /// one in the errors of opening and of the hash check.
+    pub fn open_checked(
+        path: &Path,
+        kind: FileKind,
+        format_version: u64,
+        hint: Option<&str>,
+    ) -> Result<(H5File, Provenance), IoError> {
+        let hinted = |e: IoError| match hint {
+            Some(h) => e.with_hint(h),
+            None => e,
+        };
+        let f = H5File::open(path).map_err(hinted)?;
+        f.expect_kind(kind, format_version)?;
+        f.check_content_hash().map_err(hinted)?;
+        let prov = f.provenance()?;
+        Ok((f, prov))
+    }
+
     /// Check `kind` and `format_version`: [`IoError::WrongKind`] for a file of another kind,
     /// [`IoError::FormatVersion`] for another version.
     pub fn expect_kind(&self, kind: FileKind, format_version: u64) -> Result<(), IoError> {

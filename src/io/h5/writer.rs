@@ -262,29 +262,23 @@ pub(super) trait Node {
     fn add(&mut self, g: FinishedGroup);
 }
 
-impl Node for FileBuilder {
-    fn dataset(&mut self, name: &str) -> &mut DatasetBuilder {
-        self.create_dataset(name)
-    }
-    fn subgroup(&mut self, name: &str) -> GroupBuilder {
-        self.create_group(name)
-    }
-    fn add(&mut self, g: FinishedGroup) {
-        self.add_group(g)
-    }
+/// The two builders of the HDF5 crate have the same methods but no common trait.
+macro_rules! impl_node {
+    ($($builder:ty),*) => {$(
+        impl Node for $builder {
+            fn dataset(&mut self, name: &str) -> &mut DatasetBuilder {
+                self.create_dataset(name)
+            }
+            fn subgroup(&mut self, name: &str) -> GroupBuilder {
+                self.create_group(name)
+            }
+            fn add(&mut self, g: FinishedGroup) {
+                self.add_group(g)
+            }
+        }
+    )*};
 }
-
-impl Node for GroupBuilder {
-    fn dataset(&mut self, name: &str) -> &mut DatasetBuilder {
-        self.create_dataset(name)
-    }
-    fn subgroup(&mut self, name: &str) -> GroupBuilder {
-        self.create_group(name)
-    }
-    fn add(&mut self, g: FinishedGroup) {
-        self.add_group(g)
-    }
-}
+impl_node!(FileBuilder, GroupBuilder);
 
 pub(super) fn fill<N: Node>(node: &mut N, tree: &Tree, prefix: &str) {
     for (name, d) in tree.child_datasets(prefix) {

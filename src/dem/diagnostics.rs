@@ -1,0 +1,160 @@
+//! What a run reads off the simulation between steps, none of it used by the step itself: the
+//! energy bookkeeping (`tests/energy.rs` checks its balance), the kinetic energy and largest
+//! speed the stopping rule watches, the contacts with their history (saved with a bed), and
+//! each grain's coordination number (the active set's quiet rule).
+
+use super::grains::{Contact, FloorContact};
+use super::integrate::Simulation;
+use super::neighbors::min_image;
+
+/// Energy bookkeeping of the current state (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    /// m g z summed over grains.
+    pub potential: f64,
+    /// Elastic energy of normal overlaps (grain–grain and floor).
+    pub normal_spring: f64,
+    /// Elastic energy of tangential springs of open contacts.
+    pub tangential_spring: f64,
+    /// Tangential spring energy that was dropped when contacts opened (cumulative).
+    pub dropped_tangential: f64,
+}
+
+impl Energy {
+    /// Kinetic + potential + elastic (without the dropped part).
+    pub fn mechanical(&self) -> f64 {
+        self.kinetic + self.potential + self.normal_spring + self.tangential_spring
+    }
+}
+
+/// The diagnostics of a simulation.
+impl Simulation {
+    /// Overlap (d_i + d_j)/2 - |r_j - r_i| of two grains (m), or -1 if they do not touch,
+    /// computed exactly as the force loop computes it.
+    pub(super) fn pair_overlap(&self, i: usize, j: usize, s: f64) -> f64 {
+        let l = self.p.box_l;
+        let dx = min_image(self.g.x[j] - self.g.x[i], l, 0.5 * l);
+        let dz = self.g.z[j] - self.g.z[i];
+        let r2 = dx * dx + dz * dz;
+        if r2 >= s * s {
+            -1.0
+        } else {
+            s - r2.sqrt()
+        }
+    }
+
+    /// Overlap of grain i with floor grain f (m), or -1 if they do not touch.
+    pub(super) fn floor_overlap(&self, i: usize, f: usize, s: f64) -> f64 {
+        let l = self.p.box_l;
+        let dx = min_image(self.floor.x[f] - self.g.x[i], l, 0.5 * l);
+        let dz = -self.g.z[i];
+        let r2 = dx * dx + dz * dz;
+        if r2 >= s * s {
+            -1.0
+        } else {
+            s - r2.sqrt()
+        }
+    }
+
+    /// Grain–grain pairs in contact (at the last evaluation), with their history.
+    pub fn contacts(&self) -> Vec<Contact> {
+        let pl = &self.nl.pairs;
+        (0..pl.len())
+            .filter(|&k| pl.ov[k] >= 0.0)
+            .map(|k| Contact {
+                i: pl.a[k],
+                j: pl.b[k],
+                delta_t: pl.hist[k],
+                f_damp: pl.fd[k],
+                f_t: pl.ft[k],
+            })
+            .collect()
+    }
+
+    /// Grain–floor contacts (at the last evaluation), with their history.
+    pub fn floor_contacts(&self) -> Vec<FloorContact> {
+        let fl = &self.nl.floor;
+        (0..fl.len())
+            .filter(|&k| fl.ov[k] >= 0.0)
+            .map(|k| FloorContact {
+                i: fl.a[k],
+                k: fl.b[k],
+                f_damp: fl.fd[k],
+            })
+            .collect()
+    }
+
+    /// Energy bookkeeping at the current positions and velocities.
+    pub fn energy(&self) -> Energy {
+        let g = &self.g;
+        let law = self.p.law;
+        let mut e = Energy {
+            dropped_tangential: self.dropped_tangential,
+            ..Energy::default()
+        };
+        for i in 0..g.len() {
+            if self.removed[i] {
+                continue;
+            }
+            e.kinetic += 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]);
+            e.potential += g.m[i] * self.p.gravity * g.z[i];
+        }
+        let pl = &self.nl.pairs;
+        for k in 0..pl.len() {
+            let ov = self.pair_overlap(pl.a[k] as usize, pl.b[k] as usize, pl.rsum[k]);
+            if ov >= 0.0 {
+                e.normal_spring += law.normal_energy(ov);
+                e.tangential_spring += law.tangential_energy(pl.hist[k]);
+            }
+        }
+        let fl = &self.nl.floor;
+        for k in 0..fl.len() {
+            let ov = self.floor_overlap(fl.a[k] as usize, fl.b[k] as usize, fl.rsum[k]);
+            if ov >= 0.0 {
+                e.normal_spring += law.normal_energy(ov);
+            }
+        }
+        e
+    }
+
+    /// Kinetic energy (J) and largest speed (m/s) of the grains still in the simulation.
+    pub fn kinetic_and_max_speed(&self) -> (f64, f64) {
+        let g = &self.g;
+        let mut ke = 0.0;
+        let mut v2max: f64 = 0.0;
+        for i in 0..g.len() {
+            if self.removed[i] {
+                continue;
+            }
+            let v2 = g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i];
+            ke += 0.5 * g.m[i] * v2;
+            v2max = v2max.max(v2);
+        }
+        (ke, v2max.sqrt())
+    }
+
+    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation. With an
+    /// active set, the count of an awake grain is exact and that of a frozen grain covers only
+    /// its contacts with awake grains (contacts between frozen grains are not evaluated).
+    pub fn coordination(&self) -> Vec<u32> {
+        let mut c = vec![0u32; self.g.len()];
+        let (pl, fl) = (&self.nl.pairs, &self.nl.floor);
+        // Branch-free: which pairs touch has no pattern a branch predictor could learn.
+        let mut pair = |k: usize| {
+            let touch = (pl.ov[k] >= 0.0) as u32;
+            c[pl.a[k] as usize] += touch;
+            c[pl.b[k] as usize] += touch;
+        };
+        match &self.active {
+            Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
+            None => (0..pl.len()).for_each(&mut pair),
+        }
+        let mut floor = |k: usize| c[fl.a[k] as usize] += (fl.ov[k] >= 0.0) as u32;
+        match &self.active {
+            Some(act) => act.floor_pairs.iter().for_each(|&k| floor(k as usize)),
+            None => (0..fl.len()).for_each(&mut floor),
+        }
+        c
+    }
+}

@@ -1,0 +1,180 @@
+//! The SIMD plumbing of the step, and the only module of the engine with `unsafe` code: which
+//! compiled form of the hot loops runs ([`Simd`]), the proof that the CPU has AVX2 ([`Avx2`], made
+//! only after CPU detection), the dispatch that runs a loop ([`Kernel`]) compiled for AVX2 where
+//! the CPU has it, and the one hand-written AVX2 routine, the packed motion differences of a
+//! chunk of pairs.
+//!
+//! Both forms do the same IEEE operations in the same order (no fused multiply–add), so a run is
+//! the same bit for bit either way (`tests/simd.rs`); the AVX2 form only uses wider registers.
+//! The loops themselves (drift, kick, pair forces) are written once, generic over an [`Isa`],
+//! and know nothing of `unsafe`: code outside this module cannot reach an AVX2 instruction
+//! without an [`Avx2`] value, and only [`dispatch`] makes one, after `is_x86_feature_detected!`.
+#![allow(unsafe_code)]
+
+use super::integrate::Motion;
+
+/// Contacts computed side by side in the force loop (one AVX2 register of f64).
+pub(super) const LANES: usize = 4;
+
+/// Which compiled form of the drift, kick and grain–grain force loops a simulation runs. Both
+/// do the same IEEE operations (no fused multiply–add), so a run is the same bit for bit either
+/// way; `Portable` lets a machine with AVX2 run, and test, the code other machines run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Simd {
+    /// The AVX2 form where the CPU has it (looked up once per loop and step), the portable
+    /// one elsewhere.
+    #[default]
+    Auto,
+    /// The portable form, whatever the CPU.
+    Portable,
+}
+
+/// The differences i - j of (vx*, vz*, sx, sz) for the LANES pairs of a chunk, one row per
+/// quantity and one column per lane (m/s, m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub(super) struct LaneDiffs {
+    pub dvx: [f64; LANES],
+    pub dvz: [f64; LANES],
+    pub dsx: [f64; LANES],
+    pub dsz: [f64; LANES],
+}
+
+/// An instruction set the hot loops are compiled for: [`Portable`] or [`Avx2`]. A zero-sized
+/// value, so that a loop generic over it is compiled once per set with no run-time branch.
+pub(super) trait Isa: Copy {
+    /// The motion differences of the chunk of pairs `ij` = (i, j) per lane.
+    fn motion_differences(self, mo: &[Motion], ij: &[(usize, usize); LANES], d: &mut LaneDiffs);
+}
+
+/// The portable form: plain Rust, vectorised by the compiler where it can.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Portable;
+
+impl Isa for Portable {
+    #[inline(always)]
+    fn motion_differences(self, mo: &[Motion], ij: &[(usize, usize); LANES], d: &mut LaneDiffs) {
+        for (q, &(i, j)) in ij.iter().enumerate() {
+            let [dvx, dvz, dsx, dsz] = mo[i].minus(&mo[j]);
+            (d.dvx[q], d.dvz[q], d.dsx[q], d.dsz[q]) = (dvx, dvz, dsx, dsz);
+        }
+    }
+}
+
+/// Proof that the CPU has AVX2: only [`Avx2::detect`] makes one.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Avx2 {
+    _detected: (),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// Some when the CPU has AVX2.
+    #[inline(always)]
+    fn detect() -> Option<Avx2> {
+        std::arch::is_x86_feature_detected!("avx2").then_some(Avx2 { _detected: () })
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Isa for Avx2 {
+    /// Four packed subtractions and a 4 x 4 transpose: the same values as [`Portable`]'s.
+    #[inline(always)]
+    fn motion_differences(self, mo: &[Motion], ij: &[(usize, usize); LANES], d: &mut LaneDiffs) {
+        // SAFETY: an `Avx2` exists only on a CPU found to have AVX2 (`Avx2::detect`).
+        unsafe { motion_differences_avx2(mo, ij, d) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn motion_differences_avx2(mo: &[Motion], ij: &[(usize, usize); LANES], d: &mut LaneDiffs) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(LANES == 4);
+    let diff = |q: usize| {
+        let (i, j) = ij[q];
+        let (mi, mj) = (mo[i].lanes(), mo[j].lanes());
+        // SAFETY: `Motion` is 32 bytes, aligned to 32 (the indices are checked above).
+        unsafe { _mm256_sub_pd(_mm256_load_pd(mi.as_ptr()), _mm256_load_pd(mj.as_ptr())) }
+    };
+    let (d0, d1, d2, d3) = (diff(0), diff(1), diff(2), diff(3));
+    let t0 = _mm256_unpacklo_pd(d0, d1);
+    let t1 = _mm256_unpackhi_pd(d0, d1);
+    let t2 = _mm256_unpacklo_pd(d2, d3);
+    let t3 = _mm256_unpackhi_pd(d2, d3);
+    // SAFETY: each row holds LANES = 4 values.
+    unsafe {
+        _mm256_storeu_pd(d.dvx.as_mut_ptr(), _mm256_permute2f128_pd(t0, t2, 0x20));
+        _mm256_storeu_pd(d.dvz.as_mut_ptr(), _mm256_permute2f128_pd(t1, t3, 0x20));
+        _mm256_storeu_pd(d.dsx.as_mut_ptr(), _mm256_permute2f128_pd(t0, t2, 0x31));
+        _mm256_storeu_pd(d.dsz.as_mut_ptr(), _mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+}
+
+/// A hot loop written once for any [`Isa`]; [`dispatch`] runs it.
+pub(super) trait Kernel {
+    type Output;
+    /// The loop, compiled for `isa`. Implementations are `#[inline(always)]`, so that the whole
+    /// loop is compiled inside the AVX2-enabled frame of [`dispatch`].
+    fn run<I: Isa>(self, isa: I) -> Self::Output;
+}
+
+/// Run `kernel` in its AVX2 form if `simd` allows it and the CPU has AVX2, in its portable form
+/// otherwise (looked up on every call: a cached flag saved nothing measurable).
+#[inline(always)]
+pub(super) fn dispatch<K: Kernel>(simd: Simd, kernel: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Auto {
+        if let Some(isa) = Avx2::detect() {
+            // SAFETY: `isa` proves that the CPU has AVX2.
+            return unsafe { run_avx2(kernel, isa) };
+        }
+    }
+    let _ = simd;
+    kernel.run(Portable)
+}
+
+/// The frame in which a kernel is compiled with AVX2 enabled (its `run` inlined into it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn run_avx2<K: Kernel>(kernel: K, isa: Avx2) -> K::Output {
+    kernel.run(isa)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Isa, LaneDiffs, Portable, LANES};
+    use crate::dem::integrate::{tests::scramble as v, Motion};
+
+    #[test]
+    fn packed_motion_differences_are_the_plain_ones() {
+        let mo: Vec<Motion> = (0..64)
+            .map(|k| Motion::new([v(k, 4), v(k, 5), v(k, 6), v(k, 7)]))
+            .collect();
+        let bits = |d: &LaneDiffs| [d.dvx, d.dvz, d.dsx, d.dsz].map(|row| row.map(f64::to_bits));
+        for c in 0..40usize {
+            let ij: [(usize, usize); LANES] =
+                std::array::from_fn(|q| ((c * 7 + q * 13) % 64, (c * 11 + q * 5 + 1) % 64));
+            let mut plain = LaneDiffs::default();
+            for (q, &(i, j)) in ij.iter().enumerate() {
+                let (a, b) = (mo[i].lanes(), mo[j].lanes());
+                plain.dvx[q] = a[0] - b[0];
+                plain.dvz[q] = a[1] - b[1];
+                plain.dsx[q] = a[2] - b[2];
+                plain.dsz[q] = a[3] - b[3];
+            }
+            let mut portable = LaneDiffs::default();
+            Portable.motion_differences(&mo, &ij, &mut portable);
+            assert_eq!(bits(&portable), bits(&plain));
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = super::Avx2::detect() {
+                let mut packed = LaneDiffs::default();
+                avx2.motion_differences(&mo, &ij, &mut packed);
+                assert_eq!(bits(&packed), bits(&plain));
+            }
+        }
+    }
+}
