@@ -1,6 +1,8 @@
 //! `docs/config.md` against the code: every key of the configuration has a row in its table, and
 //! every default the table writes as a number, a string, a boolean or a list of numbers is the
-//! code's default (`Config::default()`, read through its canonical TOML).
+//! code's default (`Config::default()`, read through its canonical TOML), and every range the
+//! table writes in numbers ("> 0", "≥ 5", "(0, 0.5]", "1 to 255") is the one the parser enforces:
+//! each bound and a value just beyond it probed.
 
 use splash::config::Config;
 use std::collections::BTreeMap;
@@ -143,4 +145,148 @@ fn every_key_is_documented_with_the_codes_default() {
     }
     // Almost every row is a plain value; a table that stopped being checked would say so.
     assert!(checked >= 45, "only {checked} defaults checked");
+}
+
+/// A range of the "allowed" column in numbers only: the lower bound (and whether it is
+/// allowed), the upper bound (and whether it is allowed).
+#[derive(Debug)]
+struct Range {
+    lo: Option<(f64, bool)>,
+    hi: Option<(f64, bool)>,
+}
+
+/// "> 0", "≥ 5", "≤ 180", "(0, 0.5]", "(0, 1)", "1 to 255"; None for anything else (ranges that
+/// name other keys, lists, choices).
+fn range(allowed: &str) -> Option<Range> {
+    let num = |s: &str| s.trim().parse::<f64>().ok();
+    if let Some(a) = allowed.strip_prefix("> ") {
+        return Some(Range {
+            lo: Some((num(a)?, false)),
+            hi: None,
+        });
+    }
+    if let Some(a) = allowed.strip_prefix("≥ ") {
+        return Some(Range {
+            lo: Some((num(a)?, true)),
+            hi: None,
+        });
+    }
+    if let Some(b) = allowed.strip_prefix("≤ ") {
+        return Some(Range {
+            lo: None,
+            hi: Some((num(b)?, true)),
+        });
+    }
+    if let Some((a, b)) = allowed.split_once(" to ") {
+        return Some(Range {
+            lo: Some((num(a)?, true)),
+            hi: Some((num(b)?, true)),
+        });
+    }
+    let open_lo = allowed.starts_with('(');
+    if !(open_lo || allowed.starts_with('[')) {
+        return None;
+    }
+    let closed_hi = allowed.ends_with(']');
+    if !(closed_hi || allowed.ends_with(')')) {
+        return None;
+    }
+    let (a, b) = allowed[1..allowed.len() - 1].split_once(',')?;
+    Some(Range {
+        lo: Some((num(a)?, !open_lo)),
+        hi: Some((num(b)?, closed_hi)),
+    })
+}
+
+/// The allowed column of every row whose key has a plain number as its default.
+fn documented_ranges() -> Vec<(String, String, String)> {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/config.md"))
+        .expect("docs/config.md");
+    let mut out = Vec::new();
+    for line in text.lines().filter(|l| l.starts_with("| `[")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let key = cells[1].trim_matches('`');
+        let Some((section, name)) = key.strip_prefix('[').and_then(|k| k.split_once("] ")) else {
+            continue;
+        };
+        if name.contains(", ") {
+            continue;
+        }
+        out.push((section.to_string(), name.to_string(), cells[4].to_string()));
+    }
+    out
+}
+
+/// Does the config parser accept `[section] key = value` (the rest at its defaults)?
+fn accepts(section: &str, key: &str, value: &str) -> Result<(), String> {
+    Config::from_toml(&format!("[{section}]\n{key} = {value}\n"), "probe")
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+#[test]
+fn every_numeric_range_is_the_codes() {
+    let cfg: toml::Table = toml::from_str(&Config::default().to_toml()).unwrap();
+    let mut code = BTreeMap::new();
+    keys("", &cfg, &mut code);
+    let mut checked = 0;
+    for (section, key, allowed) in documented_ranges() {
+        let Some(r) = range(&allowed) else { continue };
+        let integer = match code.get(&format!("{section}.{key}")) {
+            Some(toml::Value::Integer(_)) => true,
+            Some(toml::Value::Float(_)) => false,
+            _ => continue,
+        };
+        let show = |x: f64| {
+            if integer {
+                format!("{}", x as i64)
+            } else {
+                format!("{x:e}")
+            }
+        };
+        // Just outside a bound: the next integer, or a relative step far above round-off.
+        let beyond = |x: f64, up: bool| {
+            let step = if integer {
+                1.0
+            } else {
+                1e-9 * x.abs().max(1.0)
+            };
+            if up {
+                x + step
+            } else {
+                x - step
+            }
+        };
+        let mut probe = |value: f64, allowed_here: bool, what: &str| {
+            let got = accepts(&section, &key, &show(value));
+            assert_eq!(
+                got.is_ok(),
+                allowed_here,
+                "docs/config.md: `[{section}] {key}` allows {allowed:?}, but {} = {} is {} by \
+                 the code ({what}): {got:?}",
+                key,
+                show(value),
+                if got.is_ok() { "accepted" } else { "refused" },
+            );
+            checked += 1;
+        };
+        if let Some((lo, closed)) = r.lo {
+            if closed {
+                probe(lo, true, "the lower bound");
+            } else {
+                probe(lo, false, "the excluded lower bound");
+            }
+            probe(beyond(lo, false), false, "below the lower bound");
+        }
+        if let Some((hi, closed)) = r.hi {
+            if closed {
+                probe(hi, true, "the upper bound");
+            } else {
+                probe(hi, false, "the excluded upper bound");
+            }
+            probe(beyond(hi, true), false, "above the upper bound");
+        }
+    }
+    // Most numeric keys have a plain range; a table that stopped being checked would say so.
+    assert!(checked >= 40, "only {checked} range probes");
 }
