@@ -6,11 +6,66 @@
 use crate::config::Config;
 use crate::dem::Simulation;
 use crate::io::bed_file::read_bed;
-use anyhow::Result;
-use std::path::Path;
+use anyhow::{bail, Result};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
+/// Measure the engine's speed on a bed: one thread, every grain integrated every step.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// The bed to run (a relaxed bed, e.g. the shipped one in data/beds/).
+    #[arg(long)]
+    pub bed: PathBuf,
+    /// Steps per run.
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: u64,
+    /// Number of runs (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeats: u32,
+    /// Instead: run a sample of the sweep (every cell, --per-cell injections each) and
+    /// project the full study's wall time.
+    #[arg(long)]
+    pub sweep: bool,
+    /// With --sweep: injections per cell in the sample.
+    #[arg(long, default_value_t = 2)]
+    pub per_cell: u64,
+    /// With --sweep: the sweep and counting mode come from this config (default: the bed's).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// With --sweep: counting mode, overriding the config (study | single-impact).
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// With --sweep: worker threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// With --sweep: the exact computation (every grain integrated every step), whatever
+    /// the config's active_set and free_flight say.
+    #[arg(long)]
+    pub exact: bool,
+    /// With --sweep: also write the sample's injections to this ejecta file (the file
+    /// `splash inject` writes for the config with injections_per_cell = --per-cell), so a
+    /// benchmark's hours of computing serve as data too.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `splash bench`: the engine benchmark, or with `--sweep` the sweep benchmark ([`sweep`]).
+pub fn run(a: &BenchArgs) -> Result<()> {
+    if (a.out.is_some() || a.exact) && !a.sweep {
+        bail!(
+            "bench: --out and --exact need --sweep (the engine benchmark writes no file and \
+             always runs the exact computation)"
+        );
+    }
+    if a.sweep {
+        sweep(a)
+    } else {
+        engine(&a.bed, a.steps, a.repeats)
+    }
+}
+
+/// `steps` steps of the bed, `repeats` times, one thread; the median time per grain and step.
+fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
     let bed = read_bed(bed_path)?;
     let cfg = Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?;
     let params = cfg.sim_params();
@@ -57,38 +112,30 @@ pub fn run(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
     Ok(())
 }
 
-/// Options of the sweep benchmark.
-pub struct SweepBench<'a> {
-    pub per_cell: u64,
-    pub config: Option<&'a Path>,
-    pub mode: Option<&'a str>,
-    pub threads: Option<usize>,
-    /// Run the exact computation whatever the config says (active set and free-flight skip off).
-    pub exact: bool,
-    /// Also write the sample's injections as an ejecta file: the file `splash inject` writes
-    /// for the same config with `injections_per_cell` = `per_cell`.
-    pub out: Option<&'a Path>,
-}
-
-/// Run `per_cell` injections of every cell of the sweep, in parallel as `splash inject` does,
-/// and project the full study's wall time (x injections_per_cell / per_cell).
-pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
+/// Run `--per-cell` injections of every cell of the sweep, in parallel as `splash inject` does,
+/// and project the full study's wall time (x injections_per_cell / per_cell); with `--exact`
+/// whatever the config says of the active set and the free-flight skip, with `--out` also
+/// writing the sample's injections as the ejecta file `splash inject` writes for the same
+/// config with `injections_per_cell` = `--per-cell`.
+pub fn sweep(opt: &BenchArgs) -> Result<()> {
+    let bed_path = opt.bed.as_path();
     use crate::inject::{inject, plan, InjectionRecord};
     use crate::io::ejecta_file::{write_ejecta, EjectaFile};
     use rayon::prelude::*;
-    if let Some(out) = opt.out {
+    if let Some(out) = &opt.out {
         super::check_distinct(bed_path, out)?;
     }
     let _lock = opt
         .out
+        .as_deref()
         .map(crate::io::lock::OutputLock::acquire)
         .transpose()?;
     let bed = read_bed(bed_path)?;
     let mut cfg = super::config_for_bed(
-        opt.config,
+        opt.config.as_deref(),
         &bed.config_toml,
         &bed_path.display().to_string(),
-        opt.mode,
+        opt.mode.as_deref(),
     )?;
     if opt.exact {
         cfg.sweep.active_set = false;
@@ -171,7 +218,7 @@ pub fn sweep(bed_path: &Path, opt: &SweepBench) -> Result<()> {
         steps as f64 / n
     );
     let factor = full as f64 / sample.injections_per_cell as f64;
-    if let Some(out) = opt.out {
+    if let Some(out) = &opt.out {
         let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
         let records: Vec<_> = results.into_iter().map(|r| r.0).collect();
         let file = EjectaFile {

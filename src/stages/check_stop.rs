@@ -11,22 +11,42 @@ use crate::io::bed_file::read_bed;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::io::Write;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Mutex;
 
-/// Options of the validation run.
-pub struct CheckStop<'a> {
-    pub bed: &'a Path,
-    pub config: Option<&'a Path>,
-    pub mode: Option<&'a str>,
+/// Validate the stopping rule: run a sample of the sweep past each injection's stop and
+/// count the grains that came up to z0 after it, for the config's rule and for looser and
+/// tighter variants (energy fractions 1e-1 .. 3e-4, with and without "nothing airborne").
+#[derive(clap::Args)]
+pub struct CheckStopArgs {
+    /// The prepared bed.
+    #[arg(long)]
+    pub bed: PathBuf,
+    /// Sweep and rule from this config (default: the bed's).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Counting mode, overriding the config (study | single-impact).
+    #[arg(long)]
+    pub mode: Option<String>,
+    /// Injections per cell of the planned sample.
+    #[arg(long, default_value_t = 1)]
     pub per_cell: u64,
-    /// Take this many injections spread evenly over the planned ones (all when None).
+    /// Keep only this many injections, spread evenly over the planned ones.
+    #[arg(long)]
     pub sample: Option<usize>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Run past the stop to max(factor x t_stop, t_stop + extra).
+    /// Run each injection to at least this multiple of its stop time...
+    #[arg(long, default_value_t = 2.0)]
     pub factor: f64,
+    /// ...and at least this long past it (s).
+    #[arg(long, default_value_t = 0.05)]
     pub extra: f64,
-    pub out: &'a Path,
+    /// CSV table, one row per injection (rows are also appended to OUT.partial.csv as
+    /// injections finish).
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// How a variant treats airborne grains: "none" (none may fly), "below-z0", "any".
@@ -89,14 +109,14 @@ fn row(index: u64, k: u64, p: &StopProbe) -> String {
     r
 }
 
-pub fn run(opt: &CheckStop) -> Result<()> {
-    let _lock = crate::io::lock::OutputLock::acquire(opt.out)?;
-    let bed = read_bed(opt.bed)?;
+pub fn run(opt: &CheckStopArgs) -> Result<()> {
+    let _lock = crate::io::lock::OutputLock::acquire(&opt.out)?;
+    let bed = read_bed(&opt.bed)?;
     let cfg = super::config_for_bed(
-        opt.config,
+        opt.config.as_deref(),
         &bed.config_toml,
         &opt.bed.display().to_string(),
-        opt.mode,
+        opt.mode.as_deref(),
     )?;
     let mut sweep = cfg.sweep.clone();
     sweep.injections_per_cell = opt.per_cell.max(1);
@@ -160,7 +180,7 @@ pub fn run(opt: &CheckStop) -> Result<()> {
         text.push_str(&row(*i, *k, p));
         text.push('\n');
     }
-    crate::io::h5::write_atomic(opt.out, text.as_bytes())?;
+    crate::io::h5::write_atomic(&opt.out, text.as_bytes())?;
     std::fs::remove_file(&partial).ok();
     print!(
         "{}",

@@ -32,19 +32,36 @@ use std::path::{Path, PathBuf};
 /// z of the standard normal at 95% (one-sided 5%: the 90% two-sided interval).
 const Z90: f64 = 1.644_853_626_951_472_2;
 
-/// Options of the comparison.
-pub struct CompareOptions<'a> {
-    /// Reference files and candidate files, pooled (pairs in the same order).
-    pub reference: &'a [PathBuf],
-    pub candidate: &'a [PathBuf],
-    pub fits: Option<(&'a Path, &'a Path)>,
-    /// Weighted files of the reference and of the candidate: fitted parameters compared by a
-    /// paired bootstrap (instead of the fits files' independent errors).
-    pub weighted: Option<(&'a Path, &'a Path)>,
+/// Compare two sweeps of the same plan statistically (e.g. dt against dt/2, or the
+/// free-flight skip against the exact computation): bed ejecta per impact, rebound
+/// restitution and mean ejection speed per impact speed, and with --fits the fitted B,
+/// exp(mu), sigma; each with the 90% interval of the relative difference and an
+/// equivalence verdict (the interval inside +-margin).
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The reference ejecta file (the exact computation). Repeat it (and --candidate, in the
+    /// same order) to pool sweeps run with different master seeds.
+    #[arg(long, required = true)]
+    pub reference: Vec<PathBuf>,
+    /// The candidate ejecta file.
+    #[arg(long, required = true)]
+    pub candidate: Vec<PathBuf>,
+    /// Fits files of the reference and of the candidate (from `splash fit`): fitted
+    /// parameters compared with their independent bootstrap errors.
+    #[arg(long, num_args = 2, value_names = ["REFERENCE_FITS", "CANDIDATE_FITS"])]
+    pub fits: Option<Vec<PathBuf>>,
+    /// Weighted files of the reference and of the candidate (from `splash weight`): the
+    /// fitted B, exp(mu), sigma refitted on the same bootstrap resamples of both, so the
+    /// error is that of the paired difference (far smaller than with --fits).
+    #[arg(long, num_args = 2, value_names = ["REFERENCE_WEIGHTED", "CANDIDATE_WEIGHTED"])]
+    pub weighted: Option<Vec<PathBuf>>,
     /// Equivalence margin, a fraction of the reference value.
+    #[arg(long, default_value_t = 0.05)]
     pub margin: f64,
-    /// Compare only the injections both sweeps hold (a sweep of fewer injections per cell
-    /// against the first ones of a larger one).
+    /// Compare only the injections (seed, speed, angle, k) both sides hold, e.g. a sweep
+    /// of 25 injections per cell against the first 25 of each cell of a larger one.
+    /// Without it, the two must hold the same injections.
+    #[arg(long)]
     pub common: bool,
 }
 
@@ -283,15 +300,29 @@ fn fitted(f: &FitsFile) -> Vec<(f64, &'static str, Estimate)> {
     out
 }
 
-pub fn run(opt: &CompareOptions) -> Result<()> {
+/// The two files of `--fits` or `--weighted` (reference, candidate).
+fn pair<'a>(flag: &str, files: &'a Option<Vec<PathBuf>>) -> Result<Option<(&'a Path, &'a Path)>> {
+    match files.as_deref() {
+        None => Ok(None),
+        Some([a, b]) => Ok(Some((a.as_path(), b.as_path()))),
+        Some(f) => bail!(
+            "--{flag}: give two files, the reference's and the candidate's, not {}",
+            f.len()
+        ),
+    }
+}
+
+pub fn run(opt: &CompareArgs) -> Result<()> {
+    let fits = pair("fits", &opt.fits)?;
+    let weighted = pair("weighted", &opt.weighted)?;
     let names = |f: &[PathBuf]| {
         f.iter()
             .map(|p| p.display().to_string())
             .collect::<Vec<_>>()
             .join(" + ")
     };
-    let (mut a, _) = super::weight::pool(opt.reference)?;
-    let (mut b, _) = super::weight::pool(opt.candidate)?;
+    let (mut a, _) = super::weight::pool(&opt.reference)?;
+    let (mut b, _) = super::weight::pool(&opt.candidate)?;
     let key = |r: &InjectionRecord| {
         (
             r.seed,
@@ -300,7 +331,7 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
             r.k,
         )
     };
-    if opt.common && opt.weighted.is_some() {
+    if opt.common && weighted.is_some() {
         bail!(
             "--common with --weighted: the weighted files hold every injection of their sweeps, \
              so their bootstrap cannot be paired on the common ones; use --fits"
@@ -314,8 +345,8 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
         if a.records.is_empty() {
             bail!(
                 "{} and {} have no injection (seed, speed, angle, k) in common",
-                names(opt.reference),
-                names(opt.candidate)
+                names(&opt.reference),
+                names(&opt.candidate)
             );
         }
     }
@@ -324,19 +355,19 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
     if ka != kb {
         bail!(
             "{} and {} do not hold the same injections (seed, speed, angle, k); compare sweeps of one plan",
-            names(opt.reference),
-            names(opt.candidate)
+            names(&opt.reference),
+            names(&opt.candidate)
         );
     }
     let mut rows = compare_records(&a.records, &b.records);
-    if let Some((wa, wb)) = opt.weighted {
+    if let Some((wa, wb)) = weighted {
         let (wa_f, wb_f) = (read_weighted(wa)?, read_weighted(wb)?);
         let cfg = Config::from_toml(
             &wa_f.config_toml,
             &format!("{} (stored config)", wa.display()),
         )?;
         rows.extend(paired_fits(&cfg, &wa_f, &wb_f)?);
-    } else if let Some((fa, fb)) = opt.fits {
+    } else if let Some((fa, fb)) = fits {
         let (fa, fb) = (read_fits(fa)?, read_fits(fb)?);
         let (pa, pb) = (fitted(&fa), fitted(&fb));
         for (x, y) in pa.iter().zip(&pb) {
@@ -353,10 +384,10 @@ pub fn run(opt: &CompareOptions) -> Result<()> {
     }
     println!(
         "reference {} ({} injections, mode {}), candidate {} (mode {})",
-        names(opt.reference),
+        names(&opt.reference),
         a.records.len(),
         a.mode,
-        names(opt.candidate),
+        names(&opt.candidate),
         b.mode
     );
     print!("{}", table(&rows, opt.margin));

@@ -356,26 +356,41 @@ pub fn markdown_path(csv: &Path) -> PathBuf {
     csv.with_extension("md")
 }
 
-/// Options of `splash fit` beyond its input and output.
-pub struct FitOptions<'a> {
-    /// Where to write Table 1 as CSV (and Markdown beside it).
-    pub table: Option<&'a Path>,
-    /// A config whose `[fit]` section replaces the weighted file's.
-    pub config: Option<&'a Path>,
-    /// The reference values of the table's last row.
-    pub reference: &'a Reference,
+/// Fit the weighted distributions (exponential, log-normal, others ranked by AIC) with
+/// bootstrap intervals over whole injections; write fits.h5 and Table 1.
+#[derive(clap::Args)]
+pub struct FitArgs {
+    /// The weighted file (from `splash weight`).
+    #[arg(long)]
+    pub weighted: PathBuf,
+    /// Output fits file, e.g. fits.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write Table 1 as CSV here, and as Markdown beside it (same name, .md).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Take the [fit] section from this config instead of the weighted file's (the
+    /// weighting stays the weighted file's).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Reference values to set beside the results (default: the copy of
+    /// data/reference.toml built into splash); their hash is recorded in the output.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
 }
 
-pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
+pub fn run(opt: &FitArgs) -> Result<()> {
+    let reference = &Reference::load(opt.reference.as_deref())?;
+    let (weighted, out) = (opt.weighted.as_path(), opt.out.as_path());
     super::check_distinct(weighted, out)?;
-    let table = opt.table;
+    let table = opt.table.as_deref();
     let wf = read_weighted(weighted)?;
     let hash = H5File::open(weighted)?.attr_str("/", "content_sha256")?;
     let mut cfg = Config::from_toml(
         &wf.config_toml,
         &format!("{} (stored config)", weighted.display()),
     )?;
-    if let Some(p) = opt.config {
+    if let Some(p) = &opt.config {
         cfg.fit = Config::load(p)?.fit;
     }
     let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
@@ -501,12 +516,12 @@ pub fn run(weighted: &Path, out: &Path, opt: &FitOptions) -> Result<()> {
     fits.extend(super::time_windows::fits(&wf.time_windows, |k| {
         wf.speeds.get(k).map_or(f64::NAN, |s| s.speed)
     }));
-    let table1 = table1(&rows, opt.reference);
+    let table1 = table1(&rows, reference);
     let f = FitsFile {
         config_toml: cfg.to_toml(),
         inputs: vec![
             (super::file_label(weighted), hash),
-            ("reference".to_string(), opt.reference.sha256().to_string()),
+            ("reference".to_string(), reference.sha256().to_string()),
         ],
         fits,
         table1: table1.clone(),

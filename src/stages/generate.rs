@@ -1,15 +1,29 @@
 //! `splash generate`: a loose random column of the config's bed recipe, at rest above the floor,
 //! written as an unrelaxed bed file.
 
-use crate::config::Config;
 use crate::io::bed_file::{write_bed, BedFile, BedInfo};
 use crate::prep;
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::path::PathBuf;
 
-pub fn run(cfg: &Config, seed: Option<u64>, out: &Path) -> Result<()> {
-    let mut cfg = cfg.clone();
-    if let Some(s) = seed {
+/// Place the bed's grains at random, at rest, in a loose column above the floor.
+#[derive(clap::Args)]
+pub struct GenerateArgs {
+    /// Config file (TOML); defaults to the published study's values.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output bed file (HDF5), e.g. bed_raw.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed of the random placement (overrides bed.seed of the config).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+pub fn run(a: &GenerateArgs) -> Result<()> {
+    let out = a.out.as_path();
+    let mut cfg = super::load_config(a.config.as_deref())?;
+    if let Some(s) = a.seed {
         cfg.bed.seed = s;
     }
     let state = prep::generate(&cfg, cfg.bed.seed).map_err(anyhow::Error::msg)?;

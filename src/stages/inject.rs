@@ -20,18 +20,38 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Options of the inject stage.
-pub struct InjectOptions<'a> {
-    /// A config to use instead of the one stored in the bed.
-    pub config: Option<&'a Path>,
-    /// (I, N): run only the injections whose canonical index % N == I.
+/// Run the injection sweep of config section [sweep] (or one shard of it) on a prepared bed.
+///
+/// Finished injections go to the journal <out>.journal as they finish; rerunning the same
+/// command after a kill continues where it stopped. The output is bit-identical for any
+/// --threads, any shard split (after `splash merge`) and any number of resumes.
+/// While it runs it holds the lock <out>.lock: a second inject (or merge) on the same --out
+/// is refused at once, naming the process that holds it.
+#[derive(clap::Args)]
+pub struct InjectArgs {
+    /// The prepared bed (from `splash relax`). Repeat it to use several beds (e.g. relaxed
+    /// from different generation seeds): injection k of every cell then runs on bed
+    /// k mod the number of beds, so the statistics include bed-to-bed variation.
+    #[arg(long, required = true)]
+    pub bed: Vec<PathBuf>,
+    /// Use this config instead of the one stored in the bed.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output ejecta file, e.g. ejecta.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Run only shard I of N: the injections whose canonical index % N == I.
+    #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(u64, u64)>,
-    /// Worker threads (None: rayon's default, one per core).
+    /// Worker threads (default: one per core).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Leave the journal in place after the output is written.
+    /// Keep the journal after the output is written.
+    #[arg(long)]
     pub keep_journal: bool,
-    /// Inject even if the bed was made with other material, contact, box or integration
-    /// parameters than the config.
+    /// Inject even if the bed was made with other [material], [contact], [box] or
+    /// [integration] values than --config.
+    #[arg(long)]
     pub allow_bed_mismatch: bool,
 }
 
@@ -80,21 +100,17 @@ pub fn beds_key(hashes: &[String]) -> String {
     hashes.join(",")
 }
 
-/// Run the sweep on `beds` (injection k of every cell uses bed k mod the number of beds),
-/// holding the lock of `out` (`<out>.lock`) throughout: a second run on `out` is refused.
-pub fn run(beds: &[PathBuf], out: &Path, opt: &InjectOptions) -> Result<()> {
-    let lock = OutputLock::acquire(out)?;
-    run_locked(&lock, beds, out, opt)
+/// Run the sweep on `--bed` (injection k of every cell uses bed k mod the number of beds),
+/// holding the lock of `--out` (`<out>.lock`) throughout: a second run on it is refused.
+pub fn run(opt: &InjectArgs) -> Result<()> {
+    let lock = OutputLock::acquire(&opt.out)?;
+    run_locked(&lock, opt)
 }
 
-/// [`run`] for a caller that already holds the lock of `out` (`splash run`, which first removes
-/// a journal of another sweep under it).
-pub fn run_locked(
-    lock: &OutputLock,
-    beds: &[PathBuf],
-    out: &Path,
-    opt: &InjectOptions,
-) -> Result<()> {
+/// [`run`] for a caller that already holds the lock of `--out` (`splash run`, which first
+/// removes a journal of another sweep under it).
+pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
+    let (beds, out) = (opt.bed.as_slice(), opt.out.as_path());
     if !lock.covers(out) {
         bail!(
             "inject: {} is not the lock of {}",
@@ -119,7 +135,7 @@ pub fn run_locked(
         states.push(bed.state);
     }
     let bed_hash = beds_key(&hashes);
-    let cfg = match opt.config {
+    let cfg = match &opt.config {
         Some(p) => Config::load(p)?,
         None => made_with[0].clone(),
     };
@@ -132,7 +148,7 @@ pub fn run_locked(
                          into it would mix two models. Use a bed made with this config, or pass \
                          --allow-bed-mismatch to inject anyway",
                         b.display(),
-                        match opt.config {
+                        match &opt.config {
                             Some(p) => p.display().to_string(),
                             None => format!("the config of {}", bed_path.display()),
                         }
@@ -259,9 +275,21 @@ fn summary(stage: &str, f: &EjectaFile, resumed: u64, secs: f64, out: &Path) {
     );
 }
 
+/// Join the shard files of one sweep into the file an unsharded `inject` writes.
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// Output ejecta file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shard files (all N of them).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+}
+
 /// `splash merge --out OUT SHARD...`: check that the shards come from one sweep (same config,
 /// same bed, same N), are disjoint and complete, and write what an unsharded run writes.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<()> {
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    let (out, shards) = (a.out.as_path(), a.shards.as_slice());
     if shards.is_empty() {
         bail!("merge: give at least one shard file");
     }

@@ -7,9 +7,17 @@
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
 use anyhow::Result;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-pub fn run(path: &Path) -> Result<()> {
+/// Summarise any splash file: kind, provenance, and its key figures.
+#[derive(clap::Args)]
+pub struct InspectArgs {
+    /// The file to summarise.
+    pub file: PathBuf,
+}
+
+pub fn run(a: &InspectArgs) -> Result<()> {
+    let path = a.file.as_path();
     let f = H5File::open(path)?;
     let prov = f.provenance()?;
     let stored = f.attr_str("/", "content_sha256").unwrap_or_default();

@@ -1,5 +1,7 @@
 //! The stages behind the subcommands: each reads its inputs, does its work through the engine
-//! or the statistics, and writes one output atomically through `io`. Shared helpers for
+//! or the statistics, and writes one output atomically through `io`. A stage's module defines
+//! its subcommand's arguments as a `clap::Args` struct (`relax::RelaxArgs`, ...) whose doc
+//! comments are the subcommand's `--help`, and its `run` takes that struct. Shared helpers for
 //! progress display and config loading live here.
 
 pub mod bench;
@@ -16,6 +18,7 @@ pub mod splash_function;
 pub mod tabulate;
 pub mod time_windows;
 pub mod trajectory;
+pub mod verify;
 pub mod weight;
 
 use crate::config::Config;
@@ -181,19 +184,5 @@ pub fn check_distinct(input: &Path, output: &Path) -> Result<()> {
             output.display()
         );
     }
-    Ok(())
-}
-
-/// `splash verify FILE`: recompute the content checksum and compare it with the stored one.
-pub fn verify(path: &Path) -> Result<()> {
-    let (stored, recomputed) = crate::io::h5::verify(path)?;
-    if stored != recomputed {
-        anyhow::bail!(
-            "{}: content checksum mismatch: stored {stored}, recomputed {recomputed}; the file was \
-             changed or damaged after it was written",
-            path.display()
-        );
-    }
-    println!("{}: OK (content sha256 {stored})", path.display());
     Ok(())
 }

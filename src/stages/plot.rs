@@ -19,7 +19,7 @@ use crate::reference::Reference;
 use crate::stats::tail::family_distribution;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
-use std::path::Path;
+use std::path::PathBuf;
 
 fn speed_tag(v: f64) -> String {
     format!("{v}").replace('.', "p")
@@ -107,18 +107,37 @@ pub fn fig1(tr: &Trajectory) -> crate::plot::Figure {
     figures::collision_snapshots(frames, x_range, z_range, 3)
 }
 
-pub fn run(
-    fits: &Path,
-    weighted: &Path,
-    ejecta: &Path,
-    out_dir: &Path,
-    trajectory: Option<&Path>,
-    reference: &Reference,
-) -> Result<()> {
+/// Draw the study's figures (PNG and SVG).
+#[derive(clap::Args)]
+pub struct PlotArgs {
+    /// The fits file (from `splash fit`).
+    #[arg(long)]
+    pub fits: PathBuf,
+    /// The weighted file (from `splash weight`).
+    #[arg(long)]
+    pub weighted: PathBuf,
+    /// The ejecta file (from `splash inject`).
+    #[arg(long)]
+    pub ejecta: PathBuf,
+    /// Folder for the figures.
+    #[arg(long)]
+    pub out_dir: PathBuf,
+    /// Also draw Fig 1 from this trajectory file (from `splash trajectory`).
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Reference values to set beside the results (default: the copy of
+    /// data/reference.toml built into splash); their hash is recorded in the output.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+}
+
+pub fn run(a: &PlotArgs) -> Result<()> {
+    let reference = &Reference::load(a.reference.as_deref())?;
+    let out_dir = a.out_dir.as_path();
     let wt = &reference.wind_tunnel;
-    let ff = read_fits(fits)?;
-    let wf = read_weighted(weighted)?;
-    let ej = read_ejecta(ejecta)?;
+    let ff = read_fits(&a.fits)?;
+    let wf = read_weighted(&a.weighted)?;
+    let ej = read_ejecta(&a.ejecta)?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the folder {}", out_dir.display()))?;
     let mut written = Vec::new();
@@ -129,7 +148,7 @@ pub fn run(
         Ok(())
     };
 
-    if let Some(p) = trajectory {
+    if let Some(p) = &a.trajectory {
         let tr = read_trajectory(p)?;
         put("fig1_collision", &fig1(&tr))?;
     }

@@ -7,17 +7,32 @@ use crate::dem::Simulation;
 use crate::io::bed_file::{read_bed, write_bed, BedFile, BedInfo};
 use crate::prep::{self, RelaxStop};
 use anyhow::{bail, Context, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Options of the relax stage.
-pub struct RelaxOptions<'a> {
-    /// A config to use instead of the one stored in the input bed.
-    pub config: Option<&'a Path>,
-    /// Write the state to this file every `checkpoint_every` steps.
-    pub checkpoint: Option<&'a Path>,
+/// Let a generated bed fall and settle until it is at rest (config section [relax]).
+///
+/// The input may also be a checkpoint or any bed in mid-fall: relaxation continues exactly
+/// where it stopped, bit for bit.
+#[derive(clap::Args)]
+pub struct RelaxArgs {
+    /// Input bed file (from `generate`, or a checkpoint).
+    #[arg(long)]
+    pub bed: PathBuf,
+    /// Output bed file, e.g. bed.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Use this config instead of the one stored in the input bed.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the current state to this bed file every --checkpoint-every steps.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Steps between checkpoints.
+    #[arg(long, default_value_t = 100_000)]
     pub checkpoint_every: u64,
-    /// Stop after this many steps even if not at rest (the output is then marked not at rest).
+    /// Stop after this many steps even if the bed is not at rest (output marked not at rest).
+    #[arg(long)]
     pub max_steps: Option<u64>,
 }
 
@@ -39,11 +54,12 @@ pub fn info_of(sim: &Simulation, at_rest: bool) -> BedInfo {
     }
 }
 
-pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
+pub fn run(opt: &RelaxArgs) -> Result<()> {
+    let (input, out) = (opt.bed.as_path(), opt.out.as_path());
     super::check_distinct(input, out)?;
     let _lock = crate::io::lock::OutputLock::acquire(out)?;
     let bed = read_bed(input).map_err(|e| e.with_hint("regenerate it with `splash generate`"))?;
-    let cfg = match opt.config {
+    let cfg = match &opt.config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
             &bed.config_toml,
@@ -91,7 +107,7 @@ pub fn run(input: &Path, out: &Path, opt: &RelaxOptions) -> Result<()> {
             ke,
             s.counts.contacts
         ));
-        if let Some(cp) = opt.checkpoint {
+        if let Some(cp) = &opt.checkpoint {
             if s.steps - last_checkpoint >= opt.checkpoint_every && checkpoint_error.is_none() {
                 last_checkpoint = s.steps;
                 if let Err(e) = write(s, cp, false) {

@@ -67,19 +67,32 @@ pub fn sections_of(stage: Stage) -> &'static [&'static str] {
 /// The sections a prepared bed must share with the sweep's config.
 const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integration"];
 
-/// Options of `splash run`.
-pub struct RunOptions<'a> {
-    /// The config file (default `data/paper.toml`).
-    pub config: Option<&'a Path>,
-    /// Folder of every output (created if needed; default results/<config stem>).
-    pub out_dir: Option<&'a Path>,
+/// Every stage in order (generate -> relax, or the config's prepared bed -> inject -> weight
+/// -> fit -> plot), skipping each stage whose output is up to date.
+///
+/// A stage is up to date when its output exists and records the same config sections, the
+/// same input content hashes and the current format version; otherwise it is redone, and so
+/// is everything downstream. An interrupted run resumes where it stopped (inject's journal).
+/// With no arguments: data/paper.toml and its prepared bed data/beds/paper_seed1.h5.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Config file (TOML). Its [run] bed names a prepared bed to use instead of generating one.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Folder of all outputs (default: results/<the config file's name without .toml>,
+    /// e.g. results/paper for data/paper.toml).
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
     /// Stop after this stage.
+    #[arg(long, value_enum, default_value = "plot")]
     pub until: Stage,
-    /// Worker threads of inject.
+    /// Worker threads of inject (default: one per core).
+    #[arg(long)]
     pub threads: Option<usize>,
-    /// Reference values for fit, the splash function and plot (default: the built-in
-    /// data/reference.toml).
-    pub reference: Option<&'a Path>,
+    /// Reference values to set beside the results (default: the copy of
+    /// data/reference.toml built into splash); their hash is recorded in the output.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
 }
 
 /// Where `splash run` puts each output inside the output folder.
@@ -183,10 +196,10 @@ fn announce(stage: Stage, why: &Stale) -> bool {
 }
 
 /// `splash run`.
-pub fn run(opt: &RunOptions) -> Result<()> {
+pub fn run(opt: &RunArgs) -> Result<()> {
     let start = Instant::now();
     let default_config = Path::new("data/paper.toml");
-    let config_path = opt.config.unwrap_or(default_config);
+    let config_path = opt.config.as_deref().unwrap_or(default_config);
     if opt.config.is_none() && !config_path.exists() {
         bail!(
             "no --config given and data/paper.toml is not in this folder; run from the \
@@ -194,9 +207,9 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         );
     }
     let cfg = Config::load(config_path)?;
-    let reference = Reference::load(opt.reference)?;
-    let out_dir = match opt.out_dir {
-        Some(d) => d.to_path_buf(),
+    let reference = Reference::load(opt.reference.as_deref())?;
+    let out_dir = match &opt.out_dir {
+        Some(d) => d.clone(),
         None => Path::new("results").join(config_path.file_stem().unwrap_or("run".as_ref())),
     };
     std::fs::create_dir_all(&out_dir)
@@ -272,7 +285,11 @@ pub fn run(opt: &RunOptions) -> Result<()> {
             );
             if announce(Stage::Generate, &why) {
                 let t = Instant::now();
-                super::generate::run(&cfg, None, &out.bed_raw)?;
+                super::generate::run(&super::generate::GenerateArgs {
+                    config: Some(config_path.to_path_buf()),
+                    out: out.bed_raw.clone(),
+                    seed: None,
+                })?;
                 timed(Stage::Generate, t, &mut timings);
             }
             if opt.until >= Stage::Relax {
@@ -287,16 +304,14 @@ pub fn run(opt: &RunOptions) -> Result<()> {
                 );
                 if announce(Stage::Relax, &why) {
                     let t = Instant::now();
-                    super::relax::run(
-                        &out.bed_raw,
-                        &out.bed,
-                        &super::relax::RelaxOptions {
-                            config: Some(config_path),
-                            checkpoint: None,
-                            checkpoint_every: u64::MAX,
-                            max_steps: None,
-                        },
-                    )?;
+                    super::relax::run(&super::relax::RelaxArgs {
+                        bed: out.bed_raw.clone(),
+                        out: out.bed.clone(),
+                        config: Some(config_path.to_path_buf()),
+                        checkpoint: None,
+                        checkpoint_every: u64::MAX,
+                        max_steps: None,
+                    })?;
                     timed(Stage::Relax, t, &mut timings);
                 }
             }
@@ -379,10 +394,10 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         }
         super::inject::run_locked(
             &lock,
-            &bed_paths,
-            &out.ejecta,
-            &super::inject::InjectOptions {
-                config: Some(config_path),
+            &super::inject::InjectArgs {
+                bed: bed_paths.clone(),
+                config: Some(config_path.to_path_buf()),
+                out: out.ejecta.clone(),
                 shard: None,
                 threads: opt.threads,
                 keep_journal: false,
@@ -413,11 +428,11 @@ pub fn run(opt: &RunOptions) -> Result<()> {
     );
     if announce(Stage::Weight, &why) {
         let t = Instant::now();
-        super::weight::run(
-            std::slice::from_ref(&out.ejecta),
-            Some(config_path),
-            &out.weighted,
-        )?;
+        super::weight::run(&super::weight::WeightArgs {
+            ejecta: vec![out.ejecta.clone()],
+            config: Some(config_path.to_path_buf()),
+            out: out.weighted.clone(),
+        })?;
         timed(Stage::Weight, t, &mut timings);
     }
     produced.push(("weighted", out.weighted.clone()));
@@ -436,15 +451,13 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         }
         if announce(Stage::Fit, &why) {
             let t = Instant::now();
-            super::fit::run(
-                &out.weighted,
-                &out.fits,
-                &super::fit::FitOptions {
-                    table: Some(&out.table),
-                    config: Some(config_path),
-                    reference: &reference,
-                },
-            )?;
+            super::fit::run(&super::fit::FitArgs {
+                weighted: out.weighted.clone(),
+                out: out.fits.clone(),
+                table: Some(out.table.clone()),
+                config: Some(config_path.to_path_buf()),
+                reference: opt.reference.clone(),
+            })?;
             timed(Stage::Fit, t, &mut timings);
         }
         produced.push(("fits", out.fits.clone()));
@@ -466,13 +479,13 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         }
         if announce(Stage::SplashFunction, &why) {
             let t = Instant::now();
-            super::splash_function::run(
-                std::slice::from_ref(&out.ejecta),
-                Some(config_path),
-                &out.splash_function,
-                Some(&out.figures),
-                &reference,
-            )?;
+            super::splash_function::run(&super::splash_function::SplashFunctionArgs {
+                ejecta: vec![out.ejecta.clone()],
+                config: Some(config_path.to_path_buf()),
+                out: out.splash_function.clone(),
+                figures: Some(out.figures.clone()),
+                reference: opt.reference.clone(),
+            })?;
             timed(Stage::SplashFunction, t, &mut timings);
         }
         produced.push(("splash function", out.splash_function.clone()));
@@ -496,14 +509,14 @@ pub fn run(opt: &RunOptions) -> Result<()> {
         };
         if announce(Stage::Plot, &why) {
             let t = Instant::now();
-            super::plot::run(
-                &out.fits,
-                &out.weighted,
-                &out.ejecta,
-                &out.figures,
-                None,
-                &reference,
-            )?;
+            super::plot::run(&super::plot::PlotArgs {
+                fits: out.fits.clone(),
+                weighted: out.weighted.clone(),
+                ejecta: out.ejecta.clone(),
+                out_dir: out.figures.clone(),
+                trajectory: None,
+                reference: opt.reference.clone(),
+            })?;
             crate::io::h5::write_atomic(&stamp, want.as_bytes())?;
             timed(Stage::Plot, t, &mut timings);
         }

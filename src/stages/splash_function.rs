@@ -23,6 +23,34 @@ use crate::splash_function::{
 use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
 
+/// The splash function for saltation models: per cell (impact speed, angle) the rebound's
+/// probability, restitution and angle, the bed ejecta's number, mass, energy, speed and
+/// angle, each with a bootstrap error over injections; the fitted laws (restitution
+/// against angle, rebound probability, ejecta and ejection speed against impact speed)
+/// with 95 % intervals; the ejection distributions per speed. Writes OUT (HDF5) and,
+/// beside it, OUT with .csv (the cells) and .json (everything but the histograms).
+#[derive(clap::Args)]
+pub struct SplashFunctionArgs {
+    /// The ejecta file (from `splash inject` or `splash merge`), in either counting mode.
+    /// Repeat it to pool sweeps of the same bed and mode run with different master seeds.
+    #[arg(long, required = true)]
+    pub ejecta: Vec<PathBuf>,
+    /// Take [weighting] (the impact-angle weights) and [fit] (bootstrap resamples and
+    /// seed) from this config instead of the one stored in the ejecta file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output file, e.g. splash_function.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also draw the splash function's figures (PNG + SVG, sf_*) into this folder.
+    #[arg(long)]
+    pub figures: Option<PathBuf>,
+    /// Reference values whose measured laws the figures draw (default: the copy of
+    /// data/reference.toml built into splash); their hash is recorded in the output.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+}
+
 /// Bins of the ejection-speed histograms (m/s) and their upper end.
 const SPEED_BIN: f64 = 0.05;
 const SPEED_MAX: f64 = 3.0;
@@ -32,13 +60,9 @@ pub fn companions(out: &Path) -> (PathBuf, PathBuf) {
     (out.with_extension("csv"), out.with_extension("json"))
 }
 
-pub fn run(
-    files: &[PathBuf],
-    config: Option<&Path>,
-    out: &Path,
-    figures: Option<&Path>,
-    reference: &Reference,
-) -> Result<()> {
+pub fn run(a: &SplashFunctionArgs) -> Result<()> {
+    let reference = &Reference::load(a.reference.as_deref())?;
+    let (files, out) = (a.ejecta.as_slice(), a.out.as_path());
     for f in files {
         super::check_distinct(f, out)?;
     }
@@ -54,7 +78,7 @@ pub fn run(
     }
     let (e, mut inputs) = super::weight::pool(files)?;
     inputs.push(("reference".into(), reference.sha256().to_string()));
-    let cfg = match config {
+    let cfg = match &a.config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
             &e.config_toml,
@@ -94,7 +118,7 @@ pub fn run(
         .with_context(|| format!("writing {}", csv_path.display()))?;
     write_atomic(&json_path, splash_function_json(&f, &hash).as_bytes())
         .with_context(|| format!("writing {}", json_path.display()))?;
-    if let Some(dir) = figures {
+    if let Some(dir) = &a.figures {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
         for (stem, fig) in draw(&f, reference) {

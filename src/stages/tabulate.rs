@@ -21,6 +21,43 @@ use anyhow::{anyhow, bail, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Set fits files side by side (Markdown): per impact speed, B, exp(mu), sigma, bed ejecta
+/// per impact, backward fraction and mean ejection speeds, each with its bootstrap 95%
+/// interval
+#[derive(clap::Args)]
+pub struct TabulateArgs {
+    /// One row source: LABEL=FITS.h5, or LABEL=FITS.h5#FIT to take B from another angle
+    /// fit (angle_exp_ml, angle_exp_loglin; default angle_exp_ls); the path follows the
+    /// last `=`. Repeat it.
+    #[arg(long = "row", required = true)]
+    pub rows: Vec<String>,
+    /// Write the table here instead of printing it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The bed-to-bed variation: each bed's surface figures, its fitted figures per speed,
+/// the spread between beds against the spread within one, and which surface figure
+/// correlates with B and the backward fraction (Markdown)
+#[derive(clap::Args)]
+pub struct BedVariationArgs {
+    /// A bed file. Repeat it, one per --fits, in the same order.
+    #[arg(long = "bed", required = true)]
+    pub beds: Vec<PathBuf>,
+    /// The fits file of that bed's injections alone (`[weighting] bed`).
+    #[arg(long = "fits", required = true)]
+    pub fits: Vec<PathBuf>,
+    /// The fits file of all beds pooled.
+    #[arg(long)]
+    pub pooled: Option<PathBuf>,
+    /// The fits file of the one-bed study, for comparison.
+    #[arg(long)]
+    pub single: Option<PathBuf>,
+    /// Write the report here instead of printing it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
 /// One row source: a label, a fits file, and the ejection-angle fit that gives B.
 pub struct RowSpec {
     pub label: String,
@@ -403,6 +440,22 @@ pub fn bed_variation(
         writeln!(out, "{line}")?;
     }
     Ok(out)
+}
+
+/// `splash tabulate`: parse the `--row` sources, tabulate them, write or print the table.
+pub fn run(a: &TabulateArgs) -> Result<()> {
+    let specs = a
+        .rows
+        .iter()
+        .map(|r| RowSpec::parse(r))
+        .collect::<Result<Vec<_>>>()?;
+    emit(&tabulate(&specs)?, a.out.as_deref())
+}
+
+/// `splash bed-variation`: the report of [`bed_variation`], written or printed.
+pub fn run_bed_variation(a: &BedVariationArgs) -> Result<()> {
+    let report = bed_variation(&a.beds, &a.fits, a.pooled.as_deref(), a.single.as_deref())?;
+    emit(&report, a.out.as_deref())
 }
 
 /// Write `text` to `out` (atomically) or print it.

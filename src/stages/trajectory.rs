@@ -3,38 +3,55 @@
 //! grains are ejected and when it ends; then the same start is integrated again by the engine,
 //! step for step identical, and positions are stored at evenly spaced times.
 
-use crate::config::Config;
+use crate::config::{Config, SweepMode};
 use crate::dem::Simulation;
 use crate::inject::{inject, injection_seed, launch_x, Launch, D_INCIDENT};
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
 use crate::io::trajectory_file::{write_trajectory, Trajectory};
 use anyhow::{anyhow, bail, Result};
-use std::path::Path;
+use std::path::PathBuf;
 
-/// Options of the trajectory stage.
-pub struct TrajectoryOptions {
+/// Run one injection and record snapshots of it (for Fig 1 of `splash plot`).
+#[derive(clap::Args)]
+pub struct TrajectoryArgs {
+    /// The prepared bed.
+    #[arg(long)]
+    pub bed: PathBuf,
     /// Impact speed (m/s).
+    #[arg(long)]
     pub speed: f64,
     /// Impact angle below the horizontal (deg).
+    #[arg(long)]
     pub angle: f64,
-    /// Launch position (m); default: that of injection k = 0 of the sweep's cell.
+    /// Launch position x0 (m); default: that of the sweep's injection k = 0 of this cell.
+    #[arg(long)]
     pub x0: Option<f64>,
-    /// Number of frames (>= 2).
+    /// Number of snapshots.
+    #[arg(long, default_value_t = 6)]
     pub frames: usize,
-    /// Time window from launch (s); default: up to the last recorded ejectum × 1.25.
+    /// Time window from launch (s); default: 1.25 x the time of the last ejectum. Given, the
+    /// injection is run only this long (fast even in study mode).
+    #[arg(long)]
     pub duration: Option<f64>,
-    /// Counting mode (default: the config's).
-    pub mode: Option<crate::config::SweepMode>,
+    /// Sweep rules (mode, stopping rule, seed) from this config instead of the bed's.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Counting mode, overriding the config (study | single-impact).
+    #[arg(long, value_parser = parse_mode)]
+    pub mode: Option<SweepMode>,
+    /// Output trajectory file, e.g. traj.h5.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
-/// `config`: the sweep's rules from this file instead of the bed's stored config.
-pub fn run(
-    bed_path: &Path,
-    config: Option<&Path>,
-    out: &Path,
-    o: &TrajectoryOptions,
-) -> Result<()> {
+/// `--mode`: a counting mode by its name.
+fn parse_mode(s: &str) -> Result<SweepMode, String> {
+    SweepMode::parse(s).ok_or_else(|| format!("{s:?}: use `study` or `single-impact`"))
+}
+
+pub fn run(o: &TrajectoryArgs) -> Result<()> {
+    let (bed_path, out) = (o.bed.as_path(), o.out.as_path());
     super::check_distinct(bed_path, out)?;
     if o.frames < 2 {
         bail!("--frames {}: need at least 2", o.frames);
@@ -49,7 +66,7 @@ pub fn run(
     }
     let bed = read_bed(bed_path)?;
     let hash = H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
-    let mut cfg = match config {
+    let mut cfg = match &o.config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
             &bed.config_toml,

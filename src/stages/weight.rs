@@ -24,7 +24,7 @@ use crate::weighting::{
     NORM,
 };
 use anyhow::{anyhow, bail, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn stored(h: &Histogram) -> StoredHist {
     StoredHist {
@@ -111,13 +111,29 @@ pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
     Ok((pooled, inputs))
 }
 
-pub fn run(files: &[PathBuf], config: Option<&Path>, out: &Path) -> Result<()> {
+/// Superpose the impact-angle cells of each speed with the weights of [weighting].
+#[derive(clap::Args)]
+pub struct WeightArgs {
+    /// The ejecta file (from `splash inject` or `splash merge`). Repeat it to pool sweeps of
+    /// the same bed and mode run with different master seeds.
+    #[arg(long, required = true)]
+    pub ejecta: Vec<PathBuf>,
+    /// Use this config instead of the one stored in the ejecta file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output weighted file, e.g. weighted.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(a: &WeightArgs) -> Result<()> {
+    let (files, out) = (a.ejecta.as_slice(), a.out.as_path());
     for f in files {
         super::check_distinct(f, out)?;
     }
     let (e, inputs) = pool(files)?;
     let ejecta = &files[0];
-    let cfg = match config {
+    let cfg = match &a.config {
         Some(p) => Config::load(p)?,
         None => Config::from_toml(
             &e.config_toml,
