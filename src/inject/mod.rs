@@ -55,7 +55,9 @@ mod stop;
 
 pub use injection::{inject, Launch};
 pub use plan::{in_spatial_order, injection_seed, launch_x, plan, PlannedInjection};
-pub use records::{cell_summary, Ejectum, InjectionRecord, InjectionResult, StopReason};
+pub use records::{
+    cell_summary, speeds, Ejectum, InjectionRecord, InjectionResult, StopReason, Tally,
+};
 pub use stop::{probe_stop, StopProbe, StopVariant, VariantStop};
 
 use crate::config::{Airborne, Config, Sweep, SweepMode};

@@ -125,6 +125,53 @@ pub struct InjectionRecord {
     pub result: InjectionResult,
 }
 
+/// The totals of a set of finished injections that a stage reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    pub injections: usize,
+    pub bed_ejecta: u64,
+    pub rebounds: usize,
+    /// Injections stopped at `[sweep] max_time`.
+    pub time_caps: usize,
+    /// Time steps integrated, and physical time simulated (s), summed.
+    pub steps: u64,
+    pub duration: f64,
+}
+
+impl Tally {
+    pub fn of(records: &[InjectionRecord]) -> Tally {
+        let mut t = Tally {
+            injections: records.len(),
+            ..Tally::default()
+        };
+        for r in records {
+            t.bed_ejecta += r.result.n_bed_ejecta();
+            t.rebounds += r.result.rebound().is_some() as usize;
+            t.time_caps += (r.result.stop == StopReason::TimeCap) as usize;
+            t.steps += r.result.steps;
+            t.duration += r.result.duration;
+        }
+        t
+    }
+
+    /// Bed ejecta per injection (0 for none).
+    pub fn ejecta_per_injection(&self) -> f64 {
+        self.bed_ejecta as f64 / self.injections.max(1) as f64
+    }
+}
+
+/// The impact speeds of `records`, each once, in increasing order (m/s).
+pub fn speeds(records: &[InjectionRecord]) -> Vec<f64> {
+    let mut speeds: Vec<f64> = Vec::new();
+    for r in records {
+        if !speeds.contains(&r.result.speed) {
+            speeds.push(r.result.speed);
+        }
+    }
+    speeds.sort_by(f64::total_cmp);
+    speeds
+}
+
 /// Per-cell splash-function summary of finished injections, in canonical order.
 pub fn cell_summary(records: &[InjectionRecord]) -> Vec<CellSummary> {
     let mut cells: Vec<CellSummary> = Vec::new();

@@ -489,6 +489,24 @@ pub struct StoredFit {
     pub params: Vec<StoredParam>,
 }
 
+/// The fits of the variable `var` ("vstar", "vzstar", ...) of one speed and population, in
+/// stored order.
+pub fn fits_of<'a>(
+    fits: &'a [StoredFit],
+    speed_index: usize,
+    population: &str,
+    var: &str,
+) -> Vec<&'a StoredFit> {
+    let prefix = format!("{var}_");
+    fits.iter()
+        .filter(|f| {
+            f.speed_index == speed_index
+                && f.population == population
+                && f.name.starts_with(&prefix)
+        })
+        .collect()
+}
+
 impl StoredFit {
     /// A string attribute ("" if absent).
     pub fn attr_str(&self, name: &str) -> String {

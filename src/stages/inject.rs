@@ -252,25 +252,18 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
 }
 
 fn summary(stage: &str, f: &EjectaFile, resumed: u64, secs: f64, out: &Path) {
-    let n = f.records.len();
-    let ejecta: u64 = f.records.iter().map(|r| r.result.n_bed_ejecta()).sum();
-    let rebounds = f
-        .records
-        .iter()
-        .filter(|r| r.result.rebound().is_some())
-        .count();
-    let caps = f
-        .records
-        .iter()
-        .filter(|r| r.result.stop == crate::inject::StopReason::TimeCap)
-        .count();
-    let steps: u64 = f.records.iter().map(|r| r.result.steps).sum();
+    let t = crate::inject::Tally::of(&f.records);
     eprintln!(
-        "{stage}: {n} injections ({resumed} from the journal, mode {}) in {secs:.1} s: \
-         {ejecta} bed ejecta ({:.2} per injection), {rebounds} rebounds, {caps} stopped at the time \
-         cap, {steps} steps -> {}",
+        "{stage}: {} injections ({resumed} from the journal, mode {}) in {secs:.1} s: \
+         {} bed ejecta ({:.2} per injection), {} rebounds, {} stopped at the time cap, {} steps \
+         -> {}",
+        t.injections,
         f.mode,
-        ejecta as f64 / n.max(1) as f64,
+        t.bed_ejecta,
+        t.ejecta_per_injection(),
+        t.rebounds,
+        t.time_caps,
+        t.steps,
         out.display()
     );
 }

@@ -117,37 +117,29 @@ fn inspect_bed(path: &Path) -> Result<()> {
 }
 
 fn inspect_ejecta(path: &Path) -> Result<()> {
-    use crate::inject::StopReason;
     let e = crate::io::read_ejecta(path)?;
-    let n = e.records.len();
-    let ejecta: u64 = e.records.iter().map(|r| r.result.n_bed_ejecta()).sum();
-    let rebounds = e
-        .records
-        .iter()
-        .filter(|r| r.result.rebound().is_some())
-        .count();
-    let caps = e
-        .records
-        .iter()
-        .filter(|r| r.result.stop == StopReason::TimeCap)
-        .count();
+    let t = crate::inject::Tally::of(&e.records);
+    let n = t.injections;
     let shard = e.shard.map_or("complete sweep".to_string(), |(i, k)| {
         format!("shard {i}/{k}")
     });
     println!("  mode            {}", e.mode);
     println!("  injections      {n} of {} ({shard})", e.total);
     println!(
-        "  bed ejecta      {ejecta} ({:.3} per injection)",
-        ejecta as f64 / n.max(1) as f64
+        "  bed ejecta      {} ({:.3} per injection)",
+        t.bed_ejecta,
+        t.ejecta_per_injection()
     );
-    println!("  rebounds        {rebounds} of {n}");
-    println!("  time caps       {caps} of {n} injections stopped at sweep.max_time");
-    let steps: u64 = e.records.iter().map(|r| r.result.steps).sum();
-    let dur: f64 = e.records.iter().map(|r| r.result.duration).sum();
+    println!("  rebounds        {} of {n}", t.rebounds);
     println!(
-        "  simulated       {:.3} s in {steps} steps ({:.1} ms per injection)",
-        dur,
-        1e3 * dur / n.max(1) as f64
+        "  time caps       {} of {n} injections stopped at sweep.max_time",
+        t.time_caps
+    );
+    println!(
+        "  simulated       {:.3} s in {} steps ({:.1} ms per injection)",
+        t.duration,
+        t.steps,
+        1e3 * t.duration / n.max(1) as f64
     );
     let cells = crate::inject::cell_summary(&e.records);
     if !cells.is_empty() {
@@ -289,14 +281,7 @@ fn time_window_lines(fits: &[crate::io::analysis_file::StoredFit], k: usize) {
     pops.dedup();
     for pop in pops {
         for var in ["vstar", "vzstar"] {
-            let mut here: Vec<_> = fits
-                .iter()
-                .filter(|x| {
-                    x.speed_index == k
-                        && x.population == pop
-                        && x.name.starts_with(&format!("{var}_"))
-                })
-                .collect();
+            let mut here = crate::io::analysis_file::fits_of(fits, k, pop, var);
             here.sort_by(|a, b| a.attr_f64("aic_rank").total_cmp(&b.attr_f64("aic_rank")));
             let Some(best) = here.first() else { continue };
             let ms = |t: f64| (t * 1e4).round() / 10.0;

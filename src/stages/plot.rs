@@ -10,7 +10,7 @@
 //! With `--trajectory` also Fig 1, snapshots of one collision. All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
 
 use crate::io::analysis_file::TimeWindowSample;
-use crate::io::analysis_file::{read_fits, read_weighted, StoredFit};
+use crate::io::analysis_file::{fits_of, read_fits, read_weighted, StoredFit};
 use crate::io::read_ejecta;
 use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit, TailGroup};
@@ -293,13 +293,7 @@ pub fn run(a: &PlotArgs) -> Result<()> {
     }
 
     // Fig 4 and the splash function, from the ejecta file.
-    let mut speeds: Vec<f64> = Vec::new();
-    for r in &ej.records {
-        if !speeds.contains(&r.result.speed) {
-            speeds.push(r.result.speed);
-        }
-    }
-    speeds.sort_by(f64::total_cmp);
+    let speeds = crate::inject::speeds(&ej.records);
     let mut ejecta_lines = Vec::new();
     let mut rest_lines = Vec::new();
     for &v in &speeds {
@@ -421,14 +415,7 @@ fn time_window_figure(
                         &w.vz_star
                     };
                     let pop = format!("time_window_{}", w.window);
-                    let here: Vec<&StoredFit> = fits
-                        .iter()
-                        .filter(|f| {
-                            f.speed_index == k
-                                && f.population == pop
-                                && f.name.starts_with(&format!("{var}_"))
-                        })
-                        .collect();
+                    let here = fits_of(fits, k, &pop, var);
                     let best_aic = here
                         .iter()
                         .map(|f| f.attr_f64("aic"))

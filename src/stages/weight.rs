@@ -169,13 +169,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
     }
     let on_bed =
         |r: &crate::inject::InjectionRecord| cfg.weighting.bed.is_none_or(|b| r.k % n_beds == b);
-    let mut speeds: Vec<f64> = Vec::new();
-    for r in &e.records {
-        if !speeds.contains(&r.result.speed) {
-            speeds.push(r.result.speed);
-        }
-    }
-    speeds.sort_by(f64::total_cmp);
+    let speeds = crate::inject::speeds(&e.records);
     let mut out_speeds = Vec::new();
     let mut time_windows = Vec::new();
     // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.
