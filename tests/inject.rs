@@ -286,10 +286,42 @@ fn sweep_benchmark_writes_the_inject_file() {
     let by_exact = f.dir.join("bench_exact_1.h5");
     let text = bench(&active, &by_exact, &["--exact"]);
     assert!(text.contains("exact (every grain"), "{text}");
-    assert_eq!(
-        read_ejecta(&by_exact).unwrap().records,
-        read_ejecta(&by_inject).unwrap().records
-    );
+    let exact = read_ejecta(&by_exact).unwrap();
+    assert_eq!(exact.records, read_ejecta(&by_inject).unwrap().records);
+    // The grain-steps it reports are those of the file: every grain of the bed and the incident
+    // one in every step, less, in single-impact mode, each recorded grain for the steps after
+    // the one in which it left (k = t / dt).
+    let grains = splash::io::bed_file::read_bed(&f.bed)
+        .unwrap()
+        .state
+        .grains
+        .len() as u64
+        + 1;
+    let dt = Config::from_toml(&exact.config_toml, "file")
+        .unwrap()
+        .sim_params()
+        .dt;
+    let want: u64 = exact
+        .records
+        .iter()
+        .map(|r| {
+            let steps = r.result.steps;
+            let gone: u64 = r
+                .result
+                .ejecta
+                .iter()
+                .map(|e| steps - (e.t / dt).round() as u64)
+                .sum();
+            steps * grains - gone
+        })
+        .sum();
+    let reported: u64 = text
+        .lines()
+        .find_map(|l| l.split_once(" grain-steps integrated"))
+        .and_then(|(n, _)| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no grain-steps line: {text}"));
+    assert_eq!(reported, want, "{text}");
+    assert!(text.contains("x the exact engine's"), "{text}");
 }
 
 /// A run killed (SIGKILL) in mid-sweep, once its journal holds two injections, and rerun

@@ -38,6 +38,10 @@ pub(super) struct Injection {
     pub(super) all_grains: Vec<u32>,
     /// The bed's index of each simulated grain (the bed is simulated in spatial order).
     pub(super) bed_index: Vec<u32>,
+    /// Grains taken out (single-impact mode), and the grain-steps integrated so far: per step
+    /// the active set's awake grains, or every grain still in the simulation without one.
+    pub(super) n_removed: usize,
+    pub(super) grain_steps: u64,
 }
 
 impl Injection {
@@ -107,6 +111,8 @@ impl Injection {
             other: Vec::new(),
             all_grains: (0..n as u32).collect(),
             bed_index,
+            n_removed: 0,
+            grain_steps: 0,
             sim,
         })
     }
@@ -125,6 +131,9 @@ impl Injection {
         let sim = &mut self.sim;
         let inc = self.inc;
         sim.step();
+        self.grain_steps +=
+            sim.awake()
+                .map_or(self.all_grains.len() - self.n_removed, <[u32]>::len) as u64;
         let grav = sim.p.gravity;
         if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -grav) {
             self.touched = true;
@@ -246,6 +255,7 @@ impl Injection {
                 }
             }
         }
+        self.n_removed += leaving.len();
         for i in leaving {
             sim.remove(i);
         }
@@ -276,6 +286,16 @@ pub struct Launch {
     pub mode: SweepMode,
 }
 
+/// The computing work of one injection: the time steps integrated (the free-flight skip's
+/// jumps not counted) and the grain-steps among them (see [`inject_measured`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    pub steps: u64,
+    /// Per integrated step, the grains the active set has awake (every grain still in the
+    /// simulation without an active set), summed.
+    pub grain_steps: u64,
+}
+
 /// Run one injection into a clone of `bed` (see the module doc for the rules).
 pub fn inject(
     params: &SimParams,
@@ -283,6 +303,16 @@ pub fn inject(
     cfg: &Config,
     launch: &Launch,
 ) -> Result<InjectionResult, String> {
+    inject_measured(params, bed, cfg, launch).map(|(r, _)| r)
+}
+
+/// [`inject`], also returning its [`Work`] (for `splash bench`: the cost per awake grain-step).
+pub fn inject_measured(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    launch: &Launch,
+) -> Result<(InjectionResult, Work), String> {
     let mut run = Injection::new(params, bed, cfg, launch)?;
     let ke_max = run.e_inc * cfg.sweep.energy_fraction;
     let stop = loop {
@@ -311,5 +341,9 @@ pub fn inject(
             }
         }
     };
-    Ok(run.finish(launch, stop))
+    let work = Work {
+        steps: run.steps(),
+        grain_steps: run.grain_steps,
+    };
+    Ok((run.finish(launch, stop), work))
 }

@@ -53,7 +53,7 @@ mod plan;
 mod records;
 mod stop;
 
-pub use injection::{inject, Launch};
+pub use injection::{inject, inject_measured, Launch, Work};
 pub use plan::{in_spatial_order, injection_seed, launch_x, plan, PlannedInjection};
 pub use records::{
     cell_summary, speeds, Ejectum, InjectionRecord, InjectionResult, StopReason, Tally,

@@ -23,7 +23,9 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 3)]
     pub repeats: u32,
     /// Instead: run a sample of the sweep (every cell, --per-cell injections each) and
-    /// project the full study's wall time.
+    /// project the full study's wall time; also the cost per grain-step integrated (the
+    /// active set's awake grains, or every grain in the exact computation) against the exact
+    /// engine's per grain-step on the same bed, measured just after.
     #[arg(long)]
     pub sweep: bool,
     /// With --sweep: injections per cell in the sample.
@@ -64,27 +66,40 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     }
 }
 
+/// Steps of the exact engine run beside a sweep sample for its per-grain cost.
+const ENGINE_STEPS: u64 = 20_000;
+
 /// `steps` steps of the bed, `repeats` times, one thread; the median time per grain and step.
 fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
+    let ns = engine_ns(bed_path, steps, repeats, true)?;
+    println!("ns per grain-step: {ns:.2}");
+    Ok(())
+}
+
+/// The median ns per grain-step of `repeats` runs of `steps` steps of the bed (one thread,
+/// every grain integrated every step), printing each run when `verbose`.
+fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result<f64> {
     let bed = read_bed(bed_path)?;
     let cfg = Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?;
     let params = cfg.sim_params();
     let n = bed.state.grains.len();
-    println!(
-        "bed {}: {} grains, {} floor grains, {} contacts",
-        bed_path.display(),
-        n,
-        bed.state.floor.x.len(),
-        bed.state.contacts.len()
-    );
-    println!(
-        "dt = {:.4e} s (t_c,min / {}), skin = {:.1} um, {} steps per run, {} runs",
-        params.dt,
-        cfg.integration.steps_per_contact,
-        params.skin * 1e6,
-        steps,
-        repeats
-    );
+    if verbose {
+        println!(
+            "bed {}: {} grains, {} floor grains, {} contacts",
+            bed_path.display(),
+            n,
+            bed.state.floor.x.len(),
+            bed.state.contacts.len()
+        );
+        println!(
+            "dt = {:.4e} s (t_c,min / {}), skin = {:.1} um, {} steps per run, {} runs",
+            params.dt,
+            cfg.integration.steps_per_contact,
+            params.skin * 1e6,
+            steps,
+            repeats
+        );
+    }
     // The grain order injections use (spatial).
     let (state, _) = crate::inject::in_spatial_order(&bed.state);
     let mut per = Vec::new();
@@ -94,7 +109,8 @@ fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
         sim.run(steps);
         let secs = t0.elapsed().as_secs_f64();
         let ns = secs * 1e9 / (steps as f64 * n as f64);
-        println!(
+        if verbose {
+            println!(
             "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs ({} in contact, {} sliding), {} floor pairs",
             r + 1,
             secs,
@@ -105,11 +121,11 @@ fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
             sim.counts.sliding,
             sim.listed_pairs().1
         );
+        }
         per.push(ns);
     }
     per.sort_by(f64::total_cmp);
-    println!("ns per grain-step: {:.2}", per[per.len() / 2]);
-    Ok(())
+    Ok(per[per.len() / 2])
 }
 
 /// Run `--per-cell` injections of every cell of the sweep, in parallel as `splash inject` does,
@@ -119,7 +135,7 @@ fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
 /// config with `injections_per_cell` = `--per-cell`.
 pub fn sweep(opt: &BenchArgs) -> Result<()> {
     let bed_path = opt.bed.as_path();
-    use crate::inject::{inject, plan, InjectionRecord};
+    use crate::inject::{inject_measured, plan, InjectionRecord, Work};
     use crate::io::ejecta_file::{write_ejecta, EjectaFile};
     use rayon::prelude::*;
     if let Some(out) = &opt.out {
@@ -170,13 +186,14 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         "bench [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta})",
     );
     let t0 = Instant::now();
-    let results: Vec<(InjectionRecord, f64)> = pool.install(|| {
+    let results: Vec<(InjectionRecord, f64, Work)> = pool.install(|| {
         planned
             .par_iter()
-            .map(|p| -> Result<(InjectionRecord, f64)> {
+            .map(|p| -> Result<(InjectionRecord, f64, Work)> {
                 let t = Instant::now();
-                let r = inject(&params, &bed.state, &cfg, &p.launch(cfg.sweep.mode))
-                    .map_err(anyhow::Error::msg)?;
+                let (r, work) =
+                    inject_measured(&params, &bed.state, &cfg, &p.launch(cfg.sweep.mode))
+                        .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
                 let rec = InjectionRecord {
                     index: p.index,
@@ -185,7 +202,7 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
                     seed: p.seed,
                     result: r,
                 };
-                Ok((rec, t.elapsed().as_secs_f64()))
+                Ok((rec, t.elapsed().as_secs_f64(), work))
             })
             .collect::<Result<Vec<_>>>()
     })?;
@@ -197,7 +214,7 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         "impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)"
     );
     for v in speeds {
-        let rows: Vec<&(InjectionRecord, f64)> =
+        let rows: Vec<&(InjectionRecord, f64, Work)> =
             results.iter().filter(|r| r.0.result.speed == v).collect();
         let n = rows.len().max(1) as f64;
         println!(
@@ -216,6 +233,20 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         n / wall,
         3600.0 * n / wall,
         steps as f64 / n
+    );
+    // The cost per grain-step the computation integrated, against the exact engine's on the
+    // same bed measured just after (one thread each: thread time over grain-steps).
+    let thread_secs: f64 = results.iter().map(|r| r.1).sum();
+    let grain_steps: u64 = results.iter().map(|r| r.2.grain_steps).sum();
+    let integrated: u64 = results.iter().map(|r| r.2.steps).sum();
+    let per_grain_step = thread_secs * 1e9 / grain_steps.max(1) as f64;
+    let exact = engine_ns(bed_path, ENGINE_STEPS, 3, false)?;
+    println!(
+        "{grain_steps} grain-steps integrated ({:.1} awake grains per step on average): \
+         {per_grain_step:.1} ns per awake grain-step, {:.2}x the exact engine's {exact:.2} ns per \
+         grain-step on this bed (measured just after: {ENGINE_STEPS} steps, median of 3)",
+        grain_steps as f64 / integrated.max(1) as f64,
+        per_grain_step / exact
     );
     let factor = full as f64 / sample.injections_per_cell as f64;
     if let Some(out) = &opt.out {
