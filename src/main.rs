@@ -2,6 +2,8 @@
 //! message and a non-zero exit code. No physics and no file formats here. Each subcommand's
 //! arguments, with their help text, are its stage's `Args` struct in `splash::stages`.
 
+#![deny(unsafe_code)]
+
 use clap::{Parser, Subcommand};
 use splash::stages;
 use std::process::ExitCode;
@@ -46,6 +48,7 @@ enum Cmd {
 /// Output piped into a reader that stops early (`splash inspect f.h5 | head`) ends the
 /// process quietly, as it does a Unix tool, instead of a panic in `println!`.
 #[cfg(unix)]
+#[allow(unsafe_code)] // the binary's one `unsafe`: a libc call
 fn restore_sigpipe() {
     // SAFETY: called first in `main`, before any thread exists; SIG_DFL is a valid handler.
     unsafe {
