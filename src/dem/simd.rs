@@ -121,9 +121,10 @@ pub(super) trait Kernel {
     fn run<I: Isa>(self, isa: I) -> Self::Output;
 }
 
-/// Run `kernel` in its AVX2 form if `simd` allows it and the CPU has AVX2, in its portable form
-/// otherwise (looked up on every call: a cached flag saved nothing measurable).
+/// Run `kernel` in its AVX2 form if `simd` allows it and the CPU has AVX2 (looked up on every
+/// call, as the loops did before they were split out), in its portable form otherwise.
 #[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
 pub(super) fn dispatch<K: Kernel>(simd: Simd, kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     if simd == Simd::Auto {
@@ -132,7 +133,6 @@ pub(super) fn dispatch<K: Kernel>(simd: Simd, kernel: K) -> K::Output {
             return unsafe { run_avx2(kernel, isa) };
         }
     }
-    let _ = simd;
     kernel.run(Portable)
 }
 

@@ -111,16 +111,17 @@ fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result
         let ns = secs * 1e9 / (steps as f64 * n as f64);
         if verbose {
             println!(
-            "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs ({} in contact, {} sliding), {} floor pairs",
-            r + 1,
-            secs,
-            ns,
-            sim.list_builds(),
-            sim.listed_pairs().0,
-            sim.counts.contacts,
-            sim.counts.sliding,
-            sim.listed_pairs().1
-        );
+                "run {}: {:.3} s, {:.2} ns per grain-step, {} list builds, {} listed pairs \
+                 ({} in contact, {} sliding), {} floor pairs",
+                r + 1,
+                secs,
+                ns,
+                sim.list_builds(),
+                sim.listed_pairs().0,
+                sim.counts.contacts,
+                sim.counts.sliding,
+                sim.listed_pairs().1
+            );
         }
         per.push(ns);
     }

@@ -380,7 +380,11 @@ pub struct FitArgs {
 }
 
 pub fn run(opt: &FitArgs) -> Result<()> {
-    let reference = &Reference::load(opt.reference.as_deref())?;
+    run_with(opt, &Reference::load(opt.reference.as_deref())?)
+}
+
+/// [`run`] with the reference values already loaded (`opt.reference` is not read again).
+pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
     let (weighted, out) = (opt.weighted.as_path(), opt.out.as_path());
     super::check_distinct(weighted, out)?;
     let table = opt.table.as_deref();

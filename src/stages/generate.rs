@@ -1,10 +1,11 @@
 //! `splash generate`: a loose random column of the config's bed recipe, at rest above the floor,
 //! written as an unrelaxed bed file.
 
+use crate::config::Config;
 use crate::io::bed_file::{write_bed, BedFile, BedInfo};
 use crate::prep;
 use anyhow::{Context, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Place the bed's grains at random, at rest, in a loose column above the floor.
 #[derive(clap::Args)]
@@ -21,12 +22,16 @@ pub struct GenerateArgs {
 }
 
 pub fn run(a: &GenerateArgs) -> Result<()> {
-    let out = a.out.as_path();
     let mut cfg = super::load_config(a.config.as_deref())?;
     if let Some(s) = a.seed {
         cfg.bed.seed = s;
     }
-    let state = prep::generate(&cfg, cfg.bed.seed).map_err(anyhow::Error::msg)?;
+    write_generated(&cfg, &a.out)
+}
+
+/// Generate the bed of `cfg` (its `[bed] seed`) and write it to `out`.
+pub fn write_generated(cfg: &Config, out: &Path) -> Result<()> {
+    let state = prep::generate(cfg, cfg.bed.seed).map_err(anyhow::Error::msg)?;
     let dt = cfg.sim_params().dt;
     let bed = BedFile {
         info: BedInfo::from_state(&state, dt, false),

@@ -132,7 +132,11 @@ pub struct PlotArgs {
 }
 
 pub fn run(a: &PlotArgs) -> Result<()> {
-    let reference = &Reference::load(a.reference.as_deref())?;
+    run_with(a, &Reference::load(a.reference.as_deref())?)
+}
+
+/// [`run`] with the reference values already loaded (`a.reference` is not read again).
+pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
     let out_dir = a.out_dir.as_path();
     let wt = &reference.wind_tunnel;
     let ff = read_fits(&a.fits)?;

@@ -285,11 +285,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
             );
             if announce(Stage::Generate, &why) {
                 let t = Instant::now();
-                super::generate::run(&super::generate::GenerateArgs {
-                    config: Some(config_path.to_path_buf()),
-                    out: out.bed_raw.clone(),
-                    seed: None,
-                })?;
+                super::generate::write_generated(&cfg, &out.bed_raw)?;
                 timed(Stage::Generate, t, &mut timings);
             }
             if opt.until >= Stage::Relax {
@@ -451,13 +447,14 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         }
         if announce(Stage::Fit, &why) {
             let t = Instant::now();
-            super::fit::run(&super::fit::FitArgs {
+            let args = super::fit::FitArgs {
                 weighted: out.weighted.clone(),
                 out: out.fits.clone(),
                 table: Some(out.table.clone()),
                 config: Some(config_path.to_path_buf()),
                 reference: opt.reference.clone(),
-            })?;
+            };
+            super::fit::run_with(&args, &reference)?;
             timed(Stage::Fit, t, &mut timings);
         }
         produced.push(("fits", out.fits.clone()));
@@ -479,13 +476,14 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         }
         if announce(Stage::SplashFunction, &why) {
             let t = Instant::now();
-            super::splash_function::run(&super::splash_function::SplashFunctionArgs {
+            let args = super::splash_function::SplashFunctionArgs {
                 ejecta: vec![out.ejecta.clone()],
                 config: Some(config_path.to_path_buf()),
                 out: out.splash_function.clone(),
                 figures: Some(out.figures.clone()),
                 reference: opt.reference.clone(),
-            })?;
+            };
+            super::splash_function::run_with(&args, &reference)?;
             timed(Stage::SplashFunction, t, &mut timings);
         }
         produced.push(("splash function", out.splash_function.clone()));
@@ -509,14 +507,15 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         };
         if announce(Stage::Plot, &why) {
             let t = Instant::now();
-            super::plot::run(&super::plot::PlotArgs {
+            let args = super::plot::PlotArgs {
                 fits: out.fits.clone(),
                 weighted: out.weighted.clone(),
                 ejecta: out.ejecta.clone(),
                 out_dir: out.figures.clone(),
                 trajectory: None,
                 reference: opt.reference.clone(),
-            })?;
+            };
+            super::plot::run_with(&args, &reference)?;
             crate::io::h5::write_atomic(&stamp, want.as_bytes())?;
             timed(Stage::Plot, t, &mut timings);
         }

@@ -61,7 +61,11 @@ pub fn companions(out: &Path) -> (PathBuf, PathBuf) {
 }
 
 pub fn run(a: &SplashFunctionArgs) -> Result<()> {
-    let reference = &Reference::load(a.reference.as_deref())?;
+    run_with(a, &Reference::load(a.reference.as_deref())?)
+}
+
+/// [`run`] with the reference values already loaded (`a.reference` is not read again).
+pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
     let (files, out) = (a.ejecta.as_slice(), a.out.as_path());
     for f in files {
         super::check_distinct(f, out)?;
