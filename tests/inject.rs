@@ -269,13 +269,41 @@ fn sweep_benchmark_writes_the_inject_file() {
         args.extend(extra);
         String::from_utf8_lossy(&splash(&args).stdout).into_owned()
     };
+    // With the step profile: the same injections, and its bands hold every step and grain-step.
     let by_bench = f.dir.join("bench_1.h5");
-    let text = bench(&f.config, &by_bench, &[]);
+    let text = bench(&f.config, &by_bench, &["--by-awake"]);
     assert!(text.contains("projected full study"), "{text}");
     assert_eq!(content(&by_bench), content(&by_inject));
     assert_eq!(
         read_ejecta(&by_bench).unwrap(),
         read_ejecta(&by_inject).unwrap()
+    );
+    let number = |line: Option<&str>, field: usize| -> u64 {
+        line.and_then(|l| l.split_whitespace().nth(field))
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("field {field} missing: {text}"))
+    };
+    let all = text.lines().find(|l| l.trim_start().starts_with("all "));
+    let integrated = text.lines().find(|l| l.contains(" grain-steps integrated"));
+    let steps: u64 = read_ejecta(&by_bench)
+        .unwrap()
+        .records
+        .iter()
+        .map(|r| r.result.steps)
+        .sum();
+    assert_eq!(number(all, 1), steps, "{text}");
+    assert_eq!(number(all, 2), number(integrated, 0), "{text}");
+    let bands = text
+        .lines()
+        .skip_while(|l| !l.contains("awake grains   steps (%)"))
+        .skip(1)
+        .take_while(|l| !l.trim_start().starts_with("all "));
+    let share: f64 = bands
+        .map(|l| l.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!(
+        (share - 100.0).abs() < 0.6,
+        "step shares sum to {share}: {text}"
     );
     // --exact: a config with the active set, run exactly, gives the exact injections.
     let active = sweep_variant(

@@ -26,5 +26,5 @@ pub use active::ActiveSetParams;
 pub use contact::{contact_time, ContactLaw};
 pub use diagnostics::Energy;
 pub use grains::{BedState, Contact, Floor, FloorContact, Grains};
-pub use integrate::{SimParams, Simulation, StepCounts};
+pub use integrate::{SimParams, Simulation, StepCounts, PACKED_ABOVE};
 pub use simd::Simd;

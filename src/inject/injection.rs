@@ -34,8 +34,9 @@ pub(super) struct Injection {
     pub(super) rebound_done: bool,
     pub(super) ejecta: Vec<Ejectum>,
     pub(super) other: Vec<Ejectum>,
-    /// 0, 1, ..., n - 1.
-    pub(super) all_grains: Vec<u32>,
+    /// Scratch of [`Injection::step`]: the (height, grain) that went to the other side of the
+    /// height's z0 in the step.
+    pub(super) crossed: Vec<(u32, u32)>,
     /// The bed's index of each simulated grain (the bed is simulated in spatial order).
     pub(super) bed_index: Vec<u32>,
     /// Grains taken out (single-impact mode), and the grain-steps integrated so far: per step
@@ -109,7 +110,7 @@ impl Injection {
             rebound_done: false,
             ejecta: Vec::new(),
             other: Vec::new(),
-            all_grains: (0..n as u32).collect(),
+            crossed: Vec::new(),
             bed_index,
             n_removed: 0,
             grain_steps: 0,
@@ -131,128 +132,143 @@ impl Injection {
         let sim = &mut self.sim;
         let inc = self.inc;
         sim.step();
-        self.grain_steps +=
-            sim.awake()
-                .map_or(self.all_grains.len() - self.n_removed, <[u32]>::len) as u64;
+        self.grain_steps += sim
+            .awake()
+            .map_or(sim.g.len() - self.n_removed, <[u32]>::len) as u64;
         let grav = sim.p.gravity;
         if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -grav) {
             self.touched = true;
             self.first_contact = sim.t - self.t_start;
         }
-        // Lift-offs: grains whose contact state changed in this step (few in any step).
         let t_now = sim.t - self.t_start;
-        let update = |i: usize, contact: &mut [bool], lift: &mut [(f64, f64, f64)]| {
-            let now = sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav;
-            if contact[i] && !now {
-                lift[i] = (t_now, sim.g.vx[i], sim.g.vz[i]);
-            }
-            contact[i] = now;
-        };
+        // The grains that went to the other side of a height's z0 in this step, as (height,
+        // grain): only they can have crossed it upward, and in most steps there are none.
+        let crossed = &mut self.crossed;
+        crossed.clear();
+        let n = sim.g.len();
+        let g = &sim.g;
+        let (ax, az, z) = (&g.ax[..n], &g.az[..n], &g.z[..n]);
+        let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
+        let (contact, lift) = (&mut self.contact[..n], &mut self.lift[..n]);
         match sim.awake() {
             Some(awake) => {
+                // Only the grains that moved in this step can have changed their contact state
+                // or crossed z0: one pass over them, the heights in order after it.
                 for &i in awake {
-                    update(i as usize, &mut self.contact, &mut self.lift);
+                    let i = i as usize;
+                    // Never taken; one test in place of a bounds check per array.
+                    if i >= n {
+                        continue;
+                    }
+                    let now = ax[i] != 0.0 || az[i] != -grav;
+                    if contact[i] & !now {
+                        lift[i] = (t_now, vx[i], vz[i]);
+                    }
+                    contact[i] = now;
+                    for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate() {
+                        if (z[i] >= z0) != up[i] {
+                            crossed.push((h as u32, i as u32));
+                        }
+                    }
                 }
+                // In the order of the heights, then of the awake list.
+                crossed.sort_by_key(|&(h, _)| h);
             }
             None => {
                 // Every grain moved: packed passes over blocks of grains find the few blocks
-                // where a grain's contact state changed.
+                // where a grain's contact state changed, and whether any grain went to the
+                // other side of a z0.
                 const BLOCK: usize = 32;
-                let n = sim.g.len();
-                let (ax, az) = (&sim.g.ax[..n], &sim.g.az[..n]);
                 for start in (0..n).step_by(BLOCK) {
                     let end = (start + BLOCK).min(n);
                     let changed = ax[start..end]
                         .iter()
                         .zip(&az[start..end])
-                        .zip(&self.contact[start..end])
+                        .zip(&contact[start..end])
                         .fold(false, |ch, ((&ax, &az), &c)| {
                             ch | (((ax != 0.0) | (az != -grav)) != c)
                         });
                     if changed {
                         for i in start..end {
-                            update(i, &mut self.contact, &mut self.lift);
+                            let now = ax[i] != 0.0 || az[i] != -grav;
+                            if contact[i] & !now {
+                                lift[i] = (t_now, vx[i], vz[i]);
+                            }
+                            contact[i] = now;
                         }
+                    }
+                }
+                for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate() {
+                    let up = &up[..n];
+                    let changed = z
+                        .iter()
+                        .zip(up)
+                        .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
+                    if changed {
+                        crossed.extend(
+                            (0..n)
+                                .filter(|&i| (z[i] >= z0) != up[i])
+                                .map(|i| (h as u32, i as u32)),
+                        );
                     }
                 }
             }
         }
-        let moved: &[u32] = sim.awake().unwrap_or(&self.all_grains);
         let mut leaving = Vec::new();
-        for h in 0..self.z0s.len() {
+        for &(h, i) in &self.crossed {
+            let (h, i) = (h as usize, i as usize);
             let z0 = self.z0s[h];
-            // Only a grain that went to the other side of z0 in this step can have crossed it
-            // upward; in most steps none did. Every grain moved: a packed pass finds whether
-            // any did.
-            if sim.awake().is_none() {
-                let n = sim.g.z.len();
-                let (z, up) = (&sim.g.z[..n], &self.up[h][..n]);
-                let changed = z
-                    .iter()
-                    .zip(up)
-                    .fold(false, |c, (&z, &u)| c | ((z >= z0) != u));
-                if !changed {
-                    continue;
-                }
+            let up = sim.g.z[i] >= z0;
+            self.up[h][i] = up;
+            if !up {
+                continue;
             }
-            // Only the grains that moved in this step can have crossed z0.
-            for &i in moved {
-                let i = i as usize;
-                let up = sim.g.z[i] >= z0;
-                if up == self.up[h][i] {
-                    continue;
-                }
-                self.up[h][i] = up;
-                if !up {
-                    continue;
-                }
-                if z0 == self.z0 {
-                    self.above[i] = true;
-                }
-                if self.recorded[h][i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
-                    continue;
-                }
-                let is_rebound = i == inc;
-                if is_rebound && !self.touched {
-                    continue;
-                }
-                self.recorded[h][i] = true;
-                let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
-                let t = sim.t - self.t_start;
-                let (lift_t, lift_vx, lift_vz) = if self.contact[i] {
-                    (t, vx, vz)
-                } else {
-                    self.lift[i]
-                };
-                let e = Ejectum {
-                    grain: self.bed_index[i],
-                    d: sim.g.d[i],
-                    m: sim.g.m[i],
-                    is_rebound,
-                    vx,
-                    vz,
-                    speed: (vx * vx + vz * vz).sqrt(),
-                    angle: libm::atan2(vz, vx).to_degrees(),
-                    t,
-                    x: sim.g.x[i],
-                    after_rebound: self.rebound_done,
-                    height_index: h as u32,
-                    lift_t,
-                    lift_vx,
-                    lift_vz,
-                    t_contact: t - self.first_contact,
-                };
-                if h > 0 {
-                    self.other.push(e);
-                    continue;
-                }
-                self.ejecta.push(e);
-                if is_rebound {
-                    self.rebound_done = true;
-                }
-                if self.mode == SweepMode::SingleImpact {
-                    leaving.push(i);
-                }
+            if z0 == self.z0 {
+                self.above[i] = true;
+            }
+            if self.recorded[h][i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+                continue;
+            }
+            let is_rebound = i == inc;
+            if is_rebound && !self.touched {
+                continue;
+            }
+            self.recorded[h][i] = true;
+            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+            let t = sim.t - self.t_start;
+            let (lift_t, lift_vx, lift_vz) = if self.contact[i] {
+                (t, vx, vz)
+            } else {
+                self.lift[i]
+            };
+            let e = Ejectum {
+                grain: self.bed_index[i],
+                d: sim.g.d[i],
+                m: sim.g.m[i],
+                is_rebound,
+                vx,
+                vz,
+                speed: (vx * vx + vz * vz).sqrt(),
+                angle: libm::atan2(vz, vx).to_degrees(),
+                t,
+                x: sim.g.x[i],
+                after_rebound: self.rebound_done,
+                height_index: h as u32,
+                lift_t,
+                lift_vx,
+                lift_vz,
+                t_contact: t - self.first_contact,
+            };
+            if h > 0 {
+                self.other.push(e);
+                continue;
+            }
+            self.ejecta.push(e);
+            if is_rebound {
+                self.rebound_done = true;
+            }
+            if self.mode == SweepMode::SingleImpact {
+                leaving.push(i);
             }
         }
         self.n_removed += leaving.len();
@@ -294,6 +310,28 @@ pub struct Work {
     /// Per integrated step, the grains the active set has awake (every grain still in the
     /// simulation without an active set), summed.
     pub grain_steps: u64,
+    /// With a step profile ([`inject_measured`]'s `profile`): the steps, grain-steps and time
+    /// of the steps in each band of awake grains ([`AWAKE_BANDS`]).
+    pub bands: Option<[Band; AWAKE_BANDS.len() + 1]>,
+}
+
+/// The upper ends of the bands of awake grains per step that a step profile sorts the steps
+/// into (each band holds the counts above the previous end up to its own; a last band holds
+/// the rest). A band from a few grains to a few thousand, about doubling.
+pub const AWAKE_BANDS: [usize; 10] = [1, 4, 9, 19, 39, 79, 159, 319, 639, 1279];
+
+/// The steps of one band of awake grains per step: how many, their grain-steps, and their
+/// time (ns, each step timed on its own, its bookkeeping included).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Band {
+    pub steps: u64,
+    pub grain_steps: u64,
+    pub nanos: u64,
+}
+
+/// The band of [`AWAKE_BANDS`] of a step with `awake` grains awake.
+pub fn awake_band(awake: usize) -> usize {
+    AWAKE_BANDS.partition_point(|&end| end < awake)
 }
 
 /// Run one injection into a clone of `bed` (see the module doc for the rules).
@@ -303,20 +341,35 @@ pub fn inject(
     cfg: &Config,
     launch: &Launch,
 ) -> Result<InjectionResult, String> {
-    inject_measured(params, bed, cfg, launch).map(|(r, _)| r)
+    inject_measured(params, bed, cfg, launch, false).map(|(r, _)| r)
 }
 
-/// [`inject`], also returning its [`Work`] (for `splash bench`: the cost per awake grain-step).
+/// [`inject`], also returning its [`Work`] (for `splash bench`: the cost per awake grain-step);
+/// with `profile`, each step is timed and the work sorted into bands of awake grains (two
+/// clock readings a step: a few tens of ns).
 pub fn inject_measured(
     params: &SimParams,
     bed: &BedState,
     cfg: &Config,
     launch: &Launch,
+    profile: bool,
 ) -> Result<(InjectionResult, Work), String> {
     let mut run = Injection::new(params, bed, cfg, launch)?;
     let ke_max = run.e_inc * cfg.sweep.energy_fraction;
+    let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
     let stop = loop {
-        run.step();
+        if profile {
+            let (t0, before) = (std::time::Instant::now(), run.grain_steps);
+            run.step();
+            let nanos = t0.elapsed().as_nanos() as u64;
+            let awake = run.grain_steps - before;
+            let b = &mut bands[awake_band(awake as usize)];
+            b.steps += 1;
+            b.grain_steps += awake;
+            b.nanos += nanos;
+        } else {
+            run.step();
+        }
         if run.steps() % CHECK_EVERY == 0 {
             if run.elapsed() >= cfg.sweep.max_time {
                 break StopReason::TimeCap;
@@ -344,6 +397,7 @@ pub fn inject_measured(
     let work = Work {
         steps: run.steps(),
         grain_steps: run.grain_steps,
+        bands: profile.then_some(bands),
     };
     Ok((run.finish(launch, stop), work))
 }

@@ -53,7 +53,7 @@ mod plan;
 mod records;
 mod stop;
 
-pub use injection::{inject, inject_measured, Launch, Work};
+pub use injection::{awake_band, inject, inject_measured, Band, Launch, Work, AWAKE_BANDS};
 pub use plan::{in_spatial_order, injection_seed, launch_x, plan, PlannedInjection};
 pub use records::{
     cell_summary, speeds, Ejectum, InjectionRecord, InjectionResult, StopReason, Tally,
@@ -80,6 +80,18 @@ pub const CHECK_EVERY: u64 = 100;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each band holds the counts above the previous end up to its own; the last the rest.
+    #[test]
+    fn awake_bands_cover_every_count_once() {
+        assert_eq!(awake_band(0), 0);
+        assert_eq!(awake_band(1), 0);
+        for (k, &end) in AWAKE_BANDS.iter().enumerate() {
+            assert_eq!(awake_band(end), k, "end {end}");
+            assert_eq!(awake_band(end + 1), k + 1, "after {end}");
+        }
+        assert_eq!(awake_band(usize::MAX), AWAKE_BANDS.len());
+    }
 
     #[test]
     fn estimates_and_cell_summary() {

@@ -49,14 +49,19 @@ pub struct BenchArgs {
     /// benchmark's hours of computing serve as data too.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// With --sweep: also time every step and print where the time goes by the number of
+    /// grains awake in the step (steps, grain-steps, share of the time, ns per step and per
+    /// awake grain-step in each band; the clock readings add a few tens of ns a step).
+    #[arg(long)]
+    pub by_awake: bool,
 }
 
 /// `splash bench`: the engine benchmark, or with `--sweep` the sweep benchmark ([`sweep`]).
 pub fn run(a: &BenchArgs) -> Result<()> {
-    if (a.out.is_some() || a.exact) && !a.sweep {
+    if (a.out.is_some() || a.exact || a.by_awake) && !a.sweep {
         bail!(
-            "bench: --out and --exact need --sweep (the engine benchmark writes no file and \
-             always runs the exact computation)"
+            "bench: --out, --exact and --by-awake need --sweep (the engine benchmark writes no \
+             file, always runs the exact computation and integrates every grain every step)"
         );
     }
     if a.sweep {
@@ -136,7 +141,7 @@ fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result
 /// config with `injections_per_cell` = `--per-cell`.
 pub fn sweep(opt: &BenchArgs) -> Result<()> {
     let bed_path = opt.bed.as_path();
-    use crate::inject::{inject_measured, plan, InjectionRecord, Work};
+    use crate::inject::{inject_measured, plan, Band, InjectionRecord, Work, AWAKE_BANDS};
     use crate::io::ejecta_file::{write_ejecta, EjectaFile};
     use rayon::prelude::*;
     if let Some(out) = &opt.out {
@@ -192,9 +197,14 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
             .par_iter()
             .map(|p| -> Result<(InjectionRecord, f64, Work)> {
                 let t = Instant::now();
-                let (r, work) =
-                    inject_measured(&params, &bed.state, &cfg, &p.launch(cfg.sweep.mode))
-                        .map_err(anyhow::Error::msg)?;
+                let (r, work) = inject_measured(
+                    &params,
+                    &bed.state,
+                    &cfg,
+                    &p.launch(cfg.sweep.mode),
+                    opt.by_awake,
+                )
+                .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
                 let rec = InjectionRecord {
                     index: p.index,
@@ -249,6 +259,17 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         grain_steps as f64 / integrated.max(1) as f64,
         per_grain_step / exact
     );
+    if opt.by_awake {
+        let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
+        for b in results.iter().filter_map(|r| r.2.bands) {
+            for (sum, one) in bands.iter_mut().zip(&b) {
+                sum.steps += one.steps;
+                sum.grain_steps += one.grain_steps;
+                sum.nanos += one.nanos;
+            }
+        }
+        print_bands(&bands, bed.state.grains.len() + 1);
+    }
     let factor = full as f64 / sample.injections_per_cell as f64;
     if let Some(out) = &opt.out {
         let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
@@ -268,4 +289,45 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
     }
     println!("projected full study: {:.0} s", wall * factor);
     Ok(())
+}
+
+/// The step profile of `splash bench --sweep --by-awake`: per band of awake grains per step
+/// (`AWAKE_BANDS`), the share of the steps, of the grain-steps and of the time, and the cost per
+/// step and per awake grain-step; `grains`: the grains of an injection (bed and incident).
+fn print_bands(bands: &[crate::inject::Band], grains: usize) {
+    use crate::inject::AWAKE_BANDS;
+    let steps: u64 = bands.iter().map(|b| b.steps).sum();
+    let grain_steps: u64 = bands.iter().map(|b| b.grain_steps).sum();
+    let nanos: u64 = bands.iter().map(|b| b.nanos).sum();
+    let pct = |a: u64, b: u64| 100.0 * a as f64 / b.max(1) as f64;
+    println!(
+        "by awake grains per step (each step timed, its bookkeeping included; from {} grains \
+         awake on, the drift and kick run over all {grains}):",
+        grains.div_ceil(crate::dem::PACKED_ABOVE)
+    );
+    println!(
+        "  awake grains   steps (%)  grain-steps (%)  time (%)  ns per step  ns per awake grain-step"
+    );
+    for (k, b) in bands.iter().enumerate() {
+        let lo = if k == 0 { 0 } else { AWAKE_BANDS[k - 1] + 1 };
+        let range = match AWAKE_BANDS.get(k) {
+            Some(&hi) => format!("{lo}-{hi}"),
+            None => format!("{lo}+"),
+        };
+        println!(
+            "  {range:>12}  {:>10.1}  {:>15.1}  {:>8.1}  {:>11.0}  {:>23.1}",
+            pct(b.steps, steps),
+            pct(b.grain_steps, grain_steps),
+            pct(b.nanos, nanos),
+            b.nanos as f64 / b.steps.max(1) as f64,
+            b.nanos as f64 / b.grain_steps.max(1) as f64
+        );
+    }
+    println!(
+        "  {:>12}  {steps:>10}  {grain_steps:>15}  {:>8.1}  {:>11.0}  {:>23.1}   (steps, grain-steps, s)",
+        "all",
+        nanos as f64 * 1e-9,
+        nanos as f64 / steps.max(1) as f64,
+        nanos as f64 / grain_steps.max(1) as f64
+    );
 }
