@@ -135,11 +135,6 @@ pub struct Simulation {
     pub(super) grav: Vec<f64>,
     /// Upper bound of any grain's displacement since the last neighbour-list build (m).
     pub(super) moved: f64,
-    /// Each grain's path length since the last list build (m), summed over its steps' shifts
-    /// while every step since the build ran over the list of awake grains (`travel_valid`);
-    /// the pair loop's bound for which pairs apart may touch.
-    pub(super) travel: Vec<f64>,
-    pub(super) travel_valid: bool,
     /// Each grain's predicted velocity and displacement in the current step, grain-major (see
     /// [`Motion`]).
     pub(super) mo: Vec<Motion>,
@@ -172,8 +167,6 @@ impl Simulation {
             inv_m: state.grains.m.iter().map(|m| 1.0 / m).collect(),
             grav: vec![p.gravity; n],
             moved: 0.0,
-            travel: vec![0.0; n],
-            travel_valid: true,
             g: state.grains,
             floor: state.floor,
             t: state.t,
@@ -233,8 +226,6 @@ impl Simulation {
     /// Build the neighbour lists anew (the contact history carried over).
     pub(super) fn rebuild(&mut self) {
         self.moved = 0.0;
-        self.travel.fill(0.0);
-        self.travel_valid = true;
         self.scratch.lists_valid = false;
         // With an active set, grains frozen since the last build keep their pairs.
         self.nl.build(
@@ -355,9 +346,7 @@ impl Simulation {
         let list = awake
             .as_deref()
             .filter(|l| self.packed_above * l.len() < self.g.x.len());
-        // 1–2: drift and predicted velocity (each moved grain's path summed on the list path
-        // only; the packed loops leave the per-grain bound unknown until the next build).
-        self.travel_valid &= list.is_some();
+        // 1–2: drift and predicted velocity.
         let s2max = self.drift(list);
         // Every grain has moved at most `moved` since the last build; listed pairs are
         // complete while that is under half the skin. (A bound from the two largest
@@ -425,7 +414,6 @@ impl Simulation {
                 max_square(mo)
             }
             Some(list) => {
-                let travel = &mut self.travel[..n];
                 let mut m = 0.0;
                 for &i in list {
                     let i = i as usize;
@@ -436,7 +424,6 @@ impl Simulation {
                     }
                     drift!(i);
                     let s2 = mo[i].shift2();
-                    travel[i] += s2.sqrt();
                     m = if s2 > m { s2 } else { m };
                 }
                 m

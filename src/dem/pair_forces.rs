@@ -44,15 +44,12 @@ pub(super) struct PairScratch {
     fz: Vec<f64>,
     /// Kept from step to step until the next list build (or, with an active set, until grains
     /// freeze or wake): the pairs evaluated (all, or those with an awake grain) that were in
-    /// contact (`in_contact[..n_in_contact]`) and apart (`apart[..n_apart]`) at the last
-    /// evaluation, in pair order, so that a step scans the pairs apart for candidates instead of
-    /// sorting every pair. The buffers only grow: a list is edited in place and re-sorted into
-    /// them without clearing (a cleared buffer of every listed pair would be written again with
-    /// zeros each time grains freeze or wake).
+    /// contact (`in_contact[..n_in_contact]`) and apart (`apart`) at the last evaluation, in
+    /// pair order, so that a step scans the pairs apart for candidates instead of sorting every
+    /// pair.
     pub(super) lists_valid: bool,
     n_in_contact: usize,
     apart: Vec<u32>,
-    n_apart: usize,
 }
 
 /// What an established contact's force needs: separation (j - i), contact distance, stored
@@ -130,25 +127,6 @@ struct ChunkForces {
     fz: [f64; LANES],
     sliding: [f64; LANES],
     touching: [f64; LANES],
-}
-
-/// Each grain's path length since the last list build (m), with the pair list, for the
-/// per-pair candidate bound of [`PairScratch::classify`].
-#[derive(Clone, Copy)]
-struct Travel<'a> {
-    path: &'a [f64],
-    first: &'a [u32],
-    second: &'a [u32],
-    /// Far above the round-off of the paths' sums (m).
-    margin: f64,
-}
-
-impl Travel<'_> {
-    /// How much closer the grains of pair `k` can have come since the list build (m).
-    #[inline(always)]
-    fn reach(&self, k: usize) -> f64 {
-        self.path[self.first[k] as usize] + self.path[self.second[k] as usize] + self.margin
-    }
 }
 
 /// The grains as the pair loops read them.
@@ -250,13 +228,7 @@ impl Simulation {
         let sc = &mut self.scratch;
         sc.prepare(np);
         let evaluated = self.active.as_ref().map(|a| &a.pairs[..]);
-        let travel = self.travel_valid.then(|| Travel {
-            path: &self.travel[..n],
-            first: pairs.first,
-            second: pairs.second,
-            margin: 1e-6 * self.p.skin,
-        });
-        let (n_in_contact, n_candidates) = sc.classify(pairs.ov, gaps, reach, travel, evaluated);
+        let (n_in_contact, n_candidates) = sc.classify(pairs.ov, gaps, reach, evaluated);
         let (n_opened, n_edges, n_still_closed, onsets, sliding, dropped);
         {
             let PairScratch {
@@ -312,17 +284,14 @@ impl Simulation {
 }
 
 impl PairScratch {
-    /// Room for `np` pairs in every per-pair array (they only grow; the loops use their first
-    /// `np`).
+    /// Room for `np` pairs in every per-pair array.
     #[inline(always)]
     fn prepare(&mut self, np: usize) {
-        if self.in_contact.len() < np {
-            self.in_contact.resize(np, 0);
-            self.candidates.resize(np, 0);
-            self.edges.resize(np, 0);
-            self.fx.resize(np, 0.0);
-            self.fz.resize(np, 0.0);
-        }
+        self.in_contact.resize(np, 0);
+        self.candidates.resize(np, 0);
+        self.edges.resize(np, 0);
+        self.fx.resize(np, 0.0);
+        self.fz.resize(np, 0.0);
     }
 
     /// Pass 1, branch-free and without touching the grains: the pairs in contact at the last
@@ -330,18 +299,12 @@ impl PairScratch {
     /// `reach` (`candidates`), among the `evaluated` pairs (None: all). From the lists kept
     /// from the last step when they are valid, from every pair otherwise. Returns the two
     /// counts.
-    ///
-    /// With `travel` (each grain's path since the list build), a pair apart is a candidate
-    /// only if its gap is under the sum of its two grains' paths: a tighter bound than `reach`
-    /// (twice the largest path of any grain) when most grains are frozen. Both bounds keep every
-    /// pair that touches now, so the contacts found, and the results, are the same.
     #[inline(always)]
     fn classify(
         &mut self,
         ovs: &[f64],
         gaps: &[f64],
         reach: f64,
-        travel: Option<Travel>,
         evaluated: Option<&[u32]>,
     ) -> (usize, usize) {
         let np = gaps.len();
@@ -363,34 +326,20 @@ impl PairScratch {
                 let (touch, apart): (Vec<u32>, Vec<u32>) =
                     listed.iter().partition(|&&k| ovs[k as usize] >= 0.0);
                 assert_eq!(
-                    (&in_contact[..n_in_contact], &self.apart[..self.n_apart]),
+                    (&in_contact[..n_in_contact], &self.apart[..]),
                     (&touch[..], &apart[..]),
                     "kept contact lists differ from a full sort"
                 );
             }
-            let apart = &self.apart[..self.n_apart];
-            match travel {
-                Some(t) => {
-                    for (p, &k) in apart.iter().enumerate() {
-                        candidates[n_candidates.min(p)] = k;
-                        n_candidates += (gaps[k as usize] < t.reach(k as usize)) as usize;
-                    }
-                }
-                None => {
-                    for (p, &k) in apart.iter().enumerate() {
-                        candidates[n_candidates.min(p)] = k;
-                        n_candidates += (gaps[k as usize] < reach) as usize;
-                    }
-                }
+            for (p, &k) in self.apart.iter().enumerate() {
+                candidates[n_candidates.min(p)] = k;
+                n_candidates += (gaps[k as usize] < reach) as usize;
             }
             return (n_in_contact, n_candidates);
         }
         // Every evaluated pair into those in contact and apart, and the candidates.
-        let n_evaluated = evaluated.map_or(np, <[u32]>::len);
-        if self.apart.len() < n_evaluated {
-            self.apart.resize(n_evaluated, 0);
-        }
-        let apart = &mut self.apart[..n_evaluated];
+        self.apart.resize(np, 0);
+        let apart = &mut self.apart[..np];
         let mut n_apart = 0;
         // The loop body, expanded in both loops below.
         macro_rules! split {
@@ -419,7 +368,7 @@ impl PairScratch {
                 }
             }
         }
-        self.n_apart = n_apart;
+        self.apart.truncate(n_apart);
         self.n_in_contact = n_in_contact;
         self.lists_valid = true;
         (n_in_contact, n_candidates)
@@ -439,28 +388,21 @@ impl PairScratch {
             return;
         }
         let (opened, closed) = self.edges[..n_edges].split_at(n_opened);
-        // Both lists are the first `n` and `m` of their buffers (`in_contact` as long as the
-        // pairs evaluated, so a pair that closes always has room).
-        let (mut n, mut m) = (n_in_contact, self.n_apart);
+        // `in_contact` keeps its length (the pairs evaluated); its first `n` are the list.
+        let mut n = n_in_contact;
         let (in_contact, apart) = (&mut self.in_contact, &mut self.apart);
         for k in opened {
             if let Ok(p) = in_contact[..n].binary_search(k) {
                 in_contact.copy_within(p + 1..n, p);
                 n -= 1;
             }
-            if let Err(p) = apart[..m].binary_search(k) {
-                if apart.len() == m {
-                    apart.push(0);
-                }
-                apart.copy_within(p..m, p + 1);
-                apart[p] = *k;
-                m += 1;
+            if let Err(p) = apart.binary_search(k) {
+                apart.insert(p, *k);
             }
         }
         for k in closed {
-            if let Ok(p) = apart[..m].binary_search(k) {
-                apart.copy_within(p + 1..m, p);
-                m -= 1;
+            if let Ok(p) = apart.binary_search(k) {
+                apart.remove(p);
             }
             if let Err(p) = in_contact[..n].binary_search(k) {
                 in_contact.copy_within(p..n, p + 1);
@@ -469,7 +411,6 @@ impl PairScratch {
             }
         }
         self.n_in_contact = n;
-        self.n_apart = m;
     }
 }
 
