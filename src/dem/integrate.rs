@@ -417,11 +417,6 @@ impl Simulation {
                 let mut m = 0.0;
                 for &i in list {
                     let i = i as usize;
-                    // Never taken (the list holds grains); one test in place of one bounds
-                    // check per array: every slice above has length n.
-                    if i >= n {
-                        continue;
-                    }
                     drift!(i);
                     let s2 = mo[i].shift2();
                     m = if s2 > m { s2 } else { m };
@@ -483,12 +478,7 @@ impl Simulation {
             }
             Some(list) => {
                 for &i in list {
-                    let i = i as usize;
-                    // As in the drift: one test for every array's bounds check.
-                    if i >= n {
-                        continue;
-                    }
-                    kick!(i);
+                    kick!(i as usize);
                 }
             }
         }

@@ -153,26 +153,29 @@ impl Injection {
         match sim.awake() {
             Some(awake) => {
                 // Only the grains that moved in this step can have changed their contact state
-                // or crossed z0: one pass over them, the heights in order after it.
+                // or crossed z0: one pass over them with the first height, one more per other
+                // height, so that the crossings come in the order of the heights, then of the
+                // awake list.
+                let (z0, up) = (self.z0s[0], &self.up[0][..n]);
                 for &i in awake {
                     let i = i as usize;
-                    // Never taken; one test in place of a bounds check per array.
-                    if i >= n {
-                        continue;
-                    }
-                    let now = ax[i] != 0.0 || az[i] != -grav;
+                    let now = (ax[i] != 0.0) | (az[i] != -grav);
                     if contact[i] & !now {
                         lift[i] = (t_now, vx[i], vz[i]);
                     }
                     contact[i] = now;
-                    for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate() {
-                        if (z[i] >= z0) != up[i] {
-                            crossed.push((h as u32, i as u32));
+                    if (z[i] >= z0) != up[i] {
+                        crossed.push((0, i as u32));
+                    }
+                }
+                for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate().skip(1) {
+                    let up = &up[..n];
+                    for &i in awake {
+                        if (z[i as usize] >= z0) != up[i as usize] {
+                            crossed.push((h as u32, i));
                         }
                     }
                 }
-                // In the order of the heights, then of the awake list.
-                crossed.sort_by_key(|&(h, _)| h);
             }
             None => {
                 // Every grain moved: packed passes over blocks of grains find the few blocks
