@@ -150,6 +150,14 @@ impl Injection {
         let (ax, az, z) = (&g.ax[..n], &g.az[..n], &g.z[..n]);
         let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
         let (contact, lift) = (&mut self.contact[..n], &mut self.lift[..n]);
+        // Grain i's contact state after this step, and its lift-off if it just left contact.
+        let update = |i: usize, contact: &mut [bool], lift: &mut [(f64, f64, f64)]| {
+            let now = (ax[i] != 0.0) | (az[i] != -grav);
+            if contact[i] & !now {
+                lift[i] = (t_now, vx[i], vz[i]);
+            }
+            contact[i] = now;
+        };
         match sim.awake() {
             Some(awake) => {
                 // Only the grains that moved in this step can have changed their contact state
@@ -159,11 +167,7 @@ impl Injection {
                 let (z0, up) = (self.z0s[0], &self.up[0][..n]);
                 for &i in awake {
                     let i = i as usize;
-                    let now = (ax[i] != 0.0) | (az[i] != -grav);
-                    if contact[i] & !now {
-                        lift[i] = (t_now, vx[i], vz[i]);
-                    }
-                    contact[i] = now;
+                    update(i, contact, lift);
                     if (z[i] >= z0) != up[i] {
                         crossed.push((0, i as u32));
                     }
@@ -193,11 +197,7 @@ impl Injection {
                         });
                     if changed {
                         for i in start..end {
-                            let now = ax[i] != 0.0 || az[i] != -grav;
-                            if contact[i] & !now {
-                                lift[i] = (t_now, vx[i], vz[i]);
-                            }
-                            contact[i] = now;
+                            update(i, contact, lift);
                         }
                     }
                 }
@@ -332,6 +332,14 @@ pub struct Band {
     pub nanos: u64,
 }
 
+impl std::ops::AddAssign for Band {
+    fn add_assign(&mut self, other: Band) {
+        self.steps += other.steps;
+        self.grain_steps += other.grain_steps;
+        self.nanos += other.nanos;
+    }
+}
+
 /// The band of [`AWAKE_BANDS`] of a step with `awake` grains awake.
 pub fn awake_band(awake: usize) -> usize {
     AWAKE_BANDS.partition_point(|&end| end < awake)
@@ -366,10 +374,11 @@ pub fn inject_measured(
             run.step();
             let nanos = t0.elapsed().as_nanos() as u64;
             let awake = run.grain_steps - before;
-            let b = &mut bands[awake_band(awake as usize)];
-            b.steps += 1;
-            b.grain_steps += awake;
-            b.nanos += nanos;
+            bands[awake_band(awake as usize)] += Band {
+                steps: 1,
+                grain_steps: awake,
+                nanos,
+            };
         } else {
             run.step();
         }

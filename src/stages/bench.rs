@@ -262,10 +262,8 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
     if opt.by_awake {
         let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
         for b in results.iter().filter_map(|r| r.2.bands) {
-            for (sum, one) in bands.iter_mut().zip(&b) {
-                sum.steps += one.steps;
-                sum.grain_steps += one.grain_steps;
-                sum.nanos += one.nanos;
+            for (sum, &one) in bands.iter_mut().zip(&b) {
+                *sum += one;
             }
         }
         print_bands(&bands, bed.state.grains.len() + 1);
