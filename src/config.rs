@@ -532,59 +532,179 @@ pub struct Config {
 /// The section names of [`Config`], in declaration order (the file's), read from `Config`'s
 /// own `Deserialize` implementation: a section added to the struct is listed with no other edit.
 pub fn sections() -> &'static [&'static str] {
-    static NAMES: std::sync::OnceLock<&'static [&'static str]> = std::sync::OnceLock::new();
+    static NAMES: std::sync::OnceLock<Vec<&'static str>> = std::sync::OnceLock::new();
     NAMES.get_or_init(|| {
-        let mut probe = field_names::Probe(None);
-        // The probe records the field list and refuses the rest, so the error is expected.
-        let _ = Config::deserialize(&mut probe);
-        probe.0.expect("Config deserialises as a struct")
+        let mut names: Vec<&'static str> = Vec::new();
+        for f in fields() {
+            let s = f.split('.').next().expect("a field has a section");
+            if names.last() != Some(&s) {
+                names.push(s);
+            }
+        }
+        names
     })
 }
 
-/// A serde `Deserializer` that records the field names a struct asks for and deserialises
-/// nothing: how [`sections`] reads the section names off [`Config`].
-mod field_names {
-    use serde::de::{self, Visitor};
+/// Every leaf field of [`Config`] as "section.key" ("weighting.table.speeds" for the nested
+/// table), in declaration order, read from the structs' own `Deserialize` implementations: a
+/// field added to a section is listed with no other edit (keys left out of the canonical TOML
+/// at their default included).
+pub fn fields() -> &'static [&'static str] {
+    static NAMES: std::sync::OnceLock<Vec<&'static str>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| {
+        let mut out = Vec::new();
+        Config::deserialize(field_names::Probe {
+            path: String::new(),
+            out: &mut out,
+        })
+        .expect("the probe deserialises every field");
+        out
+    })
+}
 
-    pub struct Probe(pub Option<&'static [&'static str]>);
+/// A serde `Deserializer` that walks a struct's fields, nested structs included, records the
+/// path of every leaf it is asked for and hands back a neutral value (0, false, "", an empty
+/// list, none, the first variant): how [`fields`] reads the field list off [`Config`].
+mod field_names {
+    use serde::de::{self, value::StrDeserializer, IntoDeserializer, Visitor};
+
+    pub struct Probe<'a> {
+        pub path: String,
+        pub out: &'a mut Vec<&'static str>,
+    }
 
     #[derive(Debug)]
-    pub struct Stop;
+    pub struct Stop(String);
 
     impl std::fmt::Display for Stop {
         fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("field names recorded")
+            f.write_str(&self.0)
         }
     }
 
     impl std::error::Error for Stop {}
 
     impl de::Error for Stop {
-        fn custom<T: std::fmt::Display>(_: T) -> Self {
-            Stop
+        fn custom<T: std::fmt::Display>(t: T) -> Self {
+            Stop(t.to_string())
         }
     }
 
-    impl<'de> de::Deserializer<'de> for &mut Probe {
+    impl Probe<'_> {
+        fn leaf(self) {
+            self.out.push(Box::leak(self.path.into_boxed_str()));
+        }
+    }
+
+    /// The fields of one struct, offered as the keys of a map.
+    struct Fields<'a, 'b> {
+        path: &'b str,
+        fields: &'static [&'static str],
+        next: usize,
+        out: &'a mut Vec<&'static str>,
+    }
+
+    impl<'de> de::MapAccess<'de> for Fields<'_, '_> {
+        type Error = Stop;
+
+        fn next_key_seed<K: de::DeserializeSeed<'de>>(
+            &mut self,
+            seed: K,
+        ) -> Result<Option<K::Value>, Stop> {
+            match self.fields.get(self.next) {
+                None => Ok(None),
+                Some(&f) => seed
+                    .deserialize(IntoDeserializer::<Stop>::into_deserializer(f))
+                    .map(Some),
+            }
+        }
+
+        fn next_value_seed<V: de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, Stop> {
+            let f = self.fields[self.next];
+            self.next += 1;
+            let path = if self.path.is_empty() {
+                f.to_string()
+            } else {
+                format!("{}.{f}", self.path)
+            };
+            seed.deserialize(Probe {
+                path,
+                out: self.out,
+            })
+        }
+    }
+
+    impl<'de> de::Deserializer<'de> for Probe<'_> {
         type Error = Stop;
 
         fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
-            Err(Stop)
+            Err(Stop(format!("{}: a field of an unexpected type", self.path)))
         }
 
         fn deserialize_struct<V: Visitor<'de>>(
             self,
             _name: &'static str,
             fields: &'static [&'static str],
-            _visitor: V,
+            visitor: V,
         ) -> Result<V::Value, Stop> {
-            self.0 = Some(fields);
-            Err(Stop)
+            visitor.visit_map(Fields {
+                path: &self.path,
+                fields,
+                next: 0,
+                out: self.out,
+            })
+        }
+
+        fn deserialize_bool<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_bool(false)
+        }
+
+        fn deserialize_f64<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_f64(0.0)
+        }
+
+        fn deserialize_u64<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_u64(0)
+        }
+
+        fn deserialize_u32<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.deserialize_u64(v)
+        }
+
+        fn deserialize_string<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_str("")
+        }
+
+        fn deserialize_seq<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_seq(de::value::SeqDeserializer::<_, Stop>::new(
+                std::iter::empty::<f64>(),
+            ))
+        }
+
+        fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Stop> {
+            self.leaf();
+            v.visit_none()
+        }
+
+        fn deserialize_enum<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            variants: &'static [&'static str],
+            v: V,
+        ) -> Result<V::Value, Stop> {
+            self.leaf();
+            let first: StrDeserializer<Stop> = variants[0].into_deserializer();
+            v.visit_enum(first)
         }
 
         serde::forward_to_deserialize_any! {
-            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
-            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            i8 i16 i32 i64 i128 u8 u16 u128 f32 char str bytes
+            byte_buf unit unit_struct newtype_struct tuple tuple_struct map
             identifier ignored_any
         }
     }
@@ -1116,6 +1236,30 @@ mod tests {
         let a = Config::from_toml("[fit]\nbootstrap_resamples = 50\n", "a").unwrap();
         assert_ne!(a.section_toml("fit"), c.section_toml("fit"));
         assert_eq!(a.section_toml("weighting"), c.section_toml("weighting"));
+    }
+
+    #[test]
+    fn the_fields_are_read_off_the_structs() {
+        let f = fields();
+        for want in [
+            "material.density",
+            "box.length",
+            "relax.max_speed",
+            "sweep.heights",
+            "sweep.quiet_checks",
+            "weighting.table.weights",
+            "weighting.bed",
+            "run.beds",
+        ] {
+            assert!(f.contains(&want), "{want} not in {f:?}");
+        }
+        // Each field is a key the parser takes, and leaves only: no section or table itself.
+        assert!(!f.contains(&"weighting.table") && !f.contains(&"sweep"));
+        let mut seen = std::collections::BTreeSet::new();
+        for name in f {
+            assert!(seen.insert(*name), "{name} twice");
+        }
+        assert!(f.len() > 50, "{} fields", f.len());
     }
 
     #[test]
