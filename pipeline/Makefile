@@ -15,7 +15,7 @@
 #   OUT      output folder (default out)
 #
 # Make compares times, not provenance: touching CONFIG reruns everything after it. `splash run`
-# reruns only the stages whose config sections changed. Both give identical files.
+# reruns only the stages that read what changed. Both give identical files.
 
 SPLASH  ?= ../target/release/splash
 CONFIG  ?= ../data/paper.toml

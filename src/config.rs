@@ -1,6 +1,6 @@
 //! The TOML configuration: one struct per section, defaults equal to the published study
 //! (docs/model.md), unknown keys rejected, and every field validated with its name, value and the
-//! allowed range. Stages depend on sections, not on the whole file: [`Config::section_toml`]
+//! allowed range. Stages read it through their parameter structs (`crate::params`); [`Config::section_toml`]
 //! gives the canonical text of a section, which provenance hashes.
 
 use serde::{Deserialize, Serialize};
@@ -299,6 +299,16 @@ pub struct Sweep {
     /// configs (and content hashes) of files made before it existed are unchanged.
     #[serde(skip_serializing_if = "is_default_heights")]
     pub heights: Vec<f64>,
+    /// Diameter of the incident grain (m; default 240e-6, the recipe's mean d̄). Its size and
+    /// mass only: the launch height, the ejection heights and √(g d̄) stay tied to d̄. Written
+    /// only when not the default, so that the configs (and content hashes) of files made before
+    /// it existed are unchanged.
+    #[serde(skip_serializing_if = "is_default_incident_diameter")]
+    pub incident_diameter: f64,
+}
+
+fn is_default_incident_diameter(d: &f64) -> bool {
+    d.to_bits() == crate::params::D_MEAN.to_bits()
 }
 
 fn is_default_heights(h: &[f64]) -> bool {
@@ -328,6 +338,7 @@ impl Default for Sweep {
             wake_acceleration: 100.0,
             quiet_checks: crate::dem::active::QUIET_CHECKS as u32,
             heights: vec![1.0],
+            incident_diameter: crate::params::D_MEAN,
         }
     }
 }
@@ -459,16 +470,6 @@ impl Default for Weighting {
             velocity: Velocity::Crossing,
             bed: None,
             time_windows: Vec::new(),
-        }
-    }
-}
-
-impl Weighting {
-    /// The (unnormalised) weight of the cell (impact speed, impact angle).
-    pub fn raw_weight(&self, speed: f64, angle: f64) -> Option<f64> {
-        match self.kind {
-            WeightKind::Exponential => Some((-angle / self.b).exp() / self.a),
-            WeightKind::Table => self.table.lookup(speed, angle),
         }
     }
 }
@@ -619,7 +620,10 @@ mod field_names {
             }
         }
 
-        fn next_value_seed<V: de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, Stop> {
+        fn next_value_seed<V: de::DeserializeSeed<'de>>(
+            &mut self,
+            seed: V,
+        ) -> Result<V::Value, Stop> {
             let f = self.fields[self.next];
             self.next += 1;
             let path = if self.path.is_empty() {
@@ -638,7 +642,10 @@ mod field_names {
         type Error = Stop;
 
         fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Stop> {
-            Err(Stop(format!("{}: a field of an unexpected type", self.path)))
+            Err(Stop(format!(
+                "{}: a field of an unexpected type",
+                self.path
+            )))
         }
 
         fn deserialize_struct<V: Visitor<'de>>(
@@ -756,7 +763,7 @@ impl Config {
 
     /// The canonical TOML text of one section (defaults filled in, comments and key order of the
     /// file dropped), e.g. `section_toml("sweep")`; `None` for a name that is not a section.
-    /// Provenance compares these, so a stage reruns only when a section it depends on changed.
+    /// A prepared bed's check compares these for the sections it must share with a sweep.
     pub fn section_toml(&self, name: &str) -> Option<String> {
         let value: toml::Table = toml::from_str(&self.to_toml()).ok()?;
         let mut one = toml::Table::new();
@@ -987,6 +994,13 @@ impl Config {
                 allowed: "must be an integer from 1 to 255".into(),
             });
         }
+        check(
+            p,
+            "sweep.incident_diameter",
+            sw.incident_diameter,
+            sw.incident_diameter > 0.0 && sw.incident_diameter < b.length / 3.0,
+            "must be > 0 and below box.length / 3 (m)",
+        )?;
         let w = &self.weighting;
         let inv = |field: &str, value: String, allowed: &str| ConfigError::Invalid {
             path: p.into(),
@@ -1095,7 +1109,7 @@ impl Config {
 
     /// Mass of a grain of diameter `d` (kg).
     pub fn mass(&self, d: f64) -> f64 {
-        self.material.density * std::f64::consts::PI * d * d * d / 6.0
+        crate::params::mass(self.material.density, d)
     }
 
     /// The shortest grain–grain contact time of the recipe (s): two grains of the smallest size.

@@ -2,6 +2,8 @@
 //!
 //! - [`dem`]: the engine (grains, contact law, neighbour list, time step); no files, no CLI.
 //! - [`config`]: the TOML configuration, its defaults (the published study) and validation.
+//! - [`params`]: what each stage reads of the configuration, one struct per stage, and the
+//!   comparison `splash run`'s up-to-date check makes of them.
 //! - [`prep`]: bed generation and relaxation, without files.
 //! - [`inject`]: one injection into a prepared bed and the sweep's seeds, without files.
 //! - [`io`]: every file the stages exchange (HDF5), and nothing else touches them.
@@ -20,6 +22,7 @@ pub mod config;
 pub mod dem;
 pub mod inject;
 pub mod io;
+pub mod params;
 pub mod plot;
 pub mod prep;
 pub mod reference;

@@ -2,8 +2,9 @@
 //! relaxation loop with its rest criterion. The `generate` and `relax` stages wrap these with
 //! file input and output.
 
-use crate::config::Config;
+use crate::config::Relax;
 use crate::dem::{BedState, Floor, Grains, Simulation};
+pub use crate::params::{GenerateParams, RelaxParams};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -11,11 +12,11 @@ use rand_chacha::ChaCha8Rng;
 /// Random non-overlapping positions, at rest, above the floor: the grains of the recipe in a
 /// random order, placed uniformly in a column of the box's width whose height gives the
 /// configured area fraction, starting one floor radius above the floor centres.
-pub fn generate(cfg: &Config, seed: u64) -> Result<BedState, String> {
-    let bed = &cfg.bed;
-    let l = cfg.box_.length;
-    let g = cfg.material.gravity;
-    let floor = Floor::uniform(cfg.box_.floor_count(), cfg.box_.floor_diameter, l);
+pub fn generate(p: &GenerateParams, seed: u64) -> Result<BedState, String> {
+    let bed = &p.recipe;
+    let l = p.box_.length;
+    let g = p.gravity;
+    let floor = Floor::uniform(p.box_.floor_count(), p.box_.floor_diameter, l);
     let mut sizes: Vec<f64> = bed
         .diameters
         .iter()
@@ -73,7 +74,7 @@ pub fn generate(cfg: &Config, seed: u64) -> Result<BedState, String> {
             }
             if free {
                 cells[r * ncols + c].push(n as u32);
-                grains.push(x, z, 0.0, 0.0, g, d, cfg.mass(d));
+                grains.push(x, z, 0.0, 0.0, g, d, p.mass(d));
                 placed = true;
                 break;
             }
@@ -259,15 +260,14 @@ pub enum RelaxStop {
     StepLimit,
 }
 
-/// Relax until at rest by the config's criterion (checked every `check_every` steps), the time
-/// cap, or `step_limit` steps from now. `progress(sim)` is called at each check.
+/// Relax until at rest by the criterion `r` (checked every `check_every` steps), the time cap,
+/// or `step_limit` steps from now. `progress(sim)` is called at each check.
 pub fn relax(
     sim: &mut Simulation,
-    cfg: &Config,
+    r: &Relax,
     step_limit: Option<u64>,
     mut progress: impl FnMut(&Simulation),
 ) -> RelaxStop {
-    let r = &cfg.relax;
     let start = sim.steps;
     loop {
         if sim.steps > 0 && at_rest(sim, r) {

@@ -11,8 +11,8 @@
 //! contact before it crossed z0), with the crossing's beside it (`*_z0`). Every figure is of
 //! the primary ejection height.
 
-use crate::config::Config;
 use crate::inject::{Ejectum, InjectionRecord};
+use crate::params::WeightFn;
 use crate::stats::histogram::Histogram;
 use crate::stats::laws::{fit_law, Law, LawFit, LawPoint};
 use crate::weighting::{cell_weights, weigh, Eject, Impact, Population};
@@ -345,7 +345,7 @@ fn points(law: &Law, cells: &[&CellFigures], of_angle: bool) -> Vec<LawPoint> {
 /// value Σ wⱼ yⱼ, error √(Σ wⱼ² seⱼ²) over the cells where the figure is finite (weights
 /// renormalised over those).
 pub fn weighted_over_angles(
-    cfg: &Config,
+    weights: &WeightFn,
     cells: &[CellFigures],
 ) -> Result<Vec<CellFigures>, String> {
     let mut speeds: Vec<f64> = cells.iter().map(|c| c.speed).collect();
@@ -354,7 +354,7 @@ pub fn weighted_over_angles(
     for v in speeds {
         let cs: Vec<&CellFigures> = cells.iter().filter(|c| c.speed == v).collect();
         let angles: Vec<f64> = cs.iter().map(|c| c.angle).collect();
-        let w = cell_weights(&cfg.weighting, v, &angles)?;
+        let w = cell_weights(weights, v, &angles)?;
         let values = (0..CELL_FIGURES.len())
             .map(|i| {
                 let (mut sw, mut sy, mut s2) = (0.0, 0.0, 0.0);
@@ -455,7 +455,7 @@ pub fn fit_laws(cells: &[CellFigures], weighted: &[CellFigures], sqrt_gd: f64) -
 /// [0, `speed_max`]) and angle (deg, 5° bins on [0, 180]) at one impact speed, at the z0
 /// crossing, weighted per injection as `splash weight` weighs them ([`weigh`]).
 pub fn ejection_histograms(
-    cfg: &Config,
+    weights: &WeightFn,
     records: &[InjectionRecord],
     speed: f64,
     speed_bin: f64,
@@ -465,7 +465,7 @@ pub fn ejection_histograms(
     let mut angles: Vec<f64> = rs.iter().map(|r| r.result.angle).collect();
     angles.sort_by(f64::total_cmp);
     angles.dedup();
-    let w = cell_weights(&cfg.weighting, speed, &angles)?;
+    let w = cell_weights(weights, speed, &angles)?;
     let impacts: Vec<Impact> = rs
         .iter()
         .map(|r| Impact {

@@ -11,7 +11,7 @@
 //! weights of a bootstrap resample from the injections drawn, so resampled cell counts are
 //! honoured. ⟨vₑ⟩ is the weighted mean ejection speed of the population itself.
 
-use crate::config::Weighting;
+pub use crate::params::{Bins, WeightFn};
 use crate::stats::{Histogram, Normalisation};
 
 /// Which ejecta a distribution is made of.
@@ -68,7 +68,7 @@ pub struct Impact {
 }
 
 /// The normalised weights of the angle cells of one speed (sum 1), or an error naming the cell.
-pub fn cell_weights(w: &Weighting, speed: f64, angles: &[f64]) -> Result<Vec<f64>, String> {
+pub fn cell_weights(w: &WeightFn, speed: f64, angles: &[f64]) -> Result<Vec<f64>, String> {
     let raw: Vec<f64> = angles
         .iter()
         .map(|&a| {
@@ -241,8 +241,8 @@ pub struct Distributions {
     pub weights: Vec<f64>,
 }
 
-/// Histograms of angle and v* on the bins of `w` for the weighted sample `s`.
-pub fn distributions(w: &Weighting, s: &[(f64, f64, f64)]) -> Distributions {
+/// Histograms of angle and v* on the bins `w` for the weighted sample `s`.
+pub fn distributions(w: &Bins, s: &[(f64, f64, f64)]) -> Distributions {
     let na = (w.angle_max / w.angle_bin_width).round().max(1.0) as usize;
     let nv = (w.vstar_max / w.vstar_bin_width).round().max(1.0) as usize;
     let mut angle = Histogram::uniform(0.0, w.angle_max, na).expect("validated bins");
@@ -275,6 +275,7 @@ pub const NORM: Normalisation = Normalisation::Density;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Weighting;
 
     /// The two histograms have the same normalised bins.
     fn assert_same(a: &crate::stats::histogram::Histogram, b: &crate::stats::histogram::Histogram) {
@@ -374,7 +375,7 @@ mod tests {
         let w = Weighting::default();
         let all = impacts();
         let one: Vec<&Impact> = all.iter().filter(|i| i.cell == 1).collect();
-        let cw = cell_weights(&w, 2.0, &[40.0]).unwrap();
+        let cw = cell_weights(&WeightFn::of(&w), 2.0, &[40.0]).unwrap();
         let re: Vec<Impact> = one
             .iter()
             .map(|i| Impact {
@@ -383,12 +384,12 @@ mod tests {
             })
             .collect();
         let refs: Vec<&Impact> = re.iter().collect();
-        let d = distributions(&w, &weigh(&refs, &cw, true, Population::All));
+        let d = distributions(&Bins::of(&w), &weigh(&refs, &cw, true, Population::All));
         let raw: Vec<(f64, f64, f64)> = one
             .iter()
             .flat_map(|i| i.ejecta.iter().map(|e| (e.angle, e.speed, 1.0)))
             .collect();
-        let r = distributions(&w, &raw);
+        let r = distributions(&Bins::of(&w), &raw);
         assert_same(&d.angle, &r.angle);
         assert_same(&d.vstar, &r.vstar);
     }
@@ -407,14 +408,14 @@ mod tests {
         };
         let all = impacts();
         let refs: Vec<&Impact> = all.iter().collect();
-        let cw = cell_weights(&w, 2.0, &[10.0, 20.0, 30.0]).unwrap();
-        let d = distributions(&w, &weigh(&refs, &cw, true, Population::Bed));
+        let cw = cell_weights(&WeightFn::of(&w), 2.0, &[10.0, 20.0, 30.0]).unwrap();
+        let d = distributions(&Bins::of(&w), &weigh(&refs, &cw, true, Population::Bed));
         let raw: Vec<(f64, f64, f64)> = all
             .iter()
             .flat_map(|i| i.ejecta.iter().filter(|e| !e.is_rebound))
             .map(|e| (e.angle, e.speed, 1.0))
             .collect();
-        let r = distributions(&w, &raw);
+        let r = distributions(&Bins::of(&w), &raw);
         assert!((d.mean_speed - r.mean_speed).abs() < 1e-12);
         assert_same(&d.angle, &r.angle);
     }
@@ -445,20 +446,20 @@ mod tests {
         let all = impacts();
         let refs: Vec<&Impact> = all.iter().collect();
         for &s in &speeds {
-            let a = cell_weights(&expo, s, &angles).unwrap();
-            let b = cell_weights(&table, s, &angles).unwrap();
+            let a = cell_weights(&WeightFn::of(&expo), s, &angles).unwrap();
+            let b = cell_weights(&WeightFn::of(&table), s, &angles).unwrap();
             for (x, y) in a.iter().zip(&b) {
                 assert!((x - y).abs() < 1e-14);
             }
             for per in [true, false] {
-                let da = distributions(&expo, &weigh(&refs, &a, per, Population::All));
-                let db = distributions(&table, &weigh(&refs, &b, per, Population::All));
+                let da = distributions(&Bins::of(&expo), &weigh(&refs, &a, per, Population::All));
+                let db = distributions(&Bins::of(&table), &weigh(&refs, &b, per, Population::All));
                 for (x, y) in da.angle.counts().iter().zip(db.angle.counts()) {
                     assert!((x - y).abs() < 1e-12);
                 }
             }
         }
-        assert!(cell_weights(&table, 3.0, &angles)
+        assert!(cell_weights(&WeightFn::of(&table), 3.0, &angles)
             .unwrap_err()
             .contains("weighting.table"));
     }

@@ -6,7 +6,7 @@ mod common;
 
 use splash::config::{Config, SweepMode};
 use splash::dem::Simulation;
-use splash::inject::{inject, Launch};
+use splash::inject::{inject, InjectParams, Launch};
 use splash::io::bed_file::{write_bed, BedFile, BedInfo};
 use splash::io::{read_ejecta, H5File};
 use splash::prep;
@@ -55,9 +55,9 @@ fn fixture() -> &'static Fixture {
     F.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap().keep();
         let cfg = Config::from_toml(SWEEP, "test").unwrap();
-        let st = prep::generate(&cfg, 1).unwrap();
+        let st = prep::generate(&prep::GenerateParams::of(&cfg), 1).unwrap();
         let mut sim = Simulation::new(cfg.sim_params(), st).unwrap();
-        let stop = prep::relax(&mut sim, &cfg, None, |_| {});
+        let stop = prep::relax(&mut sim, &cfg.relax, None, |_| {});
         assert_eq!(stop, prep::RelaxStop::AtRest);
         let state = sim.state();
         let write = |name: &str, state: &splash::dem::BedState| {
@@ -530,13 +530,15 @@ fn crossings_by_stepping(
     mode: SweepMode,
     steps: u64,
 ) -> (Vec<Crossing>, Vec<u32>, f64) {
-    use splash::inject::{in_spatial_order, D_INCIDENT};
-    let z0 = bed.z_top() + D_INCIDENT;
+    use splash::inject::{in_spatial_order, D_MEAN};
+    let z0 = bed.z_top() + D_MEAN;
     let th = angle.to_radians();
     let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
     let (mut state, mut bed_index) = in_spatial_order(bed);
-    let m = cfg.mass(D_INCIDENT);
-    state.grains.push(x0, z0, vx, vz, p.gravity, D_INCIDENT, m);
+    let m = cfg.mass(cfg.sweep.incident_diameter);
+    state
+        .grains
+        .push(x0, z0, vx, vz, p.gravity, cfg.sweep.incident_diameter, m);
     let inc = state.grains.len() - 1;
     bed_index.push(inc as u32);
     let mut sim = Simulation::new(*p, state).unwrap();
@@ -610,11 +612,11 @@ fn one_injection_obeys_the_crossing_rule() {
     let f = fixture();
     let mut cfg = f.cfg.clone();
     cfg.sweep.max_time = 0.05;
-    let p = cfg.sim_params();
-    let z0 = f.state.z_top() + splash::inject::D_INCIDENT;
+    let p = InjectParams::of(&cfg);
+    let z0 = f.state.z_top() + splash::inject::D_MEAN;
     let (v, a, x0) = (3.0, 30.0, 0.001);
     for mode in [SweepMode::SingleImpact, SweepMode::Study] {
-        let r = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
+        let r = inject(&p, &f.state, &launch(v, a, x0, mode)).unwrap();
         eprintln!(
             "{mode:?}: {} bed ejecta, rebound {:?}, {} steps, {:.4} s, {:?}",
             r.n_bed_ejecta(),
@@ -643,7 +645,7 @@ fn one_injection_obeys_the_crossing_rule() {
         assert!(z0 > 0.0);
         // The crossings themselves, from the same injection stepped as many steps.
         let (found, bed_index, t_end) =
-            crossings_by_stepping(&p, &f.state, &cfg, v, a, x0, mode, r.steps);
+            crossings_by_stepping(&p.sim, &f.state, &cfg, v, a, x0, mode, r.steps);
         assert_eq!(
             t_end.to_bits(),
             r.duration.to_bits(),
@@ -663,7 +665,7 @@ fn one_injection_obeys_the_crossing_rule() {
             // Its time: that after the step in which it crossed, step x dt up to the
             // round-off of summing dt onto the bed's clock (far below half a step).
             assert_eq!(e.t.to_bits(), c.t.to_bits(), "{mode:?}: {e:?} {c:?}");
-            let steps = e.t / p.dt;
+            let steps = e.t / p.sim.dt;
             assert!(
                 (steps - c.step as f64).abs() < 0.01,
                 "{mode:?}: {steps} {c:?}"
@@ -686,7 +688,7 @@ fn one_injection_obeys_the_crossing_rule() {
             // From lift-off to the crossing it flew free: v_x unchanged to the bit (no force),
             // v_z less g (t - t_lift) up to the round-off of the steps.
             assert_eq!(e.vx.to_bits(), e.lift_vx.to_bits(), "{mode:?}: {e:?}");
-            let vz = e.lift_vz - p.gravity * (e.t - e.lift_t);
+            let vz = e.lift_vz - p.sim.gravity * (e.t - e.lift_t);
             assert!(
                 (e.vz - vz).abs() < 1e-9,
                 "{mode:?}: v_z {} vs {vz}: {e:?}",
@@ -709,13 +711,14 @@ fn several_heights_record_each_crossing_once_per_height() {
     let f = fixture();
     let mut cfg = f.cfg.clone();
     cfg.sweep.max_time = 0.05;
-    let p = cfg.sim_params();
+    let p = InjectParams::of(&cfg);
     let (v, a, x0) = (3.0, 30.0, 0.001);
-    let mut multi = cfg.clone();
-    multi.sweep.heights = vec![1.0, 0.5, 2.0];
+    let mut multi_cfg = cfg.clone();
+    multi_cfg.sweep.heights = vec![1.0, 0.5, 2.0];
+    let multi = InjectParams::of(&multi_cfg);
     for mode in [SweepMode::Study, SweepMode::SingleImpact] {
-        let one = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
-        let r = inject(&p, &f.state, &multi, &launch(v, a, x0, mode)).unwrap();
+        let one = inject(&p, &f.state, &launch(v, a, x0, mode)).unwrap();
+        let r = inject(&multi, &f.state, &launch(v, a, x0, mode)).unwrap();
         assert!(one.other_heights.is_empty());
         assert!(r.steps >= one.steps, "{mode:?}");
         assert_eq!(&r.ejecta[..one.ejecta.len()], &one.ejecta[..], "{mode:?}");
@@ -762,12 +765,12 @@ fn several_heights_record_each_crossing_once_per_height() {
             result: r,
         };
         let file = splash::io::EjectaFile {
-            config_toml: multi.to_toml(),
+            config_toml: multi_cfg.to_toml(),
             bed_hash: "test".into(),
             mode: mode.as_str().into(),
             total: 1,
             shard: None,
-            heights: multi.sweep.heights.clone(),
+            heights: multi.heights.clone(),
             cells: splash::inject::cell_summary(std::slice::from_ref(&rec)),
             records: vec![rec],
         };
@@ -786,17 +789,16 @@ fn several_heights_record_each_crossing_once_per_height() {
 fn stopping_rule_loses_no_ejecta() {
     use splash::inject::{probe_stop, StopReason};
     let f = fixture();
-    let p = f.cfg.sim_params();
     let mut cfg = f.cfg.clone();
     cfg.sweep.max_time = 0.5;
+    let p = InjectParams::of(&cfg);
     for (mode, v, a, x0) in [
         (SweepMode::SingleImpact, 3.0, 30.0, 0.002),
         (SweepMode::SingleImpact, 4.0, 60.0, 0.005),
         (SweepMode::Study, 2.0, 20.0, 0.003),
     ] {
-        let r = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
-        let probe =
-            probe_stop(&p, &f.state, &cfg, &launch(v, a, x0, mode), &[], 2.0, 0.05).unwrap();
+        let r = inject(&p, &f.state, &launch(v, a, x0, mode)).unwrap();
+        let probe = probe_stop(&p, &f.state, &launch(v, a, x0, mode), &[], 2.0, 0.05).unwrap();
         let t = probe.rule.t.expect("the rule held");
         eprintln!(
             "{mode:?} {v} m/s {a} deg: stop after {t:.4} s ({} steps), probed to {:.4} s, {} recorded",
@@ -845,7 +847,12 @@ fn free_flight_skip_gives_the_ejecta_of_stepping() {
     let run = |free_flight: bool| {
         let mut cfg = cfg.clone();
         cfg.sweep.free_flight = free_flight;
-        inject(&p, &f.state, &cfg, &launch(v, a, x0, SweepMode::Study)).unwrap()
+        inject(
+            &InjectParams::of(&cfg),
+            &f.state,
+            &launch(v, a, x0, SweepMode::Study),
+        )
+        .unwrap()
     };
     let (skip, step) = (run(true), run(false));
     // Steps not integrated: the skip advances the clock, not the step count.

@@ -191,7 +191,10 @@ fn base() -> &'static Base {
         let (ok, msg) = splash(&["run", "--config", s(&cfg), "--out-dir", s(&out)]);
         assert!(ok, "the base run: {msg}");
         for st in STAGES {
-            assert!(msg.contains(&format!("run: {st:<8} running")), "{st}: {msg}");
+            assert!(
+                msg.contains(&format!("run: {st:<8} running")),
+                "{st}: {msg}"
+            );
         }
         let (ok, msg) = splash(&["run", "--config", s(&cfg), "--out-dir", s(&out)]);
         assert!(ok && msg.contains("everything was up to date"), "{msg}");
@@ -230,7 +233,11 @@ fn changed(b: &Base, field: &str, value: toml::Value) -> toml::Table {
             .unwrap();
     }
     let key = path[path.len() - 1];
-    assert_ne!(at.get(key), Some(&value), "{field}: the value is not a change");
+    assert_ne!(
+        at.get(key),
+        Some(&value),
+        "{field}: the value is not a change"
+    );
     at.insert(key.to_string(), value);
     t
 }
@@ -268,7 +275,11 @@ fn check(field: &str) -> Result<(), String> {
     let parse = |t: &str| splash::config::Config::from_toml(t, field).ok();
     if parse(&text).is_some() {
         let base = toml::to_string(&b.config).unwrap();
-        assert_ne!(parse(&text), parse(&base), "{field}: the value is its default");
+        assert_ne!(
+            parse(&text),
+            parse(&base),
+            "{field}: the value is its default"
+        );
     }
     fs::write(&cfg, text).unwrap();
     let (ok, msg) = splash(&["run", "--config", s(&cfg), "--out-dir", s(&out)]);

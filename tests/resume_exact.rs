@@ -46,7 +46,7 @@ pub fn assert_same_state(a: &BedState, b: &BedState) {
 #[test]
 fn restart_in_mid_fall_is_bit_identical() {
     let cfg = small_config();
-    let st = prep::generate(&cfg, 7).unwrap();
+    let st = prep::generate(&prep::GenerateParams::of(&cfg), 7).unwrap();
     let mut sim = Simulation::new(cfg.sim_params(), st).unwrap();
     // Run into the collapse: grains landing on the floor and on each other.
     while sim.counts.contacts < 150 || sim.counts.sliding < 20 {

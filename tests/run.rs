@@ -200,10 +200,11 @@ fn makefile_with_two_shards_equals_splash_run() {
     assert!(again.contains("Nothing to be done"), "{again}");
 }
 
-/// Each section of the config changed alone reruns exactly the stages after the first one that
-/// depends on it, through plot; the reference values changed alone rerun fit and plot. The
-/// sections are `splash::config::sections()`, read off the `Config` struct: a new section
-/// fails this test until it is given a stage and an edit here.
+/// One field of each section of the config changed alone reruns exactly the stages that read it
+/// and, downstream, those whose inputs changed, through plot; the reference values changed alone
+/// rerun fit, the splash function and plot. The sections are `splash::config::sections()`, read
+/// off the `Config` struct: a new section fails this test until it is given a case here. (Every
+/// field of every section: tests/provenance.rs.)
 #[test]
 fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     const STAGES: [&str; 7] = [
@@ -215,39 +216,44 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
         "splash-function",
         "plot",
     ];
-    // (section, base lines, changed line, first stage that reruns; None: nothing reruns).
-    let cases: [(&str, &str, &str, Option<&str>); 10] = [
-        ("material", "", "gravity = 9.80", Some("generate")),
-        ("contact", "", "mu = 0.31", Some("generate")),
-        (
-            "box",
-            "length = 0.006",
-            "floor_diameter = 1.2e-4",
-            Some("generate"),
-        ),
-        (
-            "bed",
-            "counts = [26, 51, 103, 51, 26]",
-            "seed = 2",
-            Some("generate"),
-        ),
-        ("integration", "", "skin_fraction = 0.3", Some("generate")),
+    const ALL: &[&str] = &STAGES;
+    const FROM_RELAX: &[&str] = STAGES.split_at(1).1;
+    // (section, base lines, changed line, the stages that rerun).
+    let cases: [(&str, &str, &str, &[&str]); 10] = [
+        ("material", "", "gravity = 9.80", ALL),
+        // The friction coefficient is not used to place the grains: relaxation reads it first.
+        ("contact", "", "mu = 0.31", FROM_RELAX),
+        ("box", "length = 0.006", "floor_diameter = 1.2e-4", ALL),
+        ("bed", "counts = [26, 51, 103, 51, 26]", "seed = 2", ALL),
+        // Nor the Verlet skin.
+        ("integration", "", "skin_fraction = 0.3", FROM_RELAX),
         (
             "relax",
             "max_speed = 1e-3\nmax_force_imbalance = 1e-2",
             "check_every = 500",
-            Some("relax"),
+            FROM_RELAX,
         ),
         (
             "sweep",
             "speeds = [2.0, 3.0]\nangles = [10.0, 30.0]\ninjections_per_cell = 1\n\
              mode = \"single-impact\"",
             "seed = 7",
-            Some("inject"),
+            STAGES.split_at(2).1,
         ),
-        ("weighting", "", "angle_bin_width = 10.0", Some("weight")),
-        ("fit", "bootstrap_resamples = 10", "seed = 2", Some("fit")),
-        ("run", "", "beds = [\"@BED@\"]", None),
+        // The splash function does not read the histograms' bins.
+        (
+            "weighting",
+            "",
+            "angle_bin_width = 10.0",
+            &["weight", "fit", "plot"],
+        ),
+        (
+            "fit",
+            "bootstrap_resamples = 10",
+            "seed = 2",
+            &["fit", "splash-function", "plot"],
+        ),
+        ("run", "", "beds = [\"@BED@\"]", &[]),
     ];
     let names: Vec<&str> = cases.iter().map(|c| c.0).collect();
     assert_eq!(
@@ -330,7 +336,7 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     .unwrap();
     std::thread::scope(|scope| {
         let mut jobs = Vec::new();
-        for (name, _, _, first) in &cases {
+        for (name, _, _, want) in &cases {
             let (out, cfg) = (
                 dir.path().join(name),
                 dir.path().join(format!("{name}.toml")),
@@ -341,11 +347,7 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
                 copy_dir(base_out, &out);
                 fs::write(&cfg, text(Some(name), &out.join("bed.h5"))).unwrap();
                 let msg = splash_run(&cfg, &out, &[]);
-                let want: Vec<&str> = match first {
-                    Some(f) => STAGES.iter().copied().skip_while(|st| st != f).collect(),
-                    None => vec![],
-                };
-                assert_eq!(ran(&msg), want, "[{name}] changed alone: {msg}");
+                assert_eq!(ran(&msg), *want, "[{name}] changed alone: {msg}");
             }));
         }
         let (base_cfg, base_out, reference) = (&base_cfg, &base_out, &reference);

@@ -34,7 +34,7 @@ pub const SLEEP_EVERY: u64 = 100;
 pub const QUIET_CHECKS: u8 = 3;
 
 /// Thresholds of the active set (SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ActiveSetParams {
     /// A grain slower than this (m/s) may be quiet.
     pub speed: f64,

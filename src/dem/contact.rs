@@ -8,7 +8,7 @@
 //! delta_t' = (v_i - v_j).t. The returned forces act on i along n and t; j receives the opposite.
 
 /// Parameters of the contact law (SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ContactLaw {
     /// Normal stiffness k_n (kg/s^2 = N/m).
     pub kn: f64,

@@ -27,7 +27,7 @@ use super::pair_forces::PairScratch;
 use super::simd::{dispatch, Isa, Kernel, Simd};
 
 /// Parameters of a run (SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct SimParams {
     pub law: ContactLaw,
     /// Gravitational acceleration g, acting along -z (m/s^2).

@@ -4,7 +4,7 @@
 use super::*;
 
 /// The free-flight skip (`sweep.free_flight`, off by default): when the grains in contact are
-/// at rest (frozen by the active set, or slower than the `[relax]` speed criterion) and some
+/// at rest (frozen by the active set, or slower than `rest_speed`, the `[relax]` criterion's) and some
 /// grains fly touching nothing, the flying grains' parabolas are followed exactly up to a margin before the first event that stepping
 /// would have to resolve: a flying grain's bottom coming within d_max + skin of the bed's top, two
 /// flying grains coming within their contact distance plus the skin, an unrecorded grain
@@ -12,7 +12,7 @@ use super::*;
 /// to skip, or None when nothing is worth skipping.
 pub(super) fn free_flight_plan(
     sim: &Simulation,
-    cfg: &Config,
+    rest_speed: f64,
     z0s: &[f64],
     recorded: &[Vec<bool>],
     time_left: f64,
@@ -49,7 +49,7 @@ pub(super) fn free_flight_plan(
     // set is at rest by that set's rule, so with one only the awake grains are looked at.
     let moving = |i: usize| {
         let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
-        coord[i] > 0 && !sim.is_frozen(i) && speed >= cfg.relax.max_speed
+        coord[i] > 0 && !sim.is_frozen(i) && speed >= rest_speed
     };
     let bed_moves = match sim.awake() {
         Some(awake) => awake.iter().any(|&i| moving(i as usize)),

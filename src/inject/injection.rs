@@ -47,9 +47,8 @@ pub(super) struct Injection {
 
 impl Injection {
     pub(super) fn new(
-        params: &SimParams,
+        p: &InjectParams,
         bed: &BedState,
-        cfg: &Config,
         launch: &Launch,
     ) -> Result<Injection, String> {
         let &Launch {
@@ -58,29 +57,25 @@ impl Injection {
             x0,
             mode,
         } = launch;
-        let g = params.gravity;
+        let g = p.sim.gravity;
         let z_top = bed.z_top();
-        let z_launch = z_top + D_INCIDENT;
-        let z0s: Vec<f64> = cfg
-            .sweep
-            .heights
-            .iter()
-            .map(|&h| z_top + h * D_INCIDENT)
-            .collect();
+        let z_launch = z_top + D_MEAN;
+        let z0s: Vec<f64> = p.heights.iter().map(|&h| z_top + h * D_MEAN).collect();
         let z0 = z0s.iter().copied().fold(f64::INFINITY, f64::min);
         let th = angle_deg.to_radians();
         let (vx, vz) = (speed * libm::cos(th), -speed * libm::sin(th));
-        let m_inc = cfg.mass(D_INCIDENT);
+        let Incident {
+            diameter: d_inc,
+            mass: m_inc,
+        } = p.incident;
         // Simulated in spatial order (faster); records name the grains by their bed index.
         let (mut state, mut bed_index) = in_spatial_order(bed);
-        state
-            .grains
-            .push(x0, z_launch, vx, vz, g, D_INCIDENT, m_inc);
+        state.grains.push(x0, z_launch, vx, vz, g, d_inc, m_inc);
         let inc = state.grains.len() - 1;
         bed_index.push(inc as u32);
-        let mut sim = Simulation::new(*params, state)?;
-        if cfg.sweep.active_set {
-            sim.enable_active_set(cfg.active_set_params());
+        let mut sim = Simulation::new(p.sim, state)?;
+        if let Some(a) = p.active_set {
+            sim.enable_active_set(a);
         }
         let n = sim.g.len();
         let up: Vec<Vec<bool>> = z0s
@@ -347,26 +342,24 @@ pub fn awake_band(awake: usize) -> usize {
 
 /// Run one injection into a clone of `bed` (see the module doc for the rules).
 pub fn inject(
-    params: &SimParams,
+    p: &InjectParams,
     bed: &BedState,
-    cfg: &Config,
     launch: &Launch,
 ) -> Result<InjectionResult, String> {
-    inject_measured(params, bed, cfg, launch, false).map(|(r, _)| r)
+    inject_measured(p, bed, launch, false).map(|(r, _)| r)
 }
 
 /// [`inject`], also returning its [`Work`] (for `splash bench`: the cost per awake grain-step);
 /// with `profile`, each step is timed and the work sorted into bands of awake grains (two
 /// clock readings a step: a few tens of ns).
 pub fn inject_measured(
-    params: &SimParams,
+    p: &InjectParams,
     bed: &BedState,
-    cfg: &Config,
     launch: &Launch,
     profile: bool,
 ) -> Result<(InjectionResult, Work), String> {
-    let mut run = Injection::new(params, bed, cfg, launch)?;
-    let ke_max = run.e_inc * cfg.sweep.energy_fraction;
+    let mut run = Injection::new(p, bed, launch)?;
+    let ke_max = run.e_inc * p.stop.energy_fraction;
     let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
     let stop = loop {
         if profile {
@@ -383,16 +376,16 @@ pub fn inject_measured(
             run.step();
         }
         if run.steps() % CHECK_EVERY == 0 {
-            if run.elapsed() >= cfg.sweep.max_time {
+            if run.elapsed() >= p.stop.max_time {
                 break StopReason::TimeCap;
             }
-            if run.stop_holds(ke_max, cfg.sweep.airborne) {
+            if run.stop_holds(ke_max, p.stop.airborne) {
                 break StopReason::Settled;
             }
-            if cfg.sweep.free_flight {
-                let left = cfg.sweep.max_time - run.elapsed();
+            if let Some(ff) = p.free_flight {
+                let left = p.stop.max_time - run.elapsed();
                 if let Some((flying, n)) =
-                    free_flight_plan(&run.sim, cfg, &run.z0s, &run.recorded, left)
+                    free_flight_plan(&run.sim, ff.rest_speed, &run.z0s, &run.recorded, left)
                 {
                     run.sim.skip_free_flight(&flying, n);
                     // Nothing unrecorded reached its z0 meanwhile (see `free_flight_plan`).

@@ -1,6 +1,8 @@
-//! One injection (docs/model.md §5), engine-side and without files: a grain of diameter d_bar is
-//! shot into a clone of a prepared bed, and every grain that comes up through the height
-//! z0 = z_b + d_bar is recorded once, at its crossing. Also the seed derivation of the sweep
+//! One injection (docs/model.md §5), engine-side and without files: a grain (diameter
+//! `[sweep] incident_diameter`, by default d_bar) is shot into a clone of a prepared bed, and
+//! every grain that comes up through the height z0 = z_b + d_bar is recorded once, at its
+//! crossing. What an injection reads is [`InjectParams`], built from the config by the stage;
+//! d_bar is [`D_MEAN`]. Also the seed derivation of the sweep
 //! (docs/model.md §6): each injection's x0 comes from a generator seeded by its *values*
 //! (master seed, speed, angle, k), never by its position in a list, a thread or a shard.
 //!
@@ -60,8 +62,10 @@ pub use records::{
 };
 pub use stop::{probe_stop, StopProbe, StopVariant, VariantStop};
 
-use crate::config::{Airborne, Config, Sweep, SweepMode};
-use crate::dem::{BedState, SimParams, Simulation};
+use crate::config::{Airborne, SweepMode};
+use crate::dem::{BedState, Simulation};
+use crate::params::{Incident, SweepPlan};
+pub use crate::params::{InjectParams, D_MEAN};
 use crate::stats::{CellSummary, Estimate};
 use free_flight::free_flight_plan;
 use injection::Injection;
@@ -70,9 +74,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use stop::StopState;
-
-/// Diameter of the incident grain (m): the recipe's mean, 240 um.
-pub const D_INCIDENT: f64 = 240e-6;
 
 /// Steps between two checks of the stopping rule.
 pub const CHECK_EVERY: u64 = 100;

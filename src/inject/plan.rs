@@ -31,7 +31,8 @@ impl PlannedInjection {
 }
 
 /// Every injection of `sweep` in canonical order (speeds and angles sorted by value).
-pub fn plan(sweep: &Sweep, box_l: f64) -> Vec<PlannedInjection> {
+pub fn plan(sweep: &SweepPlan) -> Vec<PlannedInjection> {
+    let box_l = sweep.box_length;
     let mut speeds = sweep.speeds.clone();
     speeds.sort_by(f64::total_cmp);
     let mut angles = sweep.angles.clone();
@@ -75,9 +76,9 @@ pub fn launch_x(seed: u64, box_l: f64) -> f64 {
 }
 
 /// The bed as injections simulate it: its grains renumbered in spatial order (columns one
-/// incident-grain diameter wide, by height within a column), so that neighbours in space are
+/// mean diameter d̄ wide, by height within a column), so that neighbours in space are
 /// neighbours in memory; with the bed index of each simulated grain.
 pub fn in_spatial_order(bed: &BedState) -> (BedState, Vec<u32>) {
-    let order = bed.spatial_order(D_INCIDENT);
+    let order = bed.spatial_order(D_MEAN);
     (bed.permuted(&order), order)
 }

@@ -49,18 +49,17 @@ impl StopProbe {
 /// cap), noting the first check at which each of `variants` held. The stepping is that of
 /// [`inject`], so everything recorded up to the rule's stop is what `inject` records.
 pub fn probe_stop(
-    params: &SimParams,
+    p: &InjectParams,
     bed: &BedState,
-    cfg: &Config,
     launch: &Launch,
     variants: &[StopVariant],
     factor: f64,
     extra: f64,
 ) -> Result<StopProbe, String> {
-    let mut run = Injection::new(params, bed, cfg, launch)?;
+    let mut run = Injection::new(p, bed, launch)?;
     let rule_v = StopVariant {
-        energy_fraction: cfg.sweep.energy_fraction,
-        airborne: Some(cfg.sweep.airborne),
+        energy_fraction: p.stop.energy_fraction,
+        airborne: Some(p.stop.airborne),
     };
     let blank = |variant| VariantStop {
         variant,
@@ -69,7 +68,7 @@ pub fn probe_stop(
     };
     let mut rule = blank(rule_v);
     let mut found: Vec<VariantStop> = variants.iter().map(|&v| blank(v)).collect();
-    let mut end = cfg.sweep.max_time;
+    let mut end = p.stop.max_time;
     let stop = loop {
         run.step();
         if run.steps() % CHECK_EVERY == 0 {
@@ -94,8 +93,8 @@ pub fn probe_stop(
                     f.steps = Some(s);
                 }
             }
-            if let (Some(tr), true) = (rule.t, end == cfg.sweep.max_time) {
-                end = (factor * tr).max(tr + extra).min(cfg.sweep.max_time);
+            if let (Some(tr), true) = (rule.t, end == p.stop.max_time) {
+                end = (factor * tr).max(tr + extra).min(p.stop.max_time);
             }
         }
     };

@@ -6,6 +6,7 @@
 use crate::config::Config;
 use crate::dem::Simulation;
 use crate::io::bed_file::read_bed;
+use crate::params::InjectParams;
 use anyhow::{bail, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -165,9 +166,10 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
     }
     let full = cfg.sweep.injections_per_cell;
     cfg.sweep.injections_per_cell = opt.per_cell.max(1);
-    let sample = cfg.sweep.clone();
-    let planned = plan(&sample, cfg.box_.length);
-    let params = cfg.sim_params();
+    let inject_params = InjectParams::of(&cfg);
+    let sample = &inject_params.plan;
+    let planned = plan(sample);
+    let params = inject_params.sim;
     let pool = super::thread_pool(opt.threads)?;
     let threads = pool.current_num_threads();
     let computation = match (cfg.sweep.active_set, cfg.sweep.free_flight) {
@@ -198,10 +200,9 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
             .map(|p| -> Result<(InjectionRecord, f64, Work)> {
                 let t = Instant::now();
                 let (r, work) = inject_measured(
-                    &params,
+                    &inject_params,
                     &bed.state,
-                    &cfg,
-                    &p.launch(cfg.sweep.mode),
+                    &p.launch(inject_params.mode),
                     opt.by_awake,
                 )
                 .map_err(anyhow::Error::msg)?;

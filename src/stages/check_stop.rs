@@ -8,6 +8,7 @@
 use crate::config::Airborne;
 use crate::inject::{plan, probe_stop, StopProbe, StopVariant};
 use crate::io::bed_file::read_bed;
+use crate::params::InjectParams;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::io::Write;
@@ -118,14 +119,13 @@ pub fn run(opt: &CheckStopArgs) -> Result<()> {
         &opt.bed.display().to_string(),
         opt.mode.as_deref(),
     )?;
-    let mut sweep = cfg.sweep.clone();
-    sweep.injections_per_cell = opt.per_cell.max(1);
-    let all = plan(&sweep, cfg.box_.length);
+    let mut params = InjectParams::of(&cfg);
+    params.plan.injections_per_cell = opt.per_cell.max(1);
+    let all = plan(&params.plan);
     let chosen: Vec<_> = match opt.sample {
         Some(n) if n < all.len() => (0..n).map(|i| all[i * all.len() / n]).collect(),
         _ => all,
     };
-    let params = cfg.sim_params();
     let vars = variants();
     let pool = super::thread_pool(opt.threads)?;
     println!(
@@ -157,8 +157,7 @@ pub fn run(opt: &CheckStopArgs) -> Result<()> {
                 let probe = probe_stop(
                     &params,
                     &bed.state,
-                    &cfg,
-                    &p.launch(cfg.sweep.mode),
+                    &p.launch(params.mode),
                     &vars,
                     opt.factor,
                     opt.extra,

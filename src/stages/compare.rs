@@ -24,7 +24,7 @@ use crate::inject::InjectionRecord;
 use crate::io::analysis_file::{read_fits, read_weighted, FitsFile, WeightedFile};
 use crate::stats::bootstrap_groups;
 use crate::stats::Estimate;
-use crate::weighting::{distributions, weigh, Impact, Population};
+use crate::weighting::{distributions, weigh, Bins, Impact, Population};
 use anyhow::{bail, Result};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -221,7 +221,11 @@ pub fn paired_fits(cfg: &Config, a: &WeightedFile, b: &WeightedFile) -> Result<V
         }
         let fitted = |draw: &[&Impact], cw: &[f64]| {
             let s = weigh(draw, cw, cfg.weighting.per_injection, Population::All);
-            core_values(&core_fits(&distributions(&cfg.weighting, &s), amin, amax))
+            core_values(&core_fits(
+                &distributions(&Bins::of(&cfg.weighting), &s),
+                amin,
+                amax,
+            ))
         };
         let pairs: Vec<(&Impact, &Impact)> = sa.impacts.iter().zip(&sb.impacts).collect();
         let reps: RefCell<Vec<Replicate>> = RefCell::new(Vec::new());

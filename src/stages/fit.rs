@@ -32,6 +32,7 @@ use crate::config::Config;
 use crate::io::analysis_file::{read_weighted, write_fits, FitsFile, StoredFit, StoredParam};
 use crate::io::h5::{Attr, H5File};
 use crate::io::table::Table;
+use crate::params::{FitParams, WeightParams};
 use crate::reference::{Reference, Table1Row};
 use crate::stats::bootstrap_groups;
 use crate::stats::lsq::{fit_loglin_exponential, fit_ls_exponential, fit_ls_lognormal};
@@ -128,20 +129,21 @@ type Boot = (f64, f64, f64);
 /// Resample whole injections; every replicate refits the core fits. Returns one summary per
 /// entry of `BOOT` (NaN where fewer than 2 replicates were finite).
 fn bootstrap(
-    cfg: &Config,
+    fp: &FitParams,
+    wp: &WeightParams,
     impacts: &[Impact],
     cw: &[f64],
     pop: Population,
     speed_index: usize,
 ) -> Vec<Boot> {
     let reps: RefCell<Vec<Vec<f64>>> = RefCell::new(Vec::new());
-    let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
-    let seed = cfg.fit.seed ^ ((speed_index as u64) << 8) ^ (pop as u64);
+    let (amin, amax) = (fp.angle_min, fp.angle_max);
+    let seed = fp.seed ^ ((speed_index as u64) << 8) ^ (pop as u64);
     let _ = bootstrap_groups(
         impacts,
         |draw: &[&Impact]| {
-            let s = weigh(draw, cw, cfg.weighting.per_injection, pop);
-            let d = distributions(&cfg.weighting, &s);
+            let s = weigh(draw, cw, wp.per_injection, pop);
+            let d = distributions(&wp.bins, &s);
             let mut v = core_values(&core_fits(&d, amin, amax));
             v.extend(figure_values(draw, cw, pop, &s, &d));
             let first = v[0];
@@ -152,7 +154,7 @@ fn bootstrap(
                 0.0
             }
         },
-        cfg.fit.bootstrap_resamples,
+        fp.bootstrap_resamples,
         seed,
     );
     let reps = reps.into_inner();
@@ -397,8 +399,11 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
     if let Some(p) = &opt.config {
         cfg.fit = Config::load(p)?.fit;
     }
-    let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
-    let n_boot = cfg.fit.bootstrap_resamples;
+    // What fit reads: its own [fit] section, and the weighting the weighted file was made with.
+    let fp: FitParams = cfg.fit.clone();
+    let wp = WeightParams::of(&cfg);
+    let (amin, amax) = (fp.angle_min, fp.angle_max);
+    let n_boot = fp.bootstrap_resamples;
     let pb = super::progress_bar(
         Some((wf.speeds.len() * 3) as u64),
         "fit {bar:30} {pos}/{len} speed x population, ETA {eta}",
@@ -413,7 +418,7 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
         jobs.par_iter()
             .map(|&(k, pop)| {
                 let s = &wf.speeds[k];
-                let b = bootstrap(&cfg, &s.impacts, &s.cell_weights, pop, k);
+                let b = bootstrap(&fp, &wp, &s.impacts, &s.cell_weights, pop, k);
                 pb.inc(1);
                 b
             })
@@ -426,8 +431,8 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
         let refs: Vec<&Impact> = s.impacts.iter().collect();
         let mut row = BTreeMap::new();
         for pop in Population::ALL {
-            let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
-            let d = distributions(&cfg.weighting, &smp);
+            let smp = weigh(&refs, &s.cell_weights, wp.per_injection, pop);
+            let d = distributions(&wp.bins, &smp);
             let core = core_fits(&d, amin, amax);
             let b = &boots[k * Population::ALL.len() + pop as usize];
             let boot: BTreeMap<&str, Boot> = BOOT.iter().copied().zip(b.iter().copied()).collect();
@@ -462,11 +467,7 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
                         let warn = sigma
                             .filter(|_| name == "vstar_lognormal_ls")
                             .and_then(|p| {
-                                ls_lognormal_warning(
-                                    p.value,
-                                    p.std_error,
-                                    cfg.weighting.vstar_bin_width,
-                                )
+                                ls_lognormal_warning(p.value, p.std_error, wp.bins.vstar_bin_width)
                             });
                         if let Some(w) = warn {
                             eprintln!("splash fit: v_i = {} m/s, {}: {w}", s.speed, pop.as_str());

@@ -31,8 +31,9 @@ pub fn run(a: &GenerateArgs) -> Result<()> {
 
 /// Generate the bed of `cfg` (its `[bed] seed`) and write it to `out`.
 pub fn write_generated(cfg: &Config, out: &Path) -> Result<()> {
-    let state = prep::generate(cfg, cfg.bed.seed).map_err(anyhow::Error::msg)?;
-    let dt = cfg.sim_params().dt;
+    let p = prep::GenerateParams::of(cfg);
+    let state = prep::generate(&p, p.recipe.seed).map_err(anyhow::Error::msg)?;
+    let dt = p.dt;
     let bed = BedFile {
         info: BedInfo::from_state(&state, dt, false),
         state,

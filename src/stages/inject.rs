@@ -7,7 +7,7 @@
 //! `splash merge` (also here) joins the shards of one sweep into the file an unsharded run writes.
 
 use crate::config::Config;
-use crate::inject::{inject, plan, InjectionRecord, PlannedInjection};
+use crate::inject::{inject, plan, InjectParams, InjectionRecord, PlannedInjection};
 use crate::io::bed_file::read_bed;
 use crate::io::ejecta_file::{read_ejecta, write_ejecta, EjectaFile};
 use crate::io::h5::{sha256_hex, H5File};
@@ -85,9 +85,11 @@ pub fn journal_path(out: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// The journal key of a sweep: the whole config (sweep section and the physics), the bed's
-/// content hash, the shard. A journal with another key belongs to another sweep.
-pub fn journal_key(config_toml: &str, bed_hash: &str, shard: Option<(u64, u64)>) -> String {
+/// The journal key of a sweep: what its injections read ([`InjectParams`]), the beds' content
+/// hashes, the shard. A journal with another key belongs to another sweep; a change of the
+/// config that inject does not read (the analysis sections, say) keeps the journal.
+pub fn journal_key(params: &InjectParams, bed_hash: &str, shard: Option<(u64, u64)>) -> String {
+    let config_toml = toml::to_string(params).expect("parameters serialise");
     let shard_text = shard.map_or("all".to_string(), |(i, n)| format!("{i}/{n}"));
     // The record layout's version: a journal of records of another layout is another sweep's.
     let v = crate::io::EJECTA_FORMAT_VERSION;
@@ -157,16 +159,15 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
             }
         }
     }
-    let params = cfg.sim_params();
-    let sweep = &cfg.sweep;
+    let params = InjectParams::of(&cfg);
     let config_toml = cfg.to_toml();
-    let all = plan(sweep, cfg.box_.length);
+    let all = plan(&params.plan);
     let total = all.len() as u64;
     let mine: Vec<PlannedInjection> = match opt.shard {
         Some((i, n)) => all.into_iter().filter(|p| p.index % n == i).collect(),
         None => all,
     };
-    let key = journal_key(&config_toml, &bed_hash, opt.shard);
+    let key = journal_key(&params, &bed_hash, opt.shard);
     let jpath = journal_path(out);
     let (journal, recovered) = Journal::open(&jpath, &key)?;
     if let Some(problem) = &recovered.problem {
@@ -208,7 +209,7 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
         todo.par_iter()
             .map(|p| -> Result<InjectionRecord> {
                 let b = (p.k % states.len() as u64) as usize;
-                let result = inject(&params, &states[b], &cfg, &p.launch(sweep.mode))
+                let result = inject(&params, &states[b], &p.launch(params.mode))
                     .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
                 let rec = InjectionRecord {
                     index: p.index,
@@ -235,10 +236,10 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
     let file = EjectaFile {
         config_toml,
         bed_hash,
-        mode: sweep.mode.as_str().to_string(),
+        mode: params.mode.as_str().to_string(),
         total,
         shard: opt.shard,
-        heights: sweep.heights.clone(),
+        heights: params.heights.clone(),
         cells: crate::inject::cell_summary(&records),
         records,
     };

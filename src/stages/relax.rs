@@ -5,7 +5,7 @@
 use crate::config::Config;
 use crate::dem::Simulation;
 use crate::io::bed_file::{read_bed, write_bed, BedFile, BedInfo};
-use crate::prep::{self, RelaxStop};
+use crate::prep::{self, RelaxParams, RelaxStop};
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -66,7 +66,7 @@ pub fn run(opt: &RelaxArgs) -> Result<()> {
             &format!("{} (stored config)", input.display()),
         )?,
     };
-    let params = cfg.sim_params();
+    let RelaxParams { sim: params, rest } = RelaxParams::of(&cfg);
     if bed.state.steps > 0 && bed.info.dt.to_bits() != params.dt.to_bits() {
         bail!(
             "{} was integrated with dt = {:e} s but the config gives dt = {:e} s; \
@@ -94,7 +94,7 @@ pub fn run(opt: &RelaxArgs) -> Result<()> {
         write_bed(path, &bf).with_context(|| format!("writing {}", path.display()))
     };
     let mut checkpoint_error = None;
-    let stop = prep::relax(&mut sim, &cfg, opt.max_steps, |s| {
+    let stop = prep::relax(&mut sim, &rest, opt.max_steps, |s| {
         let (ke, vmax) = s.kinetic_and_max_speed();
         let rate = (s.steps - steps0) as f64 / start.elapsed().as_secs_f64().max(1e-9);
         pb.set_message(format!(
@@ -103,7 +103,7 @@ pub fn run(opt: &RelaxArgs) -> Result<()> {
             s.steps,
             rate * 1e-6,
             vmax,
-            cfg.relax.max_speed,
+            rest.max_speed,
             ke,
             s.counts.contacts
         ));

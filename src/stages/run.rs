@@ -3,17 +3,19 @@
 //! output exists and its recorded provenance still matches.
 //!
 //! "Up to date" means: the output file is there, of the right kind and format version; the
-//! config sections the stage depends on, read back from the file's stored `config` text, equal
-//! the current config's ([`Config::section_toml`]); and the content hashes of its inputs, read
-//! from its `inputs` attribute, equal the inputs' current content hashes. A stage whose inputs
-//! changed is redone; its new output changes the inputs of the next stage, which is then redone
-//! too. An interrupted inject resumes from its journal. Every stage runs in this process.
+//! stage's parameter struct (`crate::params`: exactly what the stage reads of the config),
+//! rebuilt from the file's stored `config` text, equals the one built from the current config;
+//! and the content hashes of its inputs, read from its `inputs` attribute, equal the inputs'
+//! current content hashes. A stage whose inputs changed is redone; its new output changes the
+//! inputs of the next stage, which is then redone too. An interrupted inject resumes from its
+//! journal. Every stage runs in this process.
 //!
-//! The sections each stage depends on are [`sections_of`]; every section of the config but
-//! `[run]` belongs to one stage, so a change of one section reruns exactly that stage and the
-//! ones after it. Fit, the splash function and plot also depend on the reference values
-//! (`data/reference.toml`, the built-in copy or `--reference`): fits.h5 and splash_function.h5
-//! record their hash as an input, the figures' stamp too.
+//! So a change of the config reruns the stages that read the changed value and, downstream,
+//! those whose inputs it changed; a value no stage reads (a relaxation setting with a prepared
+//! bed, the weight table with the exponential weights) reruns nothing. Fit, the splash function
+//! and plot also depend on the reference values (`data/reference.toml`, the built-in copy or
+//! `--reference`): fits.h5 and splash_function.h5 record their hash as an input, the figures'
+//! stamp too.
 
 use crate::config::Config;
 use crate::io::h5::{FileKind, H5File};
@@ -50,17 +52,21 @@ impl Stage {
     }
 }
 
-/// The config sections a stage's output depends on, besides its inputs' content hashes (which
-/// carry everything upstream).
-pub fn sections_of(stage: Stage) -> &'static [&'static str] {
+/// The fields of a stage's parameter struct that differ between the config an output stored
+/// and the current one (`crate::params`), for each stage; empty when none does.
+pub fn changed_params(stage: Stage, stored: &Config, now: &Config) -> Vec<String> {
+    use crate::params::*;
     match stage {
-        Stage::Generate => &["material", "contact", "box", "bed", "integration"],
-        Stage::Relax => &["material", "contact", "box", "bed", "integration", "relax"],
-        Stage::Inject => &["material", "contact", "box", "bed", "integration", "sweep"],
-        Stage::Weight => &["weighting"],
-        Stage::Fit => &["fit"],
-        Stage::SplashFunction => &["weighting", "fit"],
-        Stage::Plot => &[],
+        Stage::Generate => changed_fields(&GenerateParams::of(stored), &GenerateParams::of(now)),
+        Stage::Relax => changed_fields(&RelaxParams::of(stored), &RelaxParams::of(now)),
+        Stage::Inject => changed_fields(&InjectParams::of(stored), &InjectParams::of(now)),
+        Stage::Weight => changed_fields(&WeightParams::of(stored), &WeightParams::of(now)),
+        Stage::Fit => changed_fields(&stored.fit, &now.fit),
+        Stage::SplashFunction => changed_fields(
+            &SplashFunctionParams::of(stored),
+            &SplashFunctionParams::of(now),
+        ),
+        Stage::Plot => Vec::new(),
     }
 }
 
@@ -70,8 +76,8 @@ const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integrati
 /// Every stage in order (generate -> relax, or the config's prepared bed -> inject -> weight
 /// -> fit -> plot), skipping each stage whose output is up to date.
 ///
-/// A stage is up to date when its output exists and records the same config sections, the
-/// same input content hashes and the current format version; otherwise it is redone, and so
+/// A stage is up to date when its output exists and records a config that gives the same
+/// stage parameters, the same input content hashes and the current format version; otherwise it is redone, and so
 /// is everything downstream. An interrupted run resumes where it stopped (inject's journal).
 /// With no arguments: data/paper.toml and its prepared bed data/beds/paper_seed1.h5.
 #[derive(clap::Args)]
@@ -136,7 +142,7 @@ fn stale(
     kind: FileKind,
     format_version: Option<u64>,
     cfg: &Config,
-    sections: &[&str],
+    stage: Stage,
     inputs: &[&str],
 ) -> Stale {
     if !path.exists() {
@@ -166,10 +172,9 @@ fn stale(
         Ok(c) => c,
         Err(e) => return Some(format!("stored config unusable ({e})")),
     };
-    for s in sections {
-        if stored.section_toml(s) != cfg.section_toml(s) {
-            return Some(format!("config section [{s}] changed"));
-        }
+    let changed = changed_params(stage, &stored, cfg);
+    if !changed.is_empty() {
+        return Some(format!("its parameters changed: {}", changed.join(", ")));
     }
     let mut have: Vec<&str> = p.inputs.iter().map(|(_, h)| h.as_str()).collect();
     let mut want: Vec<&str> = inputs.to_vec();
@@ -280,7 +285,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
                 FileKind::Bed,
                 Some(BED_FORMAT_VERSION),
                 &cfg,
-                sections_of(Stage::Generate),
+                Stage::Generate,
                 &[],
             );
             if announce(Stage::Generate, &why) {
@@ -295,7 +300,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
                     FileKind::Bed,
                     Some(BED_FORMAT_VERSION),
                     &cfg,
-                    sections_of(Stage::Relax),
+                    Stage::Relax,
                     &[&raw_hash],
                 );
                 if announce(Stage::Relax, &why) {
@@ -370,7 +375,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         FileKind::Ejecta,
         Some(EJECTA_FORMAT_VERSION),
         &cfg,
-        sections_of(Stage::Inject),
+        Stage::Inject,
         &[&bed_hash],
     );
     if announce(Stage::Inject, &why) {
@@ -378,7 +383,8 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         let lock = crate::io::lock::OutputLock::acquire(&out.ejecta)?;
         let jpath = super::inject::journal_path(&out.ejecta);
         if jpath.exists() {
-            let key = super::inject::journal_key(&cfg.to_toml(), &bed_hash, None);
+            let params = crate::params::InjectParams::of(&cfg);
+            let key = super::inject::journal_key(&params, &bed_hash, None);
             if Journal::open(&jpath, &key).is_err() {
                 eprintln!(
                     "run: inject: removing {}, the journal of another sweep or bed",
@@ -419,7 +425,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         FileKind::Weighted,
         None,
         &cfg,
-        sections_of(Stage::Weight),
+        Stage::Weight,
         &[&ejecta_hash],
     );
     if announce(Stage::Weight, &why) {
@@ -439,7 +445,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
             FileKind::Fits,
             None,
             &cfg,
-            sections_of(Stage::Fit),
+            Stage::Fit,
             &[&weighted_hash, reference.sha256()],
         );
         if why.is_none() && !out.table.exists() {
@@ -468,7 +474,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
             FileKind::SplashFunction,
             None,
             &cfg,
-            sections_of(Stage::SplashFunction),
+            Stage::SplashFunction,
             &[&ejecta_hash, reference.sha256()],
         );
         if why.is_none() && !(csv.exists() && json.exists()) {
@@ -526,27 +532,4 @@ pub fn run(opt: &RunArgs) -> Result<()> {
     }
     finish(&produced, &timings, None);
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every config section but [run] belongs to a stage, so none can change unnoticed.
-    #[test]
-    fn every_section_belongs_to_a_stage() {
-        let stages = [
-            Stage::Generate,
-            Stage::Relax,
-            Stage::Inject,
-            Stage::Weight,
-            Stage::Fit,
-            Stage::SplashFunction,
-            Stage::Plot,
-        ];
-        for &s in crate::config::sections() {
-            let used = stages.iter().any(|&st| sections_of(st).contains(&s));
-            assert_eq!(used, s != "run", "section [{s}]");
-        }
-    }
 }

@@ -8,11 +8,11 @@
 //! the values change.
 
 use crate::config::Config;
-use crate::inject::D_INCIDENT;
 use crate::io::h5::write_atomic;
 use crate::io::splash_function_file::{
     splash_function_csv, splash_function_json, write_splash_function, SplashFunctionFile,
 };
+use crate::params::{SplashFunctionParams, D_MEAN};
 use crate::plot::figures::{law_panel, Curve, LawGroup};
 use crate::plot::{write_figure, Axis, Figure};
 use crate::reference::Reference;
@@ -89,22 +89,14 @@ pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
             &format!("{} (stored config)", files[0].display()),
         )?,
     };
-    let cells = cell_figures(
-        &e.records,
-        cfg.material.gravity,
-        cfg.fit.bootstrap_resamples,
-        cfg.fit.seed,
-    );
-    let weighted = weighted_over_angles(&cfg, &cells)
+    let p = SplashFunctionParams::of(&cfg);
+    let cells = cell_figures(&e.records, p.gravity, p.bootstrap_resamples, p.seed);
+    let weighted = weighted_over_angles(&p.weights, &cells)
         .map_err(|m| anyhow!("[weighting] of the config: {m}"))?;
-    let laws = fit_laws(
-        &cells,
-        &weighted,
-        (cfg.material.gravity * D_INCIDENT).sqrt(),
-    );
+    let laws = fit_laws(&cells, &weighted, (p.gravity * D_MEAN).sqrt());
     let mut histograms = Vec::new();
     for c in &weighted {
-        let (hv, ha) = ejection_histograms(&cfg, &e.records, c.speed, SPEED_BIN, SPEED_MAX)
+        let (hv, ha) = ejection_histograms(&p.weights, &e.records, c.speed, SPEED_BIN, SPEED_MAX)
             .map_err(|m| anyhow!("[weighting] of the config: {m}"))?;
         histograms.push((c.speed, hv, ha));
     }

@@ -5,7 +5,7 @@
 
 use crate::config::{Config, SweepMode};
 use crate::dem::Simulation;
-use crate::inject::{inject, injection_seed, launch_x, Launch, D_INCIDENT};
+use crate::inject::{inject, injection_seed, launch_x, InjectParams, Launch, D_MEAN};
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
 use crate::io::trajectory_file::{write_trajectory, Trajectory};
@@ -80,22 +80,22 @@ pub fn run(o: &TrajectoryArgs) -> Result<()> {
     if let Some(d) = o.duration {
         cfg.sweep.max_time = cfg.sweep.max_time.min(d);
     }
-    let params = cfg.sim_params();
+    let ip = InjectParams::of(&cfg);
+    let params = ip.sim;
     let x0 = o.x0.unwrap_or_else(|| {
         launch_x(
-            injection_seed(cfg.sweep.seed, o.speed, o.angle, 0),
-            cfg.box_.length,
+            injection_seed(ip.plan.seed, o.speed, o.angle, 0),
+            ip.plan.box_length,
         )
     });
     let res = inject(
-        &params,
+        &ip,
         &bed.state,
-        &cfg,
         &Launch {
             speed: o.speed,
             angle_deg: o.angle,
             x0,
-            mode: cfg.sweep.mode,
+            mode: ip.mode,
         },
     )
     .map_err(|e| anyhow!("{}: {e}", bed_path.display()))?;
@@ -111,13 +111,13 @@ pub fn run(o: &TrajectoryArgs) -> Result<()> {
         .max(params.dt * o.frames as f64);
     // The same start as `inject`.
     let g = params.gravity;
-    let z0 = bed.state.z_top() + D_INCIDENT;
+    let z0 = bed.state.z_top() + D_MEAN;
     let th = o.angle.to_radians();
     let (vx, vz) = (o.speed * libm::cos(th), -o.speed * libm::sin(th));
     let mut state = bed.state.clone();
     state
         .grains
-        .push(x0, z0, vx, vz, g, D_INCIDENT, cfg.mass(D_INCIDENT));
+        .push(x0, z0, vx, vz, g, ip.incident.diameter, ip.incident.mass);
     let n = state.grains.len();
     let mut sim = Simulation::new(params, state).map_err(|e| anyhow!("{e}"))?;
     let t_start = sim.t;

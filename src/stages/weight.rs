@@ -11,13 +11,14 @@
 //! their z0 crossing since the incident grain's first contact) are stored per speed too, with
 //! their v* and v_z* and weights, for `splash fit` to fit.
 
-use crate::config::{Config, Velocity, WeightKind};
+use crate::config::{Config, Velocity};
 use crate::io::analysis_file::{
     write_weighted, PopulationHists, StoredHist, TimeWindowSample, WeightedFile, WeightedSpeed,
 };
 use crate::io::h5::H5File;
 use crate::io::read_ejecta;
 use crate::io::EjectaFile;
+use crate::params::{WeightFn, WeightParams};
 use crate::stats::Histogram;
 use crate::weighting::{
     all_samples, cell_weights, distributions, in_time_window, weigh, Eject, Impact, Population,
@@ -36,13 +37,13 @@ fn stored(h: &Histogram) -> StoredHist {
 }
 
 /// The populations' distributions of one speed.
-pub fn population_hists(cfg: &Config, s: &WeightedSpeed) -> Vec<PopulationHists> {
+pub fn population_hists(wp: &WeightParams, s: &WeightedSpeed) -> Vec<PopulationHists> {
     let refs: Vec<&Impact> = s.impacts.iter().collect();
     Population::ALL
         .iter()
         .map(|&pop| {
-            let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
-            let d = distributions(&cfg.weighting, &smp);
+            let smp = weigh(&refs, &s.cell_weights, wp.per_injection, pop);
+            let d = distributions(&wp.bins, &smp);
             PopulationHists {
                 population: pop.as_str().into(),
                 angle: stored(&d.angle),
@@ -147,7 +148,8 @@ pub fn run(a: &WeightArgs) -> Result<()> {
             ejecta.display()
         );
     }
-    let height = cfg.weighting.height;
+    let wp = WeightParams::of(&cfg);
+    let height = wp.height;
     let hk = e.heights.iter().position(|&h| h == height).ok_or_else(|| {
         anyhow!(
             "{}: the sweep recorded the ejection heights {:?} (mean diameters above z_b); \
@@ -157,7 +159,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
         )
     })? as u32;
     let n_beds = e.bed_hash.split(',').count() as u64;
-    if let Some(b) = cfg.weighting.bed {
+    if let Some(b) = wp.bed {
         if b >= n_beds {
             bail!(
                 "{}: the sweep ran on {n_beds} bed(s); [weighting] bed = {b} is not among them \
@@ -167,17 +169,16 @@ pub fn run(a: &WeightArgs) -> Result<()> {
             );
         }
     }
-    let on_bed =
-        |r: &crate::inject::InjectionRecord| cfg.weighting.bed.is_none_or(|b| r.k % n_beds == b);
+    let on_bed = |r: &crate::inject::InjectionRecord| wp.bed.is_none_or(|b| r.k % n_beds == b);
     let speeds = crate::inject::speeds(&e.records);
     let mut out_speeds = Vec::new();
     let mut time_windows = Vec::new();
     // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.
-    let edges: Vec<f64> = if cfg.weighting.time_windows.is_empty() {
+    let edges: Vec<f64> = if wp.time_windows.is_empty() {
         vec![]
     } else {
         std::iter::once(0.0)
-            .chain(cfg.weighting.time_windows.iter().copied())
+            .chain(wp.time_windows.iter().copied())
             .chain(std::iter::once(f64::INFINITY))
             .collect()
     };
@@ -195,7 +196,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
             }
         }
         angles.sort_by(f64::total_cmp);
-        let cw = cell_weights(&cfg.weighting, v, &angles)
+        let cw = cell_weights(&wp.weights, v, &angles)
             .map_err(|m| anyhow!("{}: {m}", ejecta.display()))?;
         let impacts: Vec<Impact> = recs
             .iter()
@@ -209,11 +210,11 @@ pub fn run(a: &WeightArgs) -> Result<()> {
                     .at_height(hk)
                     .into_iter()
                     .map(|x| Eject {
-                        angle: match cfg.weighting.velocity {
+                        angle: match wp.velocity {
                             Velocity::Crossing => x.angle,
                             Velocity::LiftOff => libm::atan2(x.lift_vz, x.lift_vx).to_degrees(),
                         },
-                        speed: match cfg.weighting.velocity {
+                        speed: match wp.velocity {
                             Velocity::Crossing => x.speed,
                             Velocity::LiftOff => {
                                 (x.lift_vx * x.lift_vx + x.lift_vz * x.lift_vz).sqrt()
@@ -234,7 +235,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
             sample_v_star: vec![],
             populations: vec![],
         };
-        s.populations = population_hists(&cfg, &s);
+        s.populations = population_hists(&wp, &s);
         let times: Vec<Vec<f64>> = recs
             .iter()
             .map(|(_, r)| r.result.at_height(hk).iter().map(|x| x.t_contact).collect())
@@ -244,7 +245,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
                 &s.impacts,
                 &times,
                 &s.cell_weights,
-                cfg.weighting.per_injection,
+                wp.per_injection,
                 (win[0], win[1]),
             );
             // Weighted means of the speed and of the vertical speed (NaN for an empty window).
@@ -264,20 +265,19 @@ pub fn run(a: &WeightArgs) -> Result<()> {
             });
         }
         (s.sample_weights, s.sample_v_star) =
-            all_samples(&s.impacts, &s.cell_weights, cfg.weighting.per_injection);
+            all_samples(&s.impacts, &s.cell_weights, wp.per_injection);
         out_speeds.push(s);
     }
     let f = WeightedFile {
         config_toml: cfg.to_toml(),
         inputs,
-        weight_kind: match cfg.weighting.kind {
-            WeightKind::Exponential => format!(
-                "exponential f(theta_i) = (1/{}) exp(-theta_i/{}), normalised over the angles",
-                cfg.weighting.a, cfg.weighting.b
+        weight_kind: match &wp.weights {
+            WeightFn::Exponential { a, b } => format!(
+                "exponential f(theta_i) = (1/{a}) exp(-theta_i/{b}), normalised over the angles"
             ),
-            WeightKind::Table => "joint table [weighting.table], normalised per speed".into(),
+            WeightFn::Table(_) => "joint table [weighting.table], normalised per speed".into(),
         },
-        per_injection: cfg.weighting.per_injection,
+        per_injection: wp.per_injection,
         speeds: out_speeds,
         time_windows,
     };
