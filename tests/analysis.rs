@@ -151,6 +151,7 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         t: vec![0.0, 1e-3, 2e-3],
         x: vec![],
         z: vec![],
+        ejecta: vec![],
     };
     for f in 0..3 {
         for i in 0..n {

@@ -295,6 +295,92 @@ impl Injection {
     }
 }
 
+impl Injection {
+    /// When `o`'s next frame is due: the time since launch it asks for, less half a step.
+    fn due(&self, o: &dyn Observer) -> f64 {
+        o.next_time() - 0.5 * self.sim.p.dt
+    }
+
+    /// Show `o` the state `k` steps' worth of time from now, the grains `flying` on their
+    /// free-flight parabolas (the formula of [`Simulation::skip_free_flight`]) and every other
+    /// grain where it is (k = 0: the state now); returns when the next frame is due.
+    fn show(&self, o: &mut dyn Observer, flying: &[usize], k: u64) -> f64 {
+        let sim = &self.sim;
+        let g = &sim.g;
+        let n = g.len();
+        let (mut x, mut z) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+        for s in (0..n).filter(|&s| !sim.removed[s]) {
+            let b = self.bed_index[s] as usize;
+            (x[b], z[b]) = (g.x[s], g.z[s]);
+        }
+        let tau = k as f64 * sim.p.dt;
+        let (grav, l) = (sim.p.gravity, sim.p.box_l);
+        for &s in flying {
+            let b = self.bed_index[s] as usize;
+            x[b] = (g.x[s] + g.vx[s] * tau).rem_euclid(l);
+            z[b] = g.z[s] + (g.vz[s] * tau - 0.5 * grav * tau * tau);
+        }
+        o.frame(&Frame {
+            t: (sim.t + tau) - self.t_start,
+            x: &x,
+            z: &z,
+            ejecta: &self.ejecta,
+        });
+        self.due(o)
+    }
+
+    /// The frames due while the free-flight skip moves `flying` by `n` steps' worth of time
+    /// in one go: each at the end of the skipped step it would have been taken at, the state
+    /// as [`Injection::show`] evaluates it, at most one per step; returns when the next frame
+    /// is due.
+    fn show_skip(&self, o: &mut dyn Observer, flying: &[usize], n: u64, mut due: f64) -> f64 {
+        let dt = self.sim.p.dt;
+        let at = |k: u64| (self.sim.t + k as f64 * dt) - self.t_start;
+        // The last step shown (0: the one before the skip, already looked at).
+        let mut k = 0;
+        while k < n && due <= at(n) {
+            // The first step after k that ends at or after `due`.
+            let mut j = (((due - at(0)) / dt).ceil().max(0.0) as u64).clamp(k + 1, n);
+            while j > k + 1 && at(j - 1) >= due {
+                j -= 1;
+            }
+            while at(j) < due {
+                j += 1;
+            }
+            due = self.show(o, flying, j);
+            k = j;
+        }
+        due
+    }
+}
+
+/// A frame of an injection, as [`inject_observed`] shows it to its [`Observer`].
+pub struct Frame<'a> {
+    /// Time since launch (s).
+    pub t: f64,
+    /// Every grain's centre x (m), in the bed's own order with the incident grain last (the
+    /// injection simulates the bed in spatial order); NaN for a grain taken out (single-impact
+    /// mode) from the step of its crossing on.
+    pub x: &'a [f64],
+    /// The same for z (m).
+    pub z: &'a [f64],
+    /// The records at the primary height so far.
+    pub ejecta: &'a [Ejectum],
+}
+
+/// Watches an injection run by [`inject_observed`]. Asked at the launch and after each frame
+/// for the time of the next frame it wants, it is shown the state at the end of the first step
+/// that ends at or after that time less half a step (the nearest step), at most one frame per
+/// step. Inside a free-flight skip the frames are those of the skipped steps: the flying
+/// grains on their parabolas (the formula the skip moves them by), every other grain at rest
+/// where it is, as the skip leaves it. The loop copies no state unless a frame is due.
+pub trait Observer {
+    /// Time since launch (s) of the next frame wanted; `f64::INFINITY` for none.
+    fn next_time(&self) -> f64;
+    /// Take a frame.
+    fn frame(&mut self, frame: &Frame<'_>);
+}
+
 /// What is shot and how it is counted: the incident grain's speed (m/s) and angle below the
 /// horizontal (deg), its launch position x0 (m), and the counting mode.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -365,9 +451,41 @@ pub fn inject_measured(
     launch: &Launch,
     profile: bool,
 ) -> Result<(InjectionResult, Work), String> {
+    run_injection(params, bed, cfg, launch, profile, None)
+}
+
+/// [`inject`], showing `observer` the frames it asks for (see [`Observer`]); the injection is
+/// the same, bit for bit.
+pub fn inject_observed(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    launch: &Launch,
+    observer: &mut dyn Observer,
+) -> Result<InjectionResult, String> {
+    run_injection(params, bed, cfg, launch, false, Some(observer)).map(|(r, _)| r)
+}
+
+/// [`inject_measured`] with an optional [`Observer`].
+fn run_injection(
+    params: &SimParams,
+    bed: &BedState,
+    cfg: &Config,
+    launch: &Launch,
+    profile: bool,
+    mut observer: Option<&mut dyn Observer>,
+) -> Result<(InjectionResult, Work), String> {
     let mut run = Injection::new(params, bed, cfg, launch)?;
     let ke_max = run.e_inc * cfg.sweep.energy_fraction;
     let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
+    // The time since launch from which the observer's next frame is due (never without one).
+    let mut due = f64::INFINITY;
+    if let Some(o) = observer.as_deref_mut() {
+        due = run.due(o);
+        if run.elapsed() >= due {
+            due = run.show(o, &[], 0);
+        }
+    }
     let stop = loop {
         if profile {
             let (t0, before) = (std::time::Instant::now(), run.grain_steps);
@@ -382,6 +500,11 @@ pub fn inject_measured(
         } else {
             run.step();
         }
+        if run.elapsed() >= due {
+            if let Some(o) = observer.as_deref_mut() {
+                due = run.show(o, &[], 0);
+            }
+        }
         if run.steps() % CHECK_EVERY == 0 {
             if run.elapsed() >= cfg.sweep.max_time {
                 break StopReason::TimeCap;
@@ -394,6 +517,9 @@ pub fn inject_measured(
                 if let Some((flying, n)) =
                     free_flight_plan(&run.sim, cfg, &run.z0s, &run.recorded, left)
                 {
+                    if let Some(o) = observer.as_deref_mut() {
+                        due = run.show_skip(o, &flying, n, due);
+                    }
                     run.sim.skip_free_flight(&flying, n);
                     // Nothing unrecorded reached its z0 meanwhile (see `free_flight_plan`).
                     for &i in &flying {

@@ -53,7 +53,10 @@ mod plan;
 mod records;
 mod stop;
 
-pub use injection::{awake_band, inject, inject_measured, Band, Launch, Work, AWAKE_BANDS};
+pub use injection::{
+    awake_band, inject, inject_measured, inject_observed, Band, Frame, Launch, Observer, Work,
+    AWAKE_BANDS,
+};
 pub use plan::{in_spatial_order, injection_seed, launch_x, plan, PlannedInjection};
 pub use records::{
     cell_summary, speeds, Ejectum, InjectionRecord, InjectionResult, StopReason, Tally,

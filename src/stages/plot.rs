@@ -59,16 +59,24 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 
 /// Fig 1 from a trajectory file: every frame, 3 per row, in a window of ±3 mm around the
 /// launch point and the ejected grains, and the recording height z0 (dashed). Grains are wrapped periodically into the
-/// window's x range.
+/// window's x range; a grain whose position is NaN in a frame (taken out of the simulation in
+/// single-impact mode) is not drawn in it.
 pub fn fig1(tr: &Trajectory) -> crate::plot::Figure {
     let half = 3.0e-3;
     let (l, n) = (tr.box_length, tr.d.len());
-    // Centre between the launch point and the ejected grains of the last frame.
-    let last = tr.t.len().saturating_sub(1) * n;
+    // Centre between the launch point and the ejected grains of the last frame (the last
+    // frame with the grain in it: one taken out in single-impact mode is NaN from its
+    // crossing on, and not drawn).
     let wrap = |x: f64| x - l * ((x - (tr.x0 - 0.5 * l)) / l).floor();
     let mut xs: Vec<f64> = (0..n)
         .filter(|&i| tr.role[i] == 2)
-        .filter_map(|i| tr.x.get(last + i).map(|&x| wrap(x)))
+        .filter_map(|i| {
+            (0..tr.t.len())
+                .rev()
+                .filter_map(|f| tr.x.get(f * n + i).copied())
+                .find(|x| x.is_finite())
+                .map(wrap)
+        })
         .collect();
     xs.push(tr.x0);
     let xc = xs.iter().sum::<f64>() / xs.len() as f64;
