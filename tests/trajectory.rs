@@ -2,11 +2,18 @@
 //! bed's recipe, 257 grains) with the active set and the free-flight skip, in study mode, the
 //! trajectory of one cell's launch (x0 of its injection k = 0) records the same ejecta, bit for
 //! bit, as the sweep of that one cell, and its frames show each of them where its record says:
-//! at or above z0 in the first frame after its crossing.
+//! at or above z0 in the first frame after its crossing. The frame hook itself
+//! (`inject_observed`): a frame every step shows each record's grain where the record says, at
+//! its crossing, and the free-flight skips are filled with frames.
 
-use splash::io::{read_ejecta, H5File};
-use std::path::Path;
+use splash::config::Config;
+use splash::inject::{
+    inject, inject_observed, injection_seed, launch_x, Ejectum, Frame, Launch, Observer, D_INCIDENT,
+};
+use splash::io::{read_bed, read_ejecta, H5File};
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 /// The gold bed's recipe, one cell, study mode with the active set and the free-flight skip.
 const CONFIG: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 26]\nseed = 1\n\
@@ -30,22 +37,32 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// The bed, generated and relaxed once for the tests: (folder, config, bed).
+fn bed() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
+    static B: OnceLock<(tempfile::TempDir, PathBuf, PathBuf)> = OnceLock::new();
+    B.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = dir.path().join("one_cell.toml");
+        std::fs::write(&cfg, CONFIG).unwrap();
+        let (raw, bed) = (dir.path().join("bed_raw.h5"), dir.path().join("bed.h5"));
+        splash(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
+        splash(&["relax", "--bed", s(&raw), "--out", s(&bed)]);
+        (dir, cfg, bed)
+    })
+}
+
 #[test]
 fn trajectory_records_the_ejecta_of_the_sweep_and_shows_them() {
+    let (_, cfg, bed) = bed();
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cfg = d.join("one_cell.toml");
-    std::fs::write(&cfg, CONFIG).unwrap();
-    let (raw, bed) = (d.join("bed_raw.h5"), d.join("bed.h5"));
-    splash(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
-    splash(&["relax", "--bed", s(&raw), "--out", s(&bed)]);
     let ej = d.join("ejecta.h5");
     splash(&[
         "inject",
         "--bed",
-        s(&bed),
+        s(bed),
         "--config",
-        s(&cfg),
+        s(cfg),
         "--out",
         s(&ej),
         "--threads",
@@ -55,9 +72,9 @@ fn trajectory_records_the_ejecta_of_the_sweep_and_shows_them() {
     splash(&[
         "trajectory",
         "--bed",
-        s(&bed),
+        s(bed),
         "--config",
-        s(&cfg),
+        s(cfg),
         "--speed",
         "3.0",
         "--angle",
@@ -127,4 +144,108 @@ fn trajectory_records_the_ejecta_of_the_sweep_and_shows_them() {
         assert_eq!(vx[k].to_bits(), e.vx.to_bits(), "ejectum {k}: vx");
         assert_eq!(vz[k].to_bits(), e.vz.to_bits(), "ejectum {k}: vz");
     }
+}
+
+/// Asks for a frame every step up to `dense_until`, every 10 steps after; checks each frame
+/// at a record's crossing time against the record.
+struct Watch {
+    dt: f64,
+    dense_until: f64,
+    z0: f64,
+    want: Vec<Ejectum>,
+    prev: Option<(f64, Vec<f64>)>,
+    frames: usize,
+    max_gap: f64,
+    matched: usize,
+}
+
+impl Observer for Watch {
+    fn next_time(&self) -> f64 {
+        match &self.prev {
+            None => 0.0,
+            Some((t, _)) if *t < self.dense_until => t + self.dt,
+            Some((t, _)) => t + 10.0 * self.dt,
+        }
+    }
+
+    fn frame(&mut self, f: &Frame<'_>) {
+        self.frames += 1;
+        assert_eq!(f.x.len(), f.z.len());
+        if let Some((t, _)) = &self.prev {
+            assert!(f.t > *t, "frame times go back: {t} then {}", f.t);
+            self.max_gap = self.max_gap.max(f.t - t);
+        }
+        for e in self.want.iter().filter(|e| e.t.to_bits() == f.t.to_bits()) {
+            let i = e.grain as usize;
+            assert_eq!(
+                f.x[i].to_bits(),
+                e.x.to_bits(),
+                "grain {i}: x at its crossing"
+            );
+            assert!(f.z[i] >= self.z0, "grain {i} below z0 at its crossing");
+            let (_, zp) = self.prev.as_ref().expect("a frame before the crossing");
+            assert!(
+                zp[i] < self.z0,
+                "grain {i} at z0 a step before its crossing"
+            );
+            assert!(f.ejecta.contains(e), "grain {i}: not among the records yet");
+            self.matched += 1;
+        }
+        self.prev = Some((f.t, f.z.to_vec()));
+    }
+}
+
+#[test]
+fn the_frame_hook_shows_the_records_and_fills_the_skips() {
+    let (_, cfg_path, bed_path) = bed();
+    let cfg = Config::load(cfg_path).unwrap();
+    let bed = read_bed(bed_path).unwrap();
+    let params = cfg.sim_params();
+    let launch = Launch {
+        speed: 3.0,
+        angle_deg: 30.0,
+        x0: launch_x(
+            injection_seed(cfg.sweep.seed, 3.0, 30.0, 0),
+            cfg.box_.length,
+        ),
+        mode: cfg.sweep.mode,
+    };
+    let plain = inject(&params, &bed.state, &cfg, &launch).unwrap();
+    let last = plain.ejecta.iter().map(|e| e.t).fold(0.0, f64::max);
+    assert!(plain.ejecta.len() >= 2, "{plain:?}");
+    let dt = params.dt;
+    // The run skips free flights: far fewer steps integrated than its time holds.
+    assert!(
+        (plain.steps as f64) < 0.9 * plain.duration / dt,
+        "no free-flight skip to test: {} steps in {} s",
+        plain.steps,
+        plain.duration
+    );
+    let mut w = Watch {
+        dt,
+        dense_until: 1.5 * last,
+        z0: bed.state.z_top() + D_INCIDENT,
+        want: plain.ejecta.clone(),
+        prev: None,
+        frames: 0,
+        max_gap: 0.0,
+        matched: 0,
+    };
+    let seen = inject_observed(&params, &bed.state, &cfg, &launch, &mut w).unwrap();
+    // Watching changes nothing.
+    assert_eq!(format!("{seen:?}"), format!("{plain:?}"));
+    assert_eq!(
+        w.matched,
+        plain.ejecta.len(),
+        "records seen at their crossing"
+    );
+    // Frames every 10 steps through the skips too.
+    assert!(
+        w.max_gap < 10.5 * dt,
+        "a gap of {} steps between frames",
+        w.max_gap / dt
+    );
+    let (t_end, _) = w.prev.as_ref().unwrap();
+    assert!(plain.duration - t_end < 10.5 * dt);
+    assert!(w.frames as f64 > 0.09 * plain.duration / dt);
 }
