@@ -5,8 +5,9 @@
 //! (master seed, speed, angle, k), never by its position in a list, a thread or a shard.
 //!
 //! Files: `records` (ejecta, results, records, the per-cell summary), `plan` (the canonical
-//! order, seeds, launch positions), `injection` ([`Launch`], the per-step bookkeeping and
-//! [`inject`]), `stop` (the stopping rule's conditions, [`probe_stop`]), `free_flight` (the
+//! order, seeds, launch positions), `injection` ([`Launch`], the per-step bookkeeping,
+//! [`inject`], and [`inject_observed`], the same run showing an [`Observer`] the frames it asks
+//! for, in the bed's own grain order, free-flight skips included), `stop` (the stopping rule's conditions, [`probe_stop`]), `free_flight` (the
 //! free-flight skip and the rule's evaluation on the awake grains).
 //!
 //! # Crossing rule
