@@ -108,7 +108,11 @@ fn shares_of_the_fast_grains_are_the_analytic_ones() {
     // with the resampled counts of cell 1 (1 or 5 per injection): a band of finite width.
     assert!((rebound.ci_high[0][0] - rebound.ci_low[0][0]).abs() < 1e-12);
     assert!((rebound.ci_low[0][0] - 0.25).abs() < 1e-12);
-    assert!(bed.ci_high[1][0] - bed.ci_low[1][0] > 1e-3, "{:?}", bed.ci_low);
+    assert!(
+        bed.ci_high[1][0] - bed.ci_low[1][0] > 1e-3,
+        "{:?}",
+        bed.ci_low
+    );
     // At q = 0.95 every resample's fast bed ejecta are cell 0's at 45 deg.
     assert_eq!((bed.ci_low[1][5], bed.ci_high[1][5]), (1.0, 1.0));
     assert_eq!(rebound.n_resamples, 100);

@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod check_stop;
 pub mod compare;
+pub mod fast_angles;
 pub mod fit;
 pub mod generate;
 pub mod inject;

@@ -24,7 +24,7 @@ use crate::weighting::{
     NORM,
 };
 use anyhow::{anyhow, bail, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn stored(h: &Histogram) -> StoredHist {
     StoredHist {
@@ -111,42 +111,25 @@ pub fn pool(files: &[PathBuf]) -> Result<(EjectaFile, Vec<(String, String)>)> {
     Ok((pooled, inputs))
 }
 
-/// Superpose the impact-angle cells of each speed with the weights of [weighting].
-#[derive(clap::Args)]
-pub struct WeightArgs {
-    /// The ejecta file (from `splash inject` or `splash merge`). Repeat it to pool sweeps of
-    /// the same bed and mode run with different master seeds.
-    #[arg(long, required = true)]
-    pub ejecta: Vec<PathBuf>,
-    /// Use this config instead of the one stored in the ejecta file.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output weighted file, e.g. weighted.h5.
-    #[arg(long)]
-    pub out: PathBuf,
+/// The injections of one impact speed as the weighting sees them: the impact angles present
+/// (sorted), their normalised cell weights, every injection's ejecta at the configured height
+/// and velocity (on the configured bed), and the injections' rows in the ejecta file.
+pub struct SpeedGroup {
+    /// Impact speed (m/s).
+    pub speed: f64,
+    /// Impact angles present (deg), sorted.
+    pub angles: Vec<f64>,
+    /// Normalised weights of the angle cells.
+    pub cell_weights: Vec<f64>,
+    /// The injections.
+    pub impacts: Vec<Impact>,
+    /// Each injection's row in the ejecta file.
+    pub rows: Vec<usize>,
 }
 
-pub fn run(a: &WeightArgs) -> Result<()> {
-    let (files, out) = (a.ejecta.as_slice(), a.out.as_path());
-    for f in files {
-        super::check_distinct(f, out)?;
-    }
-    let (e, inputs) = pool(files)?;
-    let ejecta = &files[0];
-    let cfg = match &a.config {
-        Some(p) => Config::load(p)?,
-        None => Config::from_toml(
-            &e.config_toml,
-            &format!("{} (stored config)", ejecta.display()),
-        )?,
-    };
-    if e.shard.is_some() {
-        eprintln!(
-            "splash weight: warning: {} is one shard of a sweep; merge the shards first for \
-             the whole study",
-            ejecta.display()
-        );
-    }
+/// The injections of `e` grouped by impact speed with the `[weighting]` of `cfg` (height,
+/// velocity, bed, cell weights); `ejecta` names the file in errors.
+pub fn speed_groups(cfg: &Config, e: &EjectaFile, ejecta: &Path) -> Result<Vec<SpeedGroup>> {
     let height = cfg.weighting.height;
     let hk = e.heights.iter().position(|&h| h == height).ok_or_else(|| {
         anyhow!(
@@ -169,19 +152,8 @@ pub fn run(a: &WeightArgs) -> Result<()> {
     }
     let on_bed =
         |r: &crate::inject::InjectionRecord| cfg.weighting.bed.is_none_or(|b| r.k % n_beds == b);
-    let speeds = crate::inject::speeds(&e.records);
-    let mut out_speeds = Vec::new();
-    let mut time_windows = Vec::new();
-    // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.
-    let edges: Vec<f64> = if cfg.weighting.time_windows.is_empty() {
-        vec![]
-    } else {
-        std::iter::once(0.0)
-            .chain(cfg.weighting.time_windows.iter().copied())
-            .chain(std::iter::once(f64::INFINITY))
-            .collect()
-    };
-    for (k, &v) in speeds.iter().enumerate() {
+    let mut out = Vec::new();
+    for &v in &crate::inject::speeds(&e.records) {
         let recs: Vec<(usize, &crate::inject::InjectionRecord)> = e
             .records
             .iter()
@@ -224,6 +196,74 @@ pub fn run(a: &WeightArgs) -> Result<()> {
                     .collect(),
             })
             .collect();
+        out.push(SpeedGroup {
+            speed: v,
+            angles,
+            cell_weights: cw,
+            impacts,
+            rows: recs.iter().map(|(i, _)| *i).collect(),
+        });
+    }
+    Ok(out)
+}
+
+/// Superpose the impact-angle cells of each speed with the weights of [weighting].
+#[derive(clap::Args)]
+pub struct WeightArgs {
+    /// The ejecta file (from `splash inject` or `splash merge`). Repeat it to pool sweeps of
+    /// the same bed and mode run with different master seeds.
+    #[arg(long, required = true)]
+    pub ejecta: Vec<PathBuf>,
+    /// Use this config instead of the one stored in the ejecta file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output weighted file, e.g. weighted.h5.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(a: &WeightArgs) -> Result<()> {
+    let (files, out) = (a.ejecta.as_slice(), a.out.as_path());
+    for f in files {
+        super::check_distinct(f, out)?;
+    }
+    let (e, inputs) = pool(files)?;
+    let ejecta = &files[0];
+    let cfg = match &a.config {
+        Some(p) => Config::load(p)?,
+        None => Config::from_toml(
+            &e.config_toml,
+            &format!("{} (stored config)", ejecta.display()),
+        )?,
+    };
+    if e.shard.is_some() {
+        eprintln!(
+            "splash weight: warning: {} is one shard of a sweep; merge the shards first for \
+             the whole study",
+            ejecta.display()
+        );
+    }
+    let hk = e
+        .heights
+        .iter()
+        .position(|&h| h == cfg.weighting.height)
+        .unwrap_or(0) as u32;
+    let mut out_speeds = Vec::new();
+    let mut time_windows = Vec::new();
+    // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.
+    let edges: Vec<f64> = if cfg.weighting.time_windows.is_empty() {
+        vec![]
+    } else {
+        std::iter::once(0.0)
+            .chain(cfg.weighting.time_windows.iter().copied())
+            .chain(std::iter::once(f64::INFINITY))
+            .collect()
+    };
+    for (k, g) in speed_groups(&cfg, &e, ejecta)?.into_iter().enumerate() {
+        let v = g.speed;
+        let recs: Vec<(usize, &crate::inject::InjectionRecord)> =
+            g.rows.iter().map(|&i| (i, &e.records[i])).collect();
+        let (angles, cw, impacts) = (g.angles, g.cell_weights, g.impacts);
         let mut s = WeightedSpeed {
             speed: v,
             angles,
