@@ -33,7 +33,7 @@ fn defaults_are_todays_fit_and_are_not_written() {
 
 #[test]
 fn the_papers_normalisation_gives_a_as_a_fraction_per_bin() {
-    let b = 20.0;
+    let b: f64 = 20.0;
     let cfg = Config::from_toml(
         "[fit]\nangle_normalisation = \"fraction-per-bin\"\nangle_errors = \"unweighted\"\n",
         "test",
@@ -42,7 +42,10 @@ fn the_papers_normalisation_gives_a_as_a_fraction_per_bin() {
     let o = angle_ls_options(&cfg.fit);
     assert_eq!(o.normalisation, Normalisation::Fraction);
     assert_eq!(o.weighting, LsWeighting::Unweighted);
-    assert!(!o.bin_average, "the paper's curve is compared at the bin centres");
+    assert!(
+        !o.bin_average,
+        "the paper's curve is compared at the bin centres"
+    );
     // Written when not the default, and read back.
     let again = Config::from_toml(&cfg.to_toml(), "again").unwrap();
     assert_eq!(again.fit, cfg.fit);
@@ -61,7 +64,11 @@ fn the_papers_normalisation_gives_a_as_a_fraction_per_bin() {
     let d = fit_ls_exponential(&exact(b), &angle_ls_options(&Config::default().fit))
         .unwrap()
         .result;
-    assert!((d.value("A") / (5.0 * want_a) - 1.0).abs() < 0.01, "{}", d.value("A"));
+    assert!(
+        (d.value("A") / (5.0 * want_a) - 1.0).abs() < 0.01,
+        "{}",
+        d.value("A")
+    );
 }
 
 #[test]
@@ -69,5 +76,8 @@ fn unknown_values_are_refused_with_the_key_named() {
     let e = Config::from_toml("[fit]\nangle_normalisation = \"percent\"\n", "test.toml")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("angle_normalisation") || e.contains("percent"), "{e}");
+    assert!(
+        e.contains("angle_normalisation") || e.contains("percent"),
+        "{e}"
+    );
 }

@@ -28,7 +28,7 @@
 //! The `[fit]` section is the given config's (`--config`), else the one stored in the weighted
 //! file; everything else (the weighting the bootstrap recomputes) is the weighted file's.
 
-use crate::config::Config;
+use crate::config::{AngleErrors, AngleNormalisation, Config, FitSection};
 use crate::io::analysis_file::{read_weighted, write_fits, FitsFile, StoredFit, StoredParam};
 use crate::io::h5::{Attr, H5File};
 use crate::io::table::Table;
@@ -36,7 +36,7 @@ use crate::reference::{Reference, Table1Row};
 use crate::stats::bootstrap_groups;
 use crate::stats::lsq::{fit_loglin_exponential, fit_ls_exponential, fit_ls_lognormal};
 use crate::stats::mle::{fit_lognormal, fit_truncated_exponential};
-use crate::stats::{rank_speed_fits, FitResult, LsOptions};
+use crate::stats::{rank_speed_fits, FitResult, LsOptions, LsWeighting, Normalisation};
 use crate::weighting::{distributions, figures, weigh, Distributions, Impact, Population};
 use anyhow::Result;
 use std::cell::RefCell;
@@ -83,10 +83,33 @@ pub(crate) struct Core {
     vstar_ml: Option<FitResult>,
 }
 
+/// The options of the ejection-angle least squares that `[fit]` sets: the range, the
+/// normalisation (`angle_normalisation`: per degree with bin averages, or fraction of all ejecta
+/// per bin at the bin centres) and the errors (`angle_errors`).
+pub fn angle_ls_options(f: &FitSection) -> LsOptions {
+    let fraction = f.angle_normalisation == AngleNormalisation::FractionPerBin;
+    LsOptions {
+        normalisation: if fraction {
+            Normalisation::Fraction
+        } else {
+            Normalisation::Density
+        },
+        bin_average: !fraction,
+        weighting: match f.angle_errors {
+            AngleErrors::Poisson => LsWeighting::PoissonModel,
+            AngleErrors::Unweighted => LsWeighting::Unweighted,
+        },
+        ..LsOptions::with_range(f.angle_min, f.angle_max)
+    }
+}
+
 pub(crate) fn core_fits(d: &Distributions, amin: f64, amax: f64) -> Core {
-    let angle_ls = fit_ls_exponential(&d.angle, &LsOptions::with_range(amin, amax))
-        .ok()
-        .map(|f| f.result);
+    core_fits_with(d, &LsOptions::with_range(amin, amax), amin, amax)
+}
+
+/// [`core_fits`] with the ejection-angle least squares of `angle` ([`angle_ls_options`]).
+pub(crate) fn core_fits_with(d: &Distributions, angle: &LsOptions, amin: f64, amax: f64) -> Core {
+    let angle_ls = fit_ls_exponential(&d.angle, angle).ok().map(|f| f.result);
     let angle_ml = fit_truncated_exponential(&d.angles, Some(&d.weights), amin, amax)
         .ok()
         .map(|f| f.result);
@@ -137,12 +160,13 @@ fn bootstrap(
     let reps: RefCell<Vec<Vec<f64>>> = RefCell::new(Vec::new());
     let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
     let seed = cfg.fit.seed ^ ((speed_index as u64) << 8) ^ (pop as u64);
+    let angle_opts = angle_ls_options(&cfg.fit);
     let _ = bootstrap_groups(
         impacts,
         |draw: &[&Impact]| {
             let s = weigh(draw, cw, cfg.weighting.per_injection, pop);
             let d = distributions(&cfg.weighting, &s);
-            let mut v = core_values(&core_fits(&d, amin, amax));
+            let mut v = core_values(&core_fits_with(&d, &angle_opts, amin, amax));
             v.extend(figure_values(draw, cw, pop, &s, &d));
             let first = v[0];
             reps.borrow_mut().push(v);
@@ -218,7 +242,9 @@ fn stored_fit(
         r.normalisation
             .clone()
             .map(|n| {
-                if variable == "angle" {
+                if variable == "angle" && n.contains("fraction") {
+                    format!("{n}: fraction of all ejecta per bin, the curve at the bin centres")
+                } else if variable == "angle" {
                     format!("{n}: probability per degree")
                 } else {
                     format!("{n}: probability per unit v*")
@@ -250,6 +276,10 @@ fn stored_fit(
         "bootstrap",
         "whole injections resampled with replacement; 95% percentile interval".into(),
     );
+    let per_bin = r
+        .normalisation
+        .as_deref()
+        .is_some_and(|n| n.contains("fraction"));
     let params = r
         .params
         .iter()
@@ -260,7 +290,12 @@ fn stored_fit(
                 .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
             StoredParam {
                 name: p.name.clone(),
-                units: units_of(variable, &p.name).into(),
+                units: if per_bin && p.name == "A" {
+                    "1"
+                } else {
+                    units_of(variable, &p.name)
+                }
+                .into(),
                 value: p.value,
                 std_error: p.std_error,
                 bootstrap_std_error: b.0,
@@ -399,6 +434,7 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
     }
     let (amin, amax) = (cfg.fit.angle_min, cfg.fit.angle_max);
     let n_boot = cfg.fit.bootstrap_resamples;
+    let a_per_bin = cfg.fit.angle_normalisation == AngleNormalisation::FractionPerBin;
     let pb = super::progress_bar(
         Some((wf.speeds.len() * 3) as u64),
         "fit {bar:30} {pos}/{len} speed x population, ETA {eta}",
@@ -428,7 +464,7 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
         for pop in Population::ALL {
             let smp = weigh(&refs, &s.cell_weights, cfg.weighting.per_injection, pop);
             let d = distributions(&cfg.weighting, &smp);
-            let core = core_fits(&d, amin, amax);
+            let core = core_fits_with(&d, &angle_ls_options(&cfg.fit), amin, amax);
             let b = &boots[k * Population::ALL.len() + pop as usize];
             let boot: BTreeMap<&str, Boot> = BOOT.iter().copied().zip(b.iter().copied()).collect();
             let key = (k, s.speed, pop);
@@ -512,6 +548,28 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
                 &boot,
                 n_boot,
             ));
+            if pop == Population::All {
+                // A as the fraction of all ejecta per angle bin (the paper's normalisation):
+                // the density fit's A divided by the bin width (exact for the bin-averaged
+                // curve), or A itself when the fit was made per bin.
+                if let Some(&c) = prow.get("ls:A") {
+                    let k = if a_per_bin {
+                        1.0
+                    } else {
+                        1.0 / cfg.weighting.angle_bin_width
+                    };
+                    prow.insert(
+                        "ls:A_per_bin",
+                        Cell {
+                            value: c.value * k,
+                            se: c.se * k,
+                            boot_se: c.boot_se * k,
+                            lo: c.lo * k,
+                            hi: c.hi * k,
+                        },
+                    );
+                }
+            }
             row.insert(pop.as_str(), prow);
         }
         rows.push((s.speed, row));
@@ -520,7 +578,7 @@ pub fn run_with(opt: &FitArgs, reference: &Reference) -> Result<()> {
     fits.extend(super::time_windows::fits(&wf.time_windows, |k| {
         wf.speeds.get(k).map_or(f64::NAN, |s| s.speed)
     }));
-    let table1 = table1(&rows, reference);
+    let table1 = table1(&rows, reference, a_per_bin);
     let f = FitsFile {
         config_toml: cfg.to_toml(),
         inputs: vec![
@@ -574,8 +632,9 @@ const NO_CELL: Cell = Cell {
 type Row<'a> = (f64, BTreeMap<&'a str, BTreeMap<&'a str, Cell>>);
 
 /// Column (population, parameter) of Table 1, in order.
-const COLUMNS: [(&str, &str, &str); 9] = [
+const COLUMNS: [(&str, &str, &str); 10] = [
     ("all", "ls:A", "A"),
+    ("all", "ls:A_per_bin", "A_per_bin"),
     ("all", "ls:B", "B"),
     ("all", "ls:alpha", "alpha"),
     ("all", "ls:mu", "mu"),
@@ -587,7 +646,7 @@ const COLUMNS: [(&str, &str, &str); 9] = [
 ];
 
 /// The columns with a published value beside them (the study's Table 1).
-const PUBLISHED: [&str; 5] = ["A", "B", "alpha", "mu", "sigma"];
+const PUBLISHED: [&str; 6] = ["A", "A_per_bin", "B", "alpha", "mu", "sigma"];
 /// The shape parameters compared with the published ones as numbers: (ours − published) / our
 /// bootstrap standard error. A and alpha depend on the histogram normalisation and are not.
 const COMPARED: [&str; 3] = ["B", "mu", "sigma"];
@@ -595,7 +654,7 @@ const COMPARED: [&str; 3] = ["B", "mu", "sigma"];
 /// The published value of column `name` in `row`.
 fn published_value(row: &Table1Row, name: &str) -> f64 {
     match name {
-        "A" => row.a,
+        "A" | "A_per_bin" => row.a,
         "B" => row.b,
         "alpha" => row.alpha,
         "mu" => row.mu,
@@ -606,17 +665,19 @@ fn published_value(row: &Table1Row, name: &str) -> f64 {
 
 /// Table 1: one row per impact speed (this project's fits, the study's published values and,
 /// for B, mu and sigma, the deviation in bootstrap standard errors), then the wind-tunnel row.
-fn table1(rows: &[Row], r: &Reference) -> Table {
+/// `a_per_bin`: the angle fit's A is already a fraction per bin (dimensionless).
+fn table1(rows: &[Row], r: &Reference, a_per_bin: bool) -> Table {
     let wt = &r.wind_tunnel;
     let mut t = Table::new();
     let mut speed: Vec<f64> = rows.iter().map(|r| r.0).collect();
     speed.push(f64::NAN);
     t.push("speed", "m/s", speed);
     for (pop, key, name) in COLUMNS {
-        let units = if name.starts_with('A') || name.starts_with('B') {
-            "deg"
-        } else {
-            "1"
+        let units = match name {
+            "A_per_bin" => "1",
+            "A" if a_per_bin => "1",
+            _ if name.starts_with('A') || name.starts_with('B') => "deg",
+            _ => "1",
         };
         let cells: Vec<Cell> = rows
             .iter()
@@ -631,7 +692,7 @@ fn table1(rows: &[Row], r: &Reference) -> Table {
             cells.iter().map(g).chain(std::iter::once(last)).collect()
         };
         let refv = match name {
-            "A" => wt.a.value,
+            "A" | "A_per_bin" => wt.a.value,
             "B" => wt.b.value,
             "alpha" => wt.alpha.value,
             "mu" => wt.mu(),
@@ -708,11 +769,16 @@ pub fn table_text(t: &Table) -> (String, String) {
          matrix) [bootstrap 95% interval over whole injections; the bootstrap standard errors \
          are in table1.csv]. Rows \"published\": the study's Table 1 (data/reference.toml); for B, \
          mu and sigma, Δ = (this value − published) / this value's bootstrap standard error. A \
-         and alpha depend on how a histogram is normalised: both are stated, not compared.\n\n",
+         and alpha depend on how a histogram is normalised: both are stated, not compared. A \
+         per bin: A with the histogram as the fraction of all ejecta per angle bin (A / bin \
+         width), the normalisation under which the published A and B give the published \
+         fraction of ejecta above 35 deg (docs/reproduction.md §1); the wind tunnel's A reads \
+         the same way.\n\n",
     );
     let heads = [
         "v_i (m/s)",
         "A (deg)",
+        "A per bin",
         "B (deg)",
         "alpha",
         "mu",
