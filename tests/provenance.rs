@@ -100,6 +100,8 @@ const CHANGES: &[(&str, &str, Expect)] = &[
     ("fit.angle_max", "170.0", Reads(FIT)),
     ("fit.bootstrap_resamples", "30", Reads(BOOT)),
     ("fit.seed", "2", Reads(BOOT)),
+    ("fit.angle_normalisation", "\"fraction-per-bin\"", Reads(FIT)),
+    ("fit.angle_errors", "\"unweighted\"", Reads(FIT)),
     // A copy of the same bed: stages depend on its content, not on its name.
     ("run.bed", "COPY", Reads(NONE)),
     ("run.beds", "BEDS", Error("names both `bed` and `beds`")),
