@@ -27,3 +27,10 @@ pub mod splash_function;
 pub mod stages;
 pub mod stats;
 pub mod weighting;
+
+/// The tests' shared rule for a test that cannot test here (`tests/common/skip.rs`): say so, and
+/// fail under `CI=true` where the capability is expected.
+#[cfg(test)]
+#[path = "../tests/common/skip.rs"]
+#[allow(dead_code)]
+pub(crate) mod test_skip;

@@ -348,7 +348,8 @@ fn weight_fit_plot_on_synthetic_ejecta() {
 /// h5py reads the weighted and fits files (tests/py/check_analysis.py). Uses `$SPLASH_PYTHON`
 /// or `python3`; skipped with a message without Python or h5py, except when `CI=true`.
 fn h5py_check(w: &Path, f: &Path, n: usize) {
-    let Some(python) = common::h5py_python("h5py check") else {
+    let Some(python) = common::h5py_python("weight_fit_plot_on_synthetic_ejecta (its h5py part)")
+    else {
         return;
     };
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_analysis.py");

@@ -973,7 +973,7 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
 #[test]
 fn h5py_reads_ejecta_file() {
     let f = fixture();
-    let Some(python) = common::h5py_python("h5py") else {
+    let Some(python) = common::h5py_python("h5py_reads_ejecta_file") else {
         return;
     };
     let both = f.dir.join("h5py_two_beds.h5");

@@ -5,6 +5,8 @@
 //! gives the same ejecta as `splash run`; each config section changed alone reruns exactly the
 //! stages after it.
 
+mod common;
+
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -167,12 +169,11 @@ fn run_killed_during_inject_resumes_to_identical_outputs() {
 
 #[test]
 fn makefile_with_two_shards_equals_splash_run() {
-    if Command::new("make").arg("--version").output().is_err() {
-        assert!(
-            std::env::var("CI").as_deref() != Ok("true"),
-            "make is missing under CI=true"
+    if let Err(e) = Command::new("make").arg("--version").output() {
+        common::skip_or_fail(
+            "makefile_with_two_shards_equals_splash_run",
+            &format!("cannot run `make`: {e}"),
         );
-        eprintln!("skipped: make is not installed");
         return;
     }
     let dir = tempfile::tempdir().unwrap();

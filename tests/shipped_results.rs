@@ -114,7 +114,9 @@ fn every_shipped_file_verifies() {
 
 #[test]
 fn every_shipped_table1_matches_its_fits_file_through_h5py() {
-    let Some(python) = common::h5py_python("shipped_results") else {
+    let Some(python) =
+        common::h5py_python("every_shipped_table1_matches_its_fits_file_through_h5py")
+    else {
         return;
     };
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_table1.py");

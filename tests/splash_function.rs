@@ -64,7 +64,9 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
         std::fs::read(&csv).unwrap(),
         std::fs::read(again.with_extension("csv")).unwrap()
     );
-    let Some(python) = common::h5py_python("splash_function") else {
+    let Some(python) = common::h5py_python(
+        "splash_function_of_the_shipped_study_reads_back_without_splash (its h5py part)",
+    ) else {
         return;
     };
     let o = Command::new(&python)
@@ -105,7 +107,9 @@ fn the_shipped_single_impact_splash_function_reads_back_without_splash() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&mode.stdout).contains("single-impact"));
-    let Some(python) = common::h5py_python("splash_function (single-impact)") else {
+    let Some(python) = common::h5py_python(
+        "the_shipped_single_impact_splash_function_reads_back_without_splash (its h5py part)",
+    ) else {
         return;
     };
     let o = Command::new(&python)

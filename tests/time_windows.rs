@@ -79,7 +79,9 @@ fn time_windows_are_weighted_fitted_and_drawn() {
     ]);
     assert!(figs.join("vstar_time_windows.png").is_file());
     assert!(figs.join("vstar_time_windows.svg").is_file());
-    let Some(python) = common::h5py_python("time_windows") else {
+    let Some(python) =
+        common::h5py_python("time_windows_are_weighted_fitted_and_drawn (its h5py part)")
+    else {
         return;
     };
     let o = Command::new(&python)

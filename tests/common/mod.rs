@@ -1,5 +1,9 @@
 //! Helpers shared by the integration tests (each test file that needs them has `mod common;`).
 
+mod skip;
+
+#[allow(unused_imports)]
+pub use skip::{skip_or_fail, skipped, under_ci};
 use std::process::Command;
 
 /// The Python interpreter with h5py and numpy that the interoperability checks run:
@@ -22,9 +26,6 @@ pub fn h5py_python(who: &str) -> Option<String> {
         ),
         Ok(_) => return Some(python),
     };
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{who}: {why} (CI=true, so this is a failure)");
-    }
-    eprintln!("{who}: SKIPPED: {why}");
+    skip_or_fail(who, &why);
     None
 }
