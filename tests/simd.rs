@@ -3,9 +3,17 @@
 //! the shipped bed obliquely, a few thousand steps in which contacts close, slide (reach the
 //! Coulomb limit) and open, exact and with the active set, every position and velocity after
 //! every step and the whole state (accelerations, contact histories) every 100 steps.
+//!
+//! The engine counts the loop runs made in each form (`Simulation::simd_runs`): the `Auto` run
+//! must have run every loop in the AVX2 form where the CPU has AVX2, the `Portable` run never.
+//! On a CPU without AVX2 both runs take the portable path, so the comparison compares that path
+//! with itself: the test says it SKIPS, and fails under CI=true on x86-64, where AVX2 is
+//! expected.
+
+mod common;
 
 use splash::config::Config;
-use splash::dem::{BedState, SimParams, Simd, Simulation};
+use splash::dem::{BedState, SimParams, Simd, SimdRuns, Simulation};
 use splash::io::read_bed;
 use std::path::Path;
 
@@ -97,7 +105,15 @@ fn same_state(a: &Simulation, b: &Simulation, step: u64) {
     );
 }
 
-fn impact_both_ways(active: bool) {
+/// Did the CPU have AVX2, by the standard library's own detection (not the engine's)?
+fn cpu_has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    return false;
+}
+
+fn impact_both_ways(who: &str, active: bool) {
     let (cfg, p, mut s) = shipped();
     let z = s.z_top() + 0.6 * D;
     s.grains
@@ -114,6 +130,7 @@ fn impact_both_ways(active: bool) {
         at_rest.step();
         at_rest.counts.sliding
     };
+    let runs_before = (avx2.simd_runs(), portable.simd_runs());
     let (mut closed, mut opened, mut most_sliding) = (0, 0, 0);
     let mut before = touching(&avx2);
     for k in 1..=STEPS {
@@ -143,14 +160,44 @@ fn impact_both_ways(active: bool) {
         most_sliding >= rest_sliding + 200,
         "up to {most_sliding} sliding, {rest_sliding} at rest"
     );
+    // Which forms the two runs really took: at least the drift, kick and pair-force loops of
+    // every step, so 3 runs a step.
+    let runs = |now: SimdRuns, before: SimdRuns| SimdRuns {
+        portable: now.portable - before.portable,
+        avx2: now.avx2 - before.avx2,
+    };
+    let (a, p) = (
+        runs(avx2.simd_runs(), runs_before.0),
+        runs(portable.simd_runs(), runs_before.1),
+    );
+    eprintln!("loop runs: Auto {a:?}, Portable {p:?}");
+    assert!(p.portable >= 3 * STEPS && p.avx2 == 0, "Portable ran {p:?}");
+    if cpu_has_avx2() {
+        assert!(
+            a.avx2 >= 3 * STEPS && a.portable == 0,
+            "this CPU has AVX2, but the Auto run ran {a:?}: the two runs compared the portable \
+             path with itself"
+        );
+    } else {
+        assert!(a == p, "no AVX2, yet Auto ran {a:?} and Portable {p:?}");
+        let why = "this CPU has no AVX2: both runs took the portable path, compared with itself";
+        if cfg!(target_arch = "x86_64") {
+            common::skip_or_fail(who, why);
+        } else {
+            common::skipped(who, why);
+        }
+    }
 }
 
 #[test]
 fn avx2_and_portable_steps_are_bit_identical_exact() {
-    impact_both_ways(false);
+    impact_both_ways("avx2_and_portable_steps_are_bit_identical_exact", false);
 }
 
 #[test]
 fn avx2_and_portable_steps_are_bit_identical_with_the_active_set() {
-    impact_both_ways(true);
+    impact_both_ways(
+        "avx2_and_portable_steps_are_bit_identical_with_the_active_set",
+        true,
+    );
 }

@@ -24,7 +24,7 @@ use super::contact::ContactLaw;
 use super::grains::{BedState, Floor, Grains};
 use super::neighbors::NeighborList;
 use super::pair_forces::PairScratch;
-use super::simd::{dispatch, Isa, Kernel, Simd};
+use super::simd::{dispatch, Isa, Kernel, Simd, SimdRuns};
 
 /// Parameters of a run (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -154,6 +154,8 @@ pub struct Simulation {
     pub(super) packed_above: usize,
     /// The compiled form of the step's loops.
     pub(super) simd: Simd,
+    /// The forms the step's loops ran in, counted.
+    pub(super) simd_runs: SimdRuns,
 }
 
 impl Simulation {
@@ -183,6 +185,7 @@ impl Simulation {
             active: None,
             packed_above: PACKED_ABOVE,
             simd: Simd::Auto,
+            simd_runs: SimdRuns::default(),
         };
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
@@ -254,6 +257,12 @@ impl Simulation {
     /// The compiled form of the step's loops asked for (see [`Simulation::set_simd`]).
     pub fn simd(&self) -> Simd {
         self.simd
+    }
+
+    /// How many of the step's loop runs so far were in each compiled form (the AVX2 one only
+    /// under `Simd::Auto` on a CPU with AVX2): which form was really exercised.
+    pub fn simd_runs(&self) -> SimdRuns {
+        self.simd_runs
     }
 
     /// The current state, with the history of every contact, sorted.
@@ -372,7 +381,9 @@ impl Simulation {
     /// `list` of awake grains; returns the largest squared displacement (m^2). Removed grains
     /// have zero velocity and acceleration and no gravity, so the loops need no branch for them.
     fn drift(&mut self, list: Option<&[u32]>) -> f64 {
-        dispatch(self.simd, Drift { sim: self, list })
+        let (m, ran) = dispatch(self.simd, Drift { sim: self, list });
+        self.simd_runs.count(ran);
+        m
     }
 
     #[inline(always)]
@@ -429,7 +440,8 @@ impl Simulation {
     /// Step 4, the new accelerations and velocities, over every grain or over the `list` of
     /// awake grains; the force sums are cleared for the next step.
     fn kick(&mut self, list: Option<&[u32]>) {
-        dispatch(self.simd, Kick { sim: self, list })
+        let ((), ran) = dispatch(self.simd, Kick { sim: self, list });
+        self.simd_runs.count(ran);
     }
 
     #[inline(always)]

@@ -27,4 +27,4 @@ pub use contact::{contact_time, ContactLaw};
 pub use diagnostics::Energy;
 pub use grains::{BedState, Contact, Floor, FloorContact, Grains};
 pub use integrate::{SimParams, Simulation, StepCounts, PACKED_ABOVE};
-pub use simd::Simd;
+pub use simd::{Simd, SimdRuns};

@@ -193,7 +193,8 @@ impl Simulation {
     /// The grain–grain forces, added to the grains' force sums; counts and dropped tangential
     /// energy updated.
     pub(super) fn pair_forces(&mut self) {
-        dispatch(self.simd, PairForces { sim: self })
+        let ((), ran) = dispatch(self.simd, PairForces { sim: self });
+        self.simd_runs.count(ran);
     }
 
     #[inline(always)]

@@ -29,6 +29,31 @@ pub enum Simd {
     Portable,
 }
 
+/// The compiled form a loop ran in (what [`dispatch`] chose).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Ran {
+    Portable,
+    Avx2,
+}
+
+/// How many of a simulation's loop runs (drift, kick, grain–grain forces) were in each compiled
+/// form, counted by [`dispatch`]'s choice: what tells a test which form it exercised.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SimdRuns {
+    pub portable: u64,
+    pub avx2: u64,
+}
+
+impl SimdRuns {
+    #[inline(always)]
+    pub(super) fn count(&mut self, ran: Ran) {
+        match ran {
+            Ran::Portable => self.portable += 1,
+            Ran::Avx2 => self.avx2 += 1,
+        }
+    }
+}
+
 /// The differences i - j of (vx*, vz*, sx, sz) for the LANES pairs of a chunk, one row per
 /// quantity and one column per lane (m/s, m).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -122,18 +147,19 @@ pub(super) trait Kernel {
 }
 
 /// Run `kernel` in its AVX2 form if `simd` allows it and the CPU has AVX2 (looked up on every
-/// call, as the loops did before they were split out), in its portable form otherwise.
+/// call, as the loops did before they were split out), in its portable form otherwise; returns
+/// its output and the form it ran in.
 #[inline(always)]
 #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
-pub(super) fn dispatch<K: Kernel>(simd: Simd, kernel: K) -> K::Output {
+pub(super) fn dispatch<K: Kernel>(simd: Simd, kernel: K) -> (K::Output, Ran) {
     #[cfg(target_arch = "x86_64")]
     if simd == Simd::Auto {
         if let Some(isa) = Avx2::detect() {
             // SAFETY: `isa` proves that the CPU has AVX2.
-            return unsafe { run_avx2(kernel, isa) };
+            return (unsafe { run_avx2(kernel, isa) }, Ran::Avx2);
         }
     }
-    kernel.run(Portable)
+    (kernel.run(Portable), Ran::Portable)
 }
 
 /// The frame in which a kernel is compiled with AVX2 enabled (its `run` inlined into it).
@@ -149,8 +175,24 @@ mod tests {
     use super::{Isa, LaneDiffs, Portable, LANES};
     use crate::dem::integrate::{tests::scramble as v, Motion};
 
+    /// The AVX2 routine against the plain differences; on a CPU without AVX2 it cannot run,
+    /// and the test says so (a failure under CI=true on x86-64, where AVX2 is expected).
     #[test]
     fn packed_motion_differences_are_the_plain_ones() {
+        const WHO: &str = "packed_motion_differences_are_the_plain_ones";
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = super::Avx2::detect();
+        #[cfg(target_arch = "x86_64")]
+        if avx2.is_none() {
+            crate::test_skip::skip_or_fail(
+                WHO,
+                "this CPU has no AVX2: only the portable form checked",
+            );
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        crate::test_skip::skipped(WHO, "not an x86-64 CPU: only the portable form checked");
+        #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
+        let mut packed_checked = 0;
         let mo: Vec<Motion> = (0..64)
             .map(|k| Motion::new([v(k, 4), v(k, 5), v(k, 6), v(k, 7)]))
             .collect();
@@ -170,11 +212,47 @@ mod tests {
             Portable.motion_differences(&mo, &ij, &mut portable);
             assert_eq!(bits(&portable), bits(&plain));
             #[cfg(target_arch = "x86_64")]
-            if let Some(avx2) = super::Avx2::detect() {
+            if let Some(avx2) = avx2 {
                 let mut packed = LaneDiffs::default();
                 avx2.motion_differences(&mo, &ij, &mut packed);
                 assert_eq!(bits(&packed), bits(&plain));
+                packed_checked += 1;
             }
         }
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(packed_checked, if avx2.is_some() { 40 } else { 0 });
+        #[cfg(not(target_arch = "x86_64"))]
+        assert_eq!(packed_checked, 0);
+    }
+
+    /// `dispatch` runs the AVX2 form under `Simd::Auto` exactly when the CPU has AVX2, and the
+    /// portable form under `Simd::Portable` always, and says which it ran.
+    #[test]
+    fn dispatch_reports_the_form_it_ran() {
+        use super::{dispatch, Kernel, Ran, Simd};
+        /// Reports the instruction set it was compiled for, by its type.
+        struct Which;
+        impl Kernel for Which {
+            type Output = &'static str;
+            #[inline(always)]
+            fn run<I: Isa>(self, _isa: I) -> &'static str {
+                std::any::type_name::<I>()
+            }
+        }
+        let (name, ran) = dispatch(Simd::Portable, Which);
+        assert_eq!(
+            (name.rsplit("::").next(), ran),
+            (Some("Portable"), Ran::Portable)
+        );
+        let (name, ran) = dispatch(Simd::Auto, Which);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            assert_eq!((name.rsplit("::").next(), ran), (Some("Avx2"), Ran::Avx2));
+            return;
+        }
+        assert_eq!(
+            (name.rsplit("::").next(), ran),
+            (Some("Portable"), Ran::Portable)
+        );
     }
 }

@@ -9,6 +9,7 @@ use std::process::Command;
 /// The Python interpreter with h5py and numpy that the interoperability checks run:
 /// `$SPLASH_PYTHON`, or `python3`. Without one, `None` after printing why the calling test
 /// (`who`) is skipped; under `CI=true` a missing one is a failure instead.
+#[allow(dead_code)]
 pub fn h5py_python(who: &str) -> Option<String> {
     let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
     let why = match Command::new(&python)
