@@ -106,8 +106,21 @@ fn bed() -> &'static (tempfile::TempDir, PathBuf) {
     })
 }
 
-/// The gold config with the three marked [sweep] lines set.
+/// The three marked [sweep] lines of the gold config.
+const MARKERS: [&str; 3] = ["# gold: mode", "# gold: active_set", "# gold: free_flight"];
+
+/// The gold config with the three marked [sweep] lines set. Each marker must be there exactly
+/// once (a missing one would leave its line at the config's value, and the sweep would run
+/// another computation than its name says), none after, and the config must then read back
+/// with the values asked for.
 fn variant(mode: &str, active_set: bool, free_flight: bool) -> String {
+    for m in MARKERS {
+        assert_eq!(
+            CONFIG.matches(m).count(),
+            1,
+            "tests/gold/gold.toml must hold the marker `{m}` exactly once"
+        );
+    }
     let mut out = String::new();
     for line in CONFIG.lines() {
         let line = if line.contains("# gold: mode") {
@@ -123,7 +136,27 @@ fn variant(mode: &str, active_set: bool, free_flight: bool) -> String {
         out.push('\n');
     }
     assert_eq!(out.matches("gold:").count(), 0, "the markers were replaced");
+    let cfg = splash::config::Config::from_toml(&out, "gold variant").unwrap();
+    assert_eq!(
+        (
+            cfg.sweep.mode.as_str(),
+            cfg.sweep.active_set,
+            cfg.sweep.free_flight
+        ),
+        (mode, active_set, free_flight),
+        "the gold variant does not run the computation asked for"
+    );
     out
+}
+
+/// Every variant sets its three lines (fast: no run).
+#[test]
+fn every_variant_sets_the_marked_lines() {
+    for mode in ["study", "single-impact"] {
+        for (active_set, free_flight) in [(false, false), (true, false), (true, true)] {
+            variant(mode, active_set, free_flight);
+        }
+    }
 }
 
 fn sweep(name: &str, mode: &str, active_set: bool, free_flight: bool) {
