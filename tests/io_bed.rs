@@ -86,29 +86,34 @@ fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
+/// Every field of the state, bit for bit: every grain array, the floor, every contact's
+/// history and every floor contact.
 fn assert_bit_exact(a: &BedState, b: &BedState) {
     let (ga, gb) = (&a.grains, &b.grains);
-    for (x, y) in [
-        (&ga.x, &gb.x),
-        (&ga.z, &gb.z),
-        (&ga.vx, &gb.vx),
-        (&ga.vz, &gb.vz),
-        (&ga.ax, &gb.ax),
-        (&ga.az, &gb.az),
-        (&ga.d, &gb.d),
-        (&ga.m, &gb.m),
-        (&a.floor.x, &b.floor.x),
+    for (name, x, y) in [
+        ("x", &ga.x, &gb.x),
+        ("z", &ga.z, &gb.z),
+        ("vx", &ga.vx, &gb.vx),
+        ("vz", &ga.vz, &gb.vz),
+        ("ax", &ga.ax, &gb.ax),
+        ("az", &ga.az, &gb.az),
+        ("ax_prev", &ga.ax_prev, &gb.ax_prev),
+        ("az_prev", &ga.az_prev, &gb.az_prev),
+        ("d", &ga.d, &gb.d),
+        ("m", &ga.m, &gb.m),
+        ("floor x", &a.floor.x, &b.floor.x),
     ] {
-        assert_eq!(bits(x), bits(y));
+        assert_eq!(bits(x), bits(y), "{name}");
     }
     assert_eq!(a.floor.d.to_bits(), b.floor.d.to_bits());
-    assert_eq!(a.contacts.len(), b.contacts.len());
-    for (c, d) in a.contacts.iter().zip(&b.contacts) {
-        assert_eq!(
-            (c.i, c.j, c.delta_t.to_bits()),
-            (d.i, d.j, d.delta_t.to_bits())
-        );
-    }
+    let contact = |c: &Contact| (c.i, c.j, [c.delta_t, c.f_damp, c.f_t].map(f64::to_bits));
+    let ca: Vec<_> = a.contacts.iter().map(contact).collect();
+    let cb: Vec<_> = b.contacts.iter().map(contact).collect();
+    assert_eq!(ca, cb, "contacts");
+    let floor = |c: &FloorContact| (c.i, c.k, c.f_damp.to_bits());
+    let fa: Vec<_> = a.floor_contacts.iter().map(floor).collect();
+    let fb: Vec<_> = b.floor_contacts.iter().map(floor).collect();
+    assert_eq!(fa, fb, "floor contacts");
     assert_eq!(a.t.to_bits(), b.t.to_bits());
     assert_eq!(a.steps, b.steps);
 }
