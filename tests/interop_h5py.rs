@@ -118,6 +118,7 @@ fn h5py_reads_long_table() {
     let p = dir.path().join("ejecta.h5");
     w.write(&p).unwrap();
     let code = "import sys, h5py\n\
+        if not __debug__: sys.exit('FAIL: run without -O / PYTHONOPTIMIZE: the checks are asserts')\n\
         f = h5py.File(sys.argv[1], 'r')\n\
         g = f['ejecta']\n\
         assert g.attrs['rows'] == 70000\n\
@@ -134,10 +135,10 @@ fn h5py_reads_long_table() {
         .arg(&p)
         .output()
         .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
+        out.status.success() && stdout.trim_end().ends_with("OK"),
+        "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
 }

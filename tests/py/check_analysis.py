@@ -45,6 +45,8 @@ def root(f, kind):
 
 def main():
     wpath, fpath, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    if n < 1:
+        fail(f"N_SPEEDS = {n}: no speed group would be checked")
     with h5py.File(wpath, "r") as w:
         root(w, "weighted")
         all_units(w, "weighted")
@@ -62,8 +64,12 @@ def main():
                     fail("angle density does not integrate to 1")
                 if g["angle_density"].attrs["units"] not in ("1/deg", b"1/deg"):
                     fail("angle_density units")
+        if f"/speed_{n}" in w:
+            fail(f"{wpath} has more than {n} speeds")
         s = w["/samples"]
         m = s["angle"].shape[0]
+        if m == 0:
+            fail("/samples is empty")
         for c in ["impact", "speed", "is_rebound", "weight", "v_star"]:
             if s[c].shape[0] != m:
                 fail(f"/samples/{c} length")

@@ -65,6 +65,8 @@ def main():
                     fail(f"{name} units {units!r}, expected {want_units!r}")
                 if len(data) != length:
                     fail(f"{name} read {len(data)} values")
+        if n < 1:
+            fail(f"{n} grains: a bed without grains checks no grain dataset")
         missing = sorted(set(expected) - set(seen))
         if missing:
             fail(f"missing datasets {missing}")
@@ -89,15 +91,17 @@ def main():
 
 
 def check_synthetic(f, st, n):
-    """Bit-exact values of the synthetic bed the Rust test writes."""
-    if True:
-        if float(st["t"]) != 0.1 + 0.2:
-            fail(f"/state t = {st['t']!r} not bit-exact")
-        x = f["/grains/x"][()]
-        if n > 1 and x[1] != 0.1 + 0.2:
-            fail(f"/grains/x[1] = {x[1]!r}, expected 0.1 + 0.2 exactly")
-        if n > 2 and not (x[2] == 0.0 and np.signbit(x[2])):
-            fail("/grains/x[2] is not -0.0")
+    """Bit-exact values of the synthetic bed the Rust test writes (five grains, x[1] = 0.1 + 0.2
+    and x[2] = -0.0)."""
+    if n < 3:
+        fail(f"the synthetic bed has {n} grains: x[1] and x[2] cannot be checked")
+    if float(st["t"]) != 0.1 + 0.2:
+        fail(f"/state t = {st['t']!r} not bit-exact")
+    x = f["/grains/x"][()]
+    if x[1] != 0.1 + 0.2:
+        fail(f"/grains/x[1] = {x[1]!r}, expected 0.1 + 0.2 exactly")
+    if not (x[2] == 0.0 and np.signbit(x[2])):
+        fail("/grains/x[2] is not -0.0")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,12 @@ import sys
 import h5py
 import numpy as np
 
+
+if not __debug__:
+    # The checks below are assert statements, which `python -O` and PYTHONOPTIMIZE strip: the
+    # script would print its success line having checked nothing.
+    sys.exit("FAIL: run without -O / PYTHONOPTIMIZE: the checks are assert statements")
+
 path, n_inj, n_beds = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 UNITS_INJ = {
     "index": "1", "speed": "m/s", "angle": "deg", "cell": "1", "k": "1", "x0": "m",
@@ -49,7 +55,9 @@ with h5py.File(path, "r") as f:
     # Canonical order, cross references, and the derived columns.
     assert np.all(np.diff(inj["index"][:]) > 0)
     rows = ej["injection"][:]
-    assert np.all(np.diff(rows) >= 0) and (len(rows) == 0 or rows.max() < n_inj)
+    # The checks of the ejecta below hold vacuously for none: a file without ejecta is no test.
+    assert n_inj > 0 and len(rows) > 0, f"{n_inj} injections, {len(rows)} ejecta: nothing to check"
+    assert np.all(np.diff(rows) >= 0) and rows.max() < n_inj
     bed_rows = rows[ej["is_rebound"][:] == 0]
     counts = np.bincount(bed_rows, minlength=n_inj)
     assert np.array_equal(counts, inj["n_bed_ejecta"][:]), (counts, inj["n_bed_ejecta"][:])

@@ -12,6 +12,12 @@ import sys
 import h5py
 import numpy as np
 
+
+if not __debug__:
+    # The checks below are assert statements, which `python -O` and PYTHONOPTIMIZE strip: the
+    # script would print its success line having checked nothing.
+    sys.exit("FAIL: run without -O / PYTHONOPTIMIZE: the checks are assert statements")
+
 h5_path, csv_path, json_path, n_cells = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
 f = h5py.File(h5_path, "r")
 assert f.attrs["kind"] == "splash-function", f.attrs["kind"]
@@ -72,6 +78,8 @@ for law in f["laws"]:
             assert abs(d.attrs["ci_high"] - (v + 1.959963984540054 * se)) <= 1e-12 * max(1, abs(v))
             assert p["ci_low"] < v < p["ci_high"], (law, group, p)
 assert n_fitted > 0, "no law was fitted"
+assert n_cells > 0 and len(figures) > 0, (n_cells, figures)
+assert len(f["histograms"]) > 0, "no histogram to check"
 for k in f["histograms"]:
     h = f["histograms"][k]
     e, d = h["ejection_speed_edges"][:], h["ejection_speed_density"][:]

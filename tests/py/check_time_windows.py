@@ -15,6 +15,12 @@ import sys
 import h5py
 import numpy as np
 
+
+if not __debug__:
+    # The checks below are assert statements, which `python -O` and PYTHONOPTIMIZE strip: the
+    # script would print its success line having checked nothing.
+    sys.exit("FAIL: run without -O / PYTHONOPTIMIZE: the checks are assert statements")
+
 ej_path, w_path, f_path = sys.argv[1:4]
 ej = h5py.File(ej_path, "r")
 wf = h5py.File(w_path, "r")
@@ -70,5 +76,6 @@ for r in range(len(tw["speed_index"])):
         n_above = int(np.sum(xs >= x_min))
         assert all(int(x.attrs["n_used"]) == n_above for x in fits), (n_above, var)
         checked += 1
+assert len(speeds) > 0, "no impact speed in the ejecta file: nothing was checked"
 assert checked == 2 * len(tw["speed_index"]) == 2 * 3 * len(speeds), checked
 print(f"time windows: {len(tw['speed_index'])} windows x 2 variables checked")
