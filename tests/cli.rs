@@ -325,23 +325,38 @@ fn run_writes_to_results_named_after_the_config() {
 }
 
 /// Output read by a reader that has stopped (`splash inspect bed.h5 | head -0`) ends splash
-/// quietly, as a Unix tool: no panic message on stderr.
+/// quietly, as a Unix tool: ended by SIGPIPE at its first line, nothing on stderr, no panic.
 #[cfg(unix)]
 #[test]
 fn a_closed_pipe_ends_inspect_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
     use std::process::Stdio;
     let bed = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(["inspect", s(&bed)])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+    // A pipe whose reading end is closed before splash starts (so that splash cannot print
+    // before it closes): the stdin of a process that has already ended.
+    let mut reader = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .arg("--version")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
         .spawn()
         .expect("run splash");
-    // Close the reading end before splash has read its file and printed a line.
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
+    let pipe = reader.stdin.take().unwrap();
+    assert!(reader.wait().unwrap().success());
+    let out = Command::new(env!("CARGO_BIN_EXE_splash"))
+        .args(["inspect", s(&bed)])
+        .stdout(Stdio::from(pipe))
+        .stderr(Stdio::piped())
+        .output()
+        .expect("run splash");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
+    assert!(err.is_empty(), "not quiet: {err}");
+    assert_eq!(
+        out.status.signal(),
+        Some(libc::SIGPIPE),
+        "not ended by the closed pipe ({}): {err}",
+        out.status
+    );
 }
 
 /// Without a terminal (here: stderr is a pipe), relax and inject print progress lines at the
