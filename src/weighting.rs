@@ -278,7 +278,15 @@ mod tests {
 
     /// The two histograms have the same normalised bins.
     fn assert_same(a: &crate::stats::histogram::Histogram, b: &crate::stats::histogram::Histogram) {
-        for (x, y) in a.normalised(NORM).iter().zip(b.normalised(NORM)) {
+        let (na, nb) = (a.normalised(NORM), b.normalised(NORM));
+        // Bin by bin: as many bins on both sides (a zip would stop at the shorter), some.
+        assert!(
+            !na.is_empty() && na.len() == nb.len(),
+            "{} vs {} bins",
+            na.len(),
+            nb.len()
+        );
+        for (x, y) in na.iter().zip(&nb) {
             assert!((x - y).abs() < 1e-12, "{x} vs {y}");
         }
     }
@@ -447,12 +455,15 @@ mod tests {
         for &s in &speeds {
             let a = cell_weights(&expo, s, &angles).unwrap();
             let b = cell_weights(&table, s, &angles).unwrap();
+            assert_eq!((a.len(), b.len()), (angles.len(), angles.len()));
             for (x, y) in a.iter().zip(&b) {
                 assert!((x - y).abs() < 1e-14);
             }
             for per in [true, false] {
                 let da = distributions(&expo, &weigh(&refs, &a, per, Population::All));
                 let db = distributions(&table, &weigh(&refs, &b, per, Population::All));
+                assert_eq!(da.angle.counts().len(), db.angle.counts().len());
+                assert!(da.angle.total_weight() > 0.0);
                 for (x, y) in da.angle.counts().iter().zip(db.angle.counts()) {
                     assert!((x - y).abs() < 1e-12);
                 }

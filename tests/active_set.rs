@@ -158,8 +158,28 @@ fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
     let mut sim = Simulation::new(p, s).unwrap();
     sim.enable_active_set(cfg.active_set_params());
     let steps = (0.05 / p.dt) as u64;
-    sim.run(steps);
     let n = sim.g.len();
+    // The bed is frozen before the strike (the grain still falling, awake)...
+    let first = 500;
+    sim.run(first);
+    assert_eq!(
+        sim.frozen_count(),
+        n - 1,
+        "the bed froze before the grain struck it"
+    );
+    // ... the strike wakes some of it (else the bed was never struck, and ending frozen would
+    // say nothing) ...
+    let (mut done, mut least) = (first, n);
+    while done < steps {
+        let k = (steps - done).min(1000);
+        sim.run(k);
+        done += k;
+        least = least.min(sim.frozen_count());
+    }
+    eprintln!("fewest frozen after the bed froze: {least} of {n}");
+    // (Seen: 1505 of 2049 frozen at the fewest.)
+    assert!(least < n - 1, "the strike woke no bed grain");
+    // ... and it all comes back to rest, frozen.
     assert_eq!(
         sim.frozen_count(),
         n,

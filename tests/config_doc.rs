@@ -62,18 +62,28 @@ fn accepted(section: &str) -> Vec<String> {
         .split_once("expected")
         .unwrap_or_else(|| panic!("[{section}]: {err}"))
         .1;
-    list.split('`')
+    let keys: Vec<String> = list
+        .split('`')
         .skip(1)
         .step_by(2)
         .map(|s| s.to_string())
-        .collect()
+        .collect();
+    // An error worded otherwise would give no key, and the row check would loop over nothing.
+    assert!(
+        !keys.is_empty(),
+        "[{section}]: no accepted key read off the parser's refusal: {err}"
+    );
+    keys
 }
 
 #[test]
 fn every_key_the_parser_accepts_has_a_row() {
     let rows = documented();
+    assert!(!splash::config::sections().is_empty());
+    let mut checked = 0;
     for &section in splash::config::sections() {
         for key in accepted(section) {
+            checked += 1;
             let name = format!("{section}.{key}");
             let nested = rows.keys().any(|r| r.starts_with(&format!("{name}.")));
             assert!(
@@ -82,6 +92,8 @@ fn every_key_the_parser_accepts_has_a_row() {
             );
         }
     }
+    // A parser refusal that stopped listing its keys, or a short list of sections, says so.
+    assert!(checked >= 45, "only {checked} accepted keys checked");
 }
 
 #[test]

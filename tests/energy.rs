@@ -33,15 +33,26 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
         d,
         m,
     );
+    let i = state.grains.len() - 1;
     let mut sim = Simulation::new(p, state).unwrap();
     let e0 = sim.energy().mechanical();
     let e_inc = 0.5 * m * v * v;
     let mut max_dev: f64 = 0.0;
+    let mut max_dv: f64 = 0.0;
     for _ in 0..100_000 {
         sim.step();
         let e = sim.energy();
         max_dev = max_dev.max((e.mechanical() + e.dropped_tangential - e0).abs());
+        let dv = (sim.g.vx[i] - v * theta.cos()).hypot(sim.g.vz[i] + v * theta.sin());
+        max_dv = max_dv.max(dv);
     }
+    // The grain did strike the bed (a flight alone would conserve energy trivially): in free
+    // fall over these 1e5 steps its velocity would change by g t, 2.5 % of v; the strike turns
+    // it round.
+    assert!(
+        max_dv > 0.5 * v,
+        "the incident grain's velocity changed by {max_dv:.3} m/s at most: it never struck the bed"
+    );
     let e = sim.energy();
     eprintln!(
         "dt = t_c,min / {steps_per_contact}: max |E(t) - E(0)| / E_inc = {:.3e} over 1e5 steps; \

@@ -238,6 +238,8 @@ fn active_set_sweeps_are_deterministic() {
             .filter(|r| r.result.rebound().is_some())
             .count()
     };
+    // (Some rebounds, so that equal counts say something.)
+    assert!(rebounds(&e) > 0, "no rebound in the exact sweep");
     assert_eq!(rebounds(&a), rebounds(&e));
 }
 
@@ -717,6 +719,11 @@ fn several_heights_record_each_crossing_once_per_height() {
         let one = inject(&p, &f.state, &cfg, &launch(v, a, x0, mode)).unwrap();
         let r = inject(&p, &f.state, &multi, &launch(v, a, x0, mode)).unwrap();
         assert!(one.other_heights.is_empty());
+        // Every check below is over the records: with none they would hold vacuously.
+        assert!(
+            !one.ejecta.is_empty(),
+            "{mode:?}: nothing recorded at 1 d_bar"
+        );
         assert!(r.steps >= one.steps, "{mode:?}");
         assert_eq!(&r.ejecta[..one.ejecta.len()], &one.ejecta[..], "{mode:?}");
         for k in 0..3u32 {
@@ -728,10 +735,7 @@ fn several_heights_record_each_crossing_once_per_height() {
             assert_eq!(g.len(), at.len(), "{mode:?}: a grain twice at height {k}");
         }
         let (half, double) = (r.at_height(1), r.at_height(2));
-        assert!(
-            half.len() >= r.ejecta.len().min(1),
-            "{mode:?}: nothing at 0.5 d_bar"
-        );
+        assert!(!half.is_empty(), "{mode:?}: nothing at 0.5 d_bar");
         for e in &double {
             let low = r.ejecta.iter().find(|x| x.grain == e.grain);
             if mode == SweepMode::Study {
@@ -743,11 +747,15 @@ fn several_heights_record_each_crossing_once_per_height() {
             // A grain leaves at 1 d_bar: it is never recorded at 2 d_bar, and at 0.5 d_bar
             // only before it left.
             assert!(double.is_empty(), "{double:?}");
+            let mut both = 0;
             for e in &half {
                 if let Some(p) = r.ejecta.iter().find(|x| x.grain == e.grain) {
                     assert!(e.t <= p.t, "{e:?} after {p:?}");
+                    both += 1;
                 }
             }
+            // A grain that left at 1 d_bar rose through 0.5 d_bar first: the order was checked.
+            assert!(both > 0, "no grain recorded at both 0.5 and 1 d_bar");
         } else {
             assert!(!double.is_empty(), "nothing reached 2 d_bar");
         }

@@ -99,6 +99,7 @@ fn second_run_is_up_to_date_and_a_sweep_change_reruns_inject_only() {
     assert_eq!(before, after, "an up-to-date run changed a file");
 
     // Same values, other spelling: still up to date (sections compare canonically).
+    assert_eq!(TINY.matches("[2.0, 3.0]").count(), 1, "the respelled line");
     fs::write(&cfg, TINY.replace("[2.0, 3.0]", "[ 2.0 , 3.0 ] # m/s")).unwrap();
     let msg = ok_run(&cfg, &out);
     assert!(msg.contains("run: inject   up to date"), "{msg}");
@@ -324,6 +325,11 @@ fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     assert!(ran(&splash_run(&base_cfg, &base_out, &[])).is_empty());
 
     let reference = dir.path().join("reference.toml");
+    assert_eq!(
+        splash::reference::BUILTIN.matches("value = 40.6").count(),
+        1,
+        "the edited reference value"
+    );
     fs::write(
         &reference,
         splash::reference::BUILTIN.replace("value = 40.6", "value = 41.0"),

@@ -50,6 +50,10 @@ fn time_windows_are_weighted_fitted_and_drawn() {
         "[weighting]\ntime_windows = [0.002, 0.005]",
         1,
     );
+    // The edit took, in the [weighting] section (a first "[weighting]" elsewhere, or none, would
+    // leave the windows out or put them in another section).
+    let edited = splash::config::Config::from_toml(&text, "tw.toml").unwrap();
+    assert_eq!(edited.weighting.time_windows, [0.002, 0.005]);
     std::fs::write(&cfg, text).unwrap();
     let (w, f, figs) = (
         d.path().join("weighted.h5"),

@@ -54,17 +54,15 @@ fn write_and_check(fig: &Figure, name: &str) -> String {
     png::parse_svg(&svg).expect("SVG parses");
     assert!(svg.contains(&format!("font-family=\"{FONT_FAMILY}\"")));
     check_png(&dir.join(format!("{name}.png")), fig.png_size().unwrap());
-    // No temporary files left behind.
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+    // No temporary files left behind: the files named after the figure (hidden or not, any
+    // suffix) are its SVG and PNG, whatever a temporary file would be called.
+    let mut mine: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
-        .filter_map(|e| e.ok())
-        .filter(|e| {
-            e.file_name()
-                .to_string_lossy()
-                .starts_with(&format!(".{name}."))
-        })
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.trim_start_matches('.').starts_with(&format!("{name}.")))
         .collect();
-    assert!(leftovers.is_empty());
+    mine.sort();
+    assert_eq!(mine, [format!("{name}.png"), format!("{name}.svg")]);
     svg
 }
 

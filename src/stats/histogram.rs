@@ -345,6 +345,8 @@ mod tests {
         let p = Histogram::pool([(&a, 1.0), (&a, 2.0)]).unwrap();
         let mut c = a.clone();
         c.add(&b).unwrap();
+        assert_eq!(p.counts().len(), c.counts().len());
+        assert!(p.total_weight() > 0.0);
         for (x, y) in p.counts().iter().zip(c.counts()) {
             assert!((x - y).abs() < 1e-12);
         }
