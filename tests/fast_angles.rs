@@ -59,9 +59,28 @@ fn shares_of_the_fast_grains_are_the_analytic_ones() {
     let imp = impacts();
     let cw = [0.25, 0.75];
     let w = Weighting::default();
-    let rebound =
-        fast_angle_shares(&imp, &cw, w.per_injection, Population::Rebound, &BANDS, &Q, 100, 3).unwrap();
-    let bed = fast_angle_shares(&imp, &cw, w.per_injection, Population::Bed, &BANDS, &Q, 100, 3).unwrap();
+    let rebound = fast_angle_shares(
+        &imp,
+        &cw,
+        w.per_injection,
+        Population::Rebound,
+        &BANDS,
+        &Q,
+        100,
+        3,
+    )
+    .unwrap();
+    let bed = fast_angle_shares(
+        &imp,
+        &cw,
+        w.per_injection,
+        Population::Bed,
+        &BANDS,
+        &Q,
+        100,
+        3,
+    )
+    .unwrap();
     for (k, &q) in Q.iter().enumerate() {
         let r_shallow = (0.25 - q).max(0.0) / (1.0 - q);
         let b_deep = (0.1 / (1.0 - q)).min(1.0);
@@ -137,7 +156,16 @@ fn bad_quantiles_and_bands_are_refused() {
     let imp = impacts();
     let w = Weighting::default();
     let cw = [0.25, 0.75];
-    let e = fast_angle_shares(&imp, &cw, w.per_injection, Population::Bed, &BANDS, &[1.0], 10, 1);
+    let e = fast_angle_shares(
+        &imp,
+        &cw,
+        w.per_injection,
+        Population::Bed,
+        &BANDS,
+        &[1.0],
+        10,
+        1,
+    );
     assert!(e.unwrap_err().contains("quantile"));
     let bad = [AngleBand { lo: 50.0, hi: 30.0 }];
     let e = fast_angle_shares(&imp, &cw, w.per_injection, Population::Bed, &bad, &Q, 10, 1);

@@ -12,13 +12,13 @@
 //! their v* and v_z* and weights, for `splash fit` to fit.
 
 use crate::config::{Config, Velocity};
-use crate::params::{WeightFn, WeightParams};
 use crate::io::analysis_file::{
     write_weighted, PopulationHists, StoredHist, TimeWindowSample, WeightedFile, WeightedSpeed,
 };
 use crate::io::h5::H5File;
 use crate::io::read_ejecta;
 use crate::io::EjectaFile;
+use crate::params::{WeightFn, WeightParams};
 use crate::stats::Histogram;
 use crate::weighting::{
     all_samples, cell_weights, distributions, in_time_window, weigh, Eject, Impact, Population,
@@ -151,8 +151,7 @@ pub fn speed_groups(wp: &WeightParams, e: &EjectaFile, ejecta: &Path) -> Result<
             );
         }
     }
-    let on_bed =
-        |r: &crate::inject::InjectionRecord| wp.bed.is_none_or(|b| r.k % n_beds == b);
+    let on_bed = |r: &crate::inject::InjectionRecord| wp.bed.is_none_or(|b| r.k % n_beds == b);
     let mut out = Vec::new();
     for &v in &crate::inject::speeds(&e.records) {
         let recs: Vec<(usize, &crate::inject::InjectionRecord)> = e
@@ -245,11 +244,7 @@ pub fn run(a: &WeightArgs) -> Result<()> {
         );
     }
     let wp = WeightParams::of(&cfg);
-    let hk = e
-        .heights
-        .iter()
-        .position(|&h| h == wp.height)
-        .unwrap_or(0) as u32;
+    let hk = e.heights.iter().position(|&h| h == wp.height).unwrap_or(0) as u32;
     let mut out_speeds = Vec::new();
     let mut time_windows = Vec::new();
     // Ejection-time windows [edge_i, edge_i+1) with 0 and +inf at the ends.

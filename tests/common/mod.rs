@@ -1,10 +1,15 @@
 //! Helpers shared by the integration tests (each test file that needs them has `mod common;`).
 
+mod skip;
+
+#[allow(unused_imports)]
+pub use skip::{skip_or_fail, skipped, under_ci};
 use std::process::Command;
 
 /// The Python interpreter with h5py and numpy that the interoperability checks run:
 /// `$SPLASH_PYTHON`, or `python3`. Without one, `None` after printing why the calling test
 /// (`who`) is skipped; under `CI=true` a missing one is a failure instead.
+#[allow(dead_code)]
 pub fn h5py_python(who: &str) -> Option<String> {
     let python = std::env::var("SPLASH_PYTHON").unwrap_or_else(|_| "python3".into());
     let why = match Command::new(&python)
@@ -22,9 +27,6 @@ pub fn h5py_python(who: &str) -> Option<String> {
         ),
         Ok(_) => return Some(python),
     };
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{who}: {why} (CI=true, so this is a failure)");
-    }
-    eprintln!("{who}: SKIPPED: {why}");
+    skip_or_fail(who, &why);
     None
 }
