@@ -9,6 +9,8 @@
 //! the fitted power-law tail and the best other family.
 //! With `--trajectory` also Fig 1, snapshots of one collision. All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
 
+use crate::config::Config;
+use crate::inject::InjectionRecord;
 use crate::io::analysis_file::TimeWindowSample;
 use crate::io::analysis_file::{fits_of, read_fits, read_weighted, StoredFit};
 use crate::io::read_ejecta;
@@ -142,6 +144,10 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
     let ff = read_fits(&a.fits)?;
     let wf = read_weighted(&a.weighted)?;
     let ej = read_ejecta(&a.ejecta)?;
+    let cfg = Config::from_toml(
+        &ej.config_toml,
+        &format!("{} (stored config)", a.ejecta.display()),
+    )?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the folder {}", out_dir.display()))?;
     let mut written = Vec::new();
@@ -298,8 +304,6 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
 
     // Fig 4 and the splash function, from the ejecta file.
     let speeds = crate::inject::speeds(&ej.records);
-    let mut ejecta_lines = Vec::new();
-    let mut rest_lines = Vec::new();
     for &v in &speeds {
         let recs: Vec<_> = ej.records.iter().filter(|r| r.result.speed == v).collect();
         let pts = |reb: bool| -> Vec<(f64, f64)> {
@@ -313,6 +317,32 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
             &format!("fig4_angle_speed_v{}", speed_tag(v)),
             &figures::angle_speed_scatter(&pts(true), &pts(false)),
         )?;
+    }
+    let (ejecta_lines, rest_lines) = overview_lines(&ej.records, &cfg);
+    put(
+        "splash_function",
+        &figures::splash_function(&ejecta_lines, &rest_lines),
+    )?;
+    println!(
+        "splash plot: {} figures (PNG + SVG) -> {}",
+        written.len(),
+        out_dir.display()
+    );
+    Ok(())
+}
+
+/// The lines of the splash-function overview (`splash_function`): per impact speed, (a) the
+/// bed ejecta per impact and (b) the rebound's restitution against the impact angle, each
+/// with its error.
+pub fn overview_lines(
+    records: &[InjectionRecord],
+    _cfg: &Config,
+) -> (Vec<ErrorLine>, Vec<ErrorLine>) {
+    let speeds = crate::inject::speeds(records);
+    let mut ejecta_lines = Vec::new();
+    let mut rest_lines = Vec::new();
+    for &v in &speeds {
+        let recs: Vec<_> = records.iter().filter(|r| r.result.speed == v).collect();
         let mut angles: Vec<f64> = Vec::new();
         for r in &recs {
             if !angles.contains(&r.result.angle) {
@@ -359,16 +389,7 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
         ejecta_lines.push(e_line);
         rest_lines.push(r_line);
     }
-    put(
-        "splash_function",
-        &figures::splash_function(&ejecta_lines, &rest_lines),
-    )?;
-    println!(
-        "splash plot: {} figures (PNG + SVG) -> {}",
-        written.len(),
-        out_dir.display()
-    );
-    Ok(())
+    (ejecta_lines, rest_lines)
 }
 
 /// (x, P(X ≥ x)) of a weighted sample, at most about 300 points.
