@@ -142,3 +142,39 @@ fn every_shipped_table1_matches_its_fits_file_through_h5py() {
         );
     }
 }
+
+/// Every shipped splash function (`results/**/splash_function.h5` with its CSV and JSON) reads
+/// back through h5py, `csv` and `json` and says what its figures are
+/// (`tests/py/check_splash_function.py`: the counting mode in the CSV's header line, the
+/// default restitution at lift-off, no AIC rank 0, the coefficients' units, the weights).
+#[test]
+fn every_shipped_splash_function_reads_back_through_h5py() {
+    let Some(python) = common::h5py_python("shipped_results (splash function)") else {
+        return;
+    };
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_splash_function.py");
+    let all = files(&results(), "splash_function.h5");
+    for dir in ["paper", "paper-beds"] {
+        assert!(
+            all.contains(&results().join(dir).join("splash_function.h5")),
+            "no results/{dir}/splash_function.h5"
+        );
+    }
+    for h5 in all {
+        let o = Command::new(&python)
+            .arg(&script)
+            .arg(&h5)
+            .arg(h5.with_extension("csv"))
+            .arg(h5.with_extension("json"))
+            .arg("72")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}: {}{}",
+            h5.display(),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

@@ -125,3 +125,119 @@ fn the_shipped_single_impact_splash_function_reads_back_without_splash() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// What the files say of their own figures (the shipped study's ejecta with `data/paper.toml`):
+/// the CSV's header line gives the counting mode; the restitution has one default, at lift-off,
+/// named apart from the one at z0 in every file; a law that is not ranked has no AIC rank (null,
+/// never 0); a power law's prefactor has the units (m/s)^(1-p); and every law fitted to the
+/// cells weighted over angles carries its impact-angle weights, which sum to 1 over the impact
+/// angles of each speed.
+#[test]
+fn the_files_name_their_definitions_units_and_weights() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("splash_function.h5");
+    splash(&[
+        "splash-function",
+        "--ejecta",
+        root.join("results/paper/ejecta.h5").to_str().unwrap(),
+        "--config",
+        root.join("data/paper.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(out.with_extension("csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("# mode: study"), "{}", &csv[..200]);
+    assert_eq!(
+        lines.next(),
+        Some("# default restitution: restitution_liftoff")
+    );
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "restitution_liftoff [1]",
+        "restitution_z_liftoff [1]",
+        "restitution_z0 [1]",
+        "restitution_z_z0 [1]",
+        "rebound_angle_liftoff [deg]",
+        "rebound_angle_z0 [deg]",
+    ] {
+        assert!(head.contains(&col), "no column {col}: {head:?}");
+    }
+    for col in [
+        "restitution [1]",
+        "restitution_z [1]",
+        "rebound_angle [deg]",
+    ] {
+        assert!(!head.contains(&col), "{col}: at lift-off or at z0?");
+    }
+    let weighted_laws = [
+        "rebound_probability",
+        "ejecta_threshold",
+        "ejecta_energy",
+        "speed_power",
+        "speed_constant",
+    ];
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 72);
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    for law in weighted_laws {
+        let (wc, sc) = (col(&format!("weight_{law} [1]")), col("speed [m/s]"));
+        let mut sums = std::collections::BTreeMap::<String, f64>::new();
+        for r in &rows {
+            *sums.entry(r[sc].to_string()).or_default() += r[wc].parse::<f64>().unwrap();
+        }
+        assert_eq!(sums.len(), 4);
+        for (v, s) in sums {
+            assert!(
+                (s - 1.0).abs() < 1e-12,
+                "{law} at {v} m/s: weights sum to {s}"
+            );
+        }
+    }
+
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).unwrap())
+            .unwrap();
+    assert_eq!(doc["mode"], "study");
+    assert_eq!(doc["default_restitution"], "restitution_liftoff");
+    let mut weighted = 0;
+    for l in doc["laws"].as_array().unwrap() {
+        let (law, group) = (l["law"].as_str().unwrap(), l["group_key"].as_str().unwrap());
+        if law == "restitution_sine" {
+            assert_eq!(l["figure"], "restitution_liftoff", "{law} {group}");
+        }
+        if l.get("params").is_some() {
+            let rank = &l["aic_rank"];
+            if law.starts_with("speed_") {
+                assert!(
+                    rank.as_u64().is_some_and(|r| r >= 1),
+                    "{law} {group}: {rank}"
+                );
+            } else {
+                assert!(rank.is_null(), "{law} {group}: aic_rank {rank}, not null");
+            }
+            for p in l["params"].as_array().unwrap() {
+                let want = match (law, p["name"].as_str().unwrap()) {
+                    ("speed_power", "k") => "(m/s)^(1-p)",
+                    ("rebound_probability", "v_r")
+                    | ("ejecta_threshold", "v_c")
+                    | ("speed_constant", "c") => "m/s",
+                    ("ejecta_threshold", "a") => "s/m",
+                    _ => "1",
+                };
+                assert_eq!(p["units"], want, "{law} {group} {}", p["name"]);
+            }
+        }
+        if group == "weighted" {
+            weighted += 1;
+            let w = &l["weights"];
+            assert_eq!(w["column"], format!("weight_{law}").as_str(), "{law}");
+            assert_eq!(w["sum"], 1.0);
+            assert_eq!(w["over"], "impact angles of each speed");
+        } else {
+            assert!(l.get("weights").is_none(), "{law} {group}");
+        }
+    }
+    assert_eq!(weighted, weighted_laws.len());
+}

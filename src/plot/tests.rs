@@ -293,6 +293,12 @@ fn splash_function_figure() {
     let rest = lines(&|v, a| 0.6 - 0.4 * a.to_radians().sin() - 0.02 * v, 0.03);
     let svg = write_and_check(&splash_function(&ejecta, &rest), "fig5_splash");
     assert!(svg.contains("impact angle θᵢ (deg)"));
+    // The restitution is the splash function's default, and says so: at lift-off.
+    assert!(
+        svg.contains("restitution at lift-off"),
+        "the restitution panel does not say where the rebound's velocity is taken"
+    );
+    assert!(!svg.contains("vᵣ/vᵢ"), "vᵣ/vᵢ: at lift-off or at z0?");
 }
 
 #[test]

@@ -515,3 +515,67 @@ fn time_window_figure(
         ..crate::plot::Figure::panels(None, 2, panels)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inject::{Ejectum, InjectionResult, StopReason};
+
+    /// A rebound whose speed at lift-off (0.6, 0.8) differs from its speed at z0 (0.6, 0.7),
+    /// after an impact at 2 m/s, 30° whose first contact comes 1 ms after launch.
+    fn record(k: u64) -> InjectionRecord {
+        let (vx, vz) = (0.6, 0.7);
+        InjectionRecord {
+            index: k,
+            cell: 0,
+            k,
+            seed: k,
+            result: InjectionResult {
+                speed: 2.0,
+                angle: 30.0,
+                x0: 0.0,
+                ejecta: vec![Ejectum {
+                    grain: 0,
+                    d: 2.4e-4,
+                    m: 1e-8,
+                    is_rebound: true,
+                    vx,
+                    vz,
+                    speed: f64::hypot(vx, vz),
+                    angle: f64::atan2(vz, vx).to_degrees(),
+                    t: 0.01,
+                    x: 0.0,
+                    after_rebound: false,
+                    height_index: 0,
+                    lift_t: 0.005,
+                    lift_vx: 0.6,
+                    lift_vz: 0.8,
+                    t_contact: 0.004,
+                }],
+                other_heights: vec![],
+                first_contact: 0.001,
+                duration: 0.1,
+                steps: 1,
+                stop: StopReason::Settled,
+            },
+        }
+    }
+
+    #[test]
+    fn the_overview_draws_the_default_restitution_at_lift_off() {
+        let cfg = Config::from_toml("", "test").unwrap();
+        let rs: Vec<InjectionRecord> = (0..4).map(record).collect();
+        let (_, rest) = overview_lines(&rs, &cfg);
+        // |v| at lift-off over |v| at first contact, after the free flight to it.
+        let g = cfg.material.gravity;
+        let th = 30f64.to_radians();
+        let vin = f64::hypot(2.0 * th.cos(), -2.0 * th.sin() - g * 0.001);
+        let want = 1.0 / vin;
+        assert_eq!(rest.len(), 1);
+        let got = rest[0].y[0];
+        assert!(
+            (got - want).abs() < 1e-12,
+            "the overview draws e = {got}, not the restitution at lift-off {want}"
+        );
+    }
+}

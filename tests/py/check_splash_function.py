@@ -1,6 +1,12 @@
 """Reads a splash-function file and its CSV and JSON companions with h5py, csv and json (no
 splash), and checks that they agree: every cell and figure, every law's coefficients, the
-units, and that each 95 % interval is value +- 1.96 standard errors.
+units, and that each 95 % interval is value +- 1.96 standard errors. Also what the files say
+of themselves: the counting mode (the CSV's header line, the HDF5 and JSON), one default
+restitution (at lift-off) named apart from the one at z0, the laws fitted to it, "not ranked"
+as an absent attribute / null (never an AIC rank of 0), the units of every law's coefficients
+(a power law's prefactor in (m/s)^(1-p)), and the impact-angle weights of every weighted law:
+present in all three files, summing to 1 over the impact angles of each speed, and the ones
+that give the law's weighted points.
 
 Usage: check_splash_function.py SF.h5 SF.csv SF.json N_CELLS
 """
@@ -27,8 +33,32 @@ figures = [c["name"] for c in doc["figures"]]
 units = {c["name"]: c["units"] for c in doc["figures"]}
 assert len(doc["cells"]) == n_cells
 
-rows = list(csv.DictReader(open(csv_path)))
+lines = open(csv_path).read().splitlines()
+meta = {}
+while lines and lines[0].startswith("#"):
+    key, _, value = lines.pop(0)[1:].strip().partition(":")
+    meta[key.strip()] = value.strip()
+rows = list(csv.DictReader(lines))
 assert len(rows) == n_cells, len(rows)
+
+# The counting mode, in all three files.
+mode = f.attrs["mode"]
+assert mode in ("study", "single-impact"), mode
+assert meta.get("mode") == mode == doc["mode"], (meta, mode, doc["mode"])
+
+# One default restitution, at lift-off, named apart from the one at z0.
+DEFAULT = "restitution_liftoff"
+assert f.attrs["default_restitution"] == DEFAULT == doc["default_restitution"]
+assert meta.get("default restitution") == DEFAULT, meta
+for name in ("restitution", "restitution_z", "rebound_angle"):
+    assert name not in figures, f"{name}: at lift-off or at z0?"
+for name in figures:
+    if name.startswith(("restitution", "rebound_angle")):
+        assert name.endswith(("_liftoff", "_z0")), name
+        where = "at lift-off" if name.endswith("_liftoff") else "at z0"
+        d = [c["description"] for c in doc["figures"] if c["name"] == name][0]
+        assert where in d, (name, d)
+        assert where in cells[name].attrs.get("description", where), name
 
 
 def same(a, b):
@@ -52,29 +82,81 @@ for i in range(n_cells):
             j = jc["figures"][name][key]
             assert same(h, c) and same(h, j), (i, col, h, c, j)
 
+# The figure each law is fitted to, and the units of its coefficients: y = k v^p with v and y
+# in m/s has k in (m/s)^(1-p); N = a (v - v_c) has a in s/m.
+LAWS = {
+    "restitution_sine": ("restitution_liftoff", {"a": "1", "b": "1"}),
+    "vertical_restitution": ("restitution_z_liftoff", {"a_z": "1", "b_z": "1"}),
+    "rebound_probability": ("rebound_probability", {"P_inf": "1", "v_r": "m/s"}),
+    "ejecta_threshold": ("bed_ejecta", {"a": "s/m", "v_c": "m/s"}),
+    "ejecta_energy": ("bed_ejecta", {"a": "1", "c": "1"}),
+    "speed_power": ("ejection_speed", {"k": "(m/s)^(1-p)", "p": "1"}),
+    "speed_constant": ("ejection_speed", {"c": "m/s"}),
+}
+RANKED = ("speed_power", "speed_constant")
+assert sorted(f["laws"]) == sorted(LAWS), sorted(f["laws"])
+
 laws = {(l["law"], l["group_key"]): l for l in doc["laws"]}
-n_fitted = 0
+n_fitted, n_weights = 0, 0
+speeds = cells["speed"][:]
 for law in f["laws"]:
     for group in f["laws"][law]:
         g = f["laws"][law][group]
         jl = laws[(law, group)]
         assert g.attrs["formula"] == jl["formula"]
+        assert g.attrs["figure"] == jl["figure"] == LAWS[law][0], (law, group)
+        if law == "ejecta_energy":
+            assert g.attrs["aux_figure"] == jl["aux_figure"] == DEFAULT
+        if group == "weighted":
+            # The impact-angle weights of the law: a column of /cells (and of the CSV, and of
+            # each JSON cell), summing to 1 over the impact angles of each speed.
+            col = g.attrs["weights"]
+            assert col == jl["weights"]["column"] == f"weight_{law}", (law, col)
+            assert g.attrs["weights_sum"] == jl["weights"]["sum"] == 1.0
+            assert g.attrs["weights_over"] == jl["weights"]["over"] == "impact angles of each speed"
+            assert "sum to 1" in jl["weights"]["normalisation"]
+            assert jl["weights"]["normalisation"] == g.attrs["weights_normalisation"]
+            w = cells[col][:]
+            assert cells[col].attrs["units"] == "1"
+            assert np.all(w >= 0), (law, w)
+            for i in range(n_cells):
+                assert float(rows[i][f"{col} [1]"]) == w[i] == doc["cells"][i]["weights"][law]
+            fig = LAWS[law][0]
+            for k, v in enumerate(f["weighted"]["speed"][:]):
+                at = speeds == v
+                assert abs(np.sum(w[at]) - 1.0) < 1e-12, (law, v, np.sum(w[at]))
+                y = cells[fig][:][at]
+                used = w[at] > 0
+                want = float(f["weighted"][fig][k])
+                got = float(np.sum(w[at][used] * y[used]))
+                assert abs(got - want) <= 1e-12 * max(1.0, abs(want)), (law, v, got, want)
+            n_weights += 1
+        else:
+            assert "weights" not in g.attrs and "weights" not in jl, (law, group)
         if "error" in g.attrs:
             assert jl["error"] == g.attrs["error"]
             continue
         n_fitted += 1
+        # Not ranked: no attribute, null in the JSON; ranked: 1, 2, ...
+        if law in RANKED:
+            assert g.attrs["aic_rank"] >= 1 and jl["aic_rank"] == g.attrs["aic_rank"], (law, group)
+        else:
+            assert "aic_rank" not in g.attrs, (law, group, g.attrs.get("aic_rank"))
+            assert jl["aic_rank"] is None, (law, group, jl["aic_rank"])
+        assert sorted(p["name"] for p in jl["params"]) == sorted(LAWS[law][1]), (law, jl["params"])
         for p in jl["params"]:
             d = g[p["name"]]
-            assert d.attrs["units"] == p["units"]
+            assert d.attrs["units"] == p["units"] == LAWS[law][1][p["name"]], (law, p)
             v, se = float(d[0]), float(d.attrs["std_error"])
             assert v == p["value"] and se == p["std_error"], (law, group, p)
             assert abs(d.attrs["ci_low"] - (v - 1.959963984540054 * se)) <= 1e-12 * max(1, abs(v))
             assert abs(d.attrs["ci_high"] - (v + 1.959963984540054 * se)) <= 1e-12 * max(1, abs(v))
             assert p["ci_low"] < v < p["ci_high"], (law, group, p)
 assert n_fitted > 0, "no law was fitted"
+assert n_weights == 5, f"{n_weights} weighted laws"
 for k in f["histograms"]:
     h = f["histograms"][k]
     e, d = h["ejection_speed_edges"][:], h["ejection_speed_density"][:]
     assert h["ejection_speed_density"].attrs["units"] == "s/m"
     assert abs(np.sum(d * np.diff(e)) - 1.0) < 1e-9 or np.sum(d) == 0
-print(f"ok: {n_cells} cells, {n_fitted} fitted laws")
+print(f"ok: {n_cells} cells, {n_fitted} fitted laws, mode {mode}")
