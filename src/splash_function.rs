@@ -7,9 +7,9 @@
 //!
 //! Velocities: the incident grain's at its first contact is the launch velocity after the free
 //! flight to that contact, (v cos θ, −v sin θ − g t_c), exact for the integrator (free flight
-//! under gravity is integrated exactly); the rebound's is its lift-off velocity (last loss of
-//! contact before it crossed z0), with the crossing's beside it (`*_z0`). Every figure is of
-//! the primary ejection height.
+//! under gravity is integrated exactly); the rebound's is taken at lift-off (last loss of
+//! contact before it crossed z0; `*_liftoff`, the default, [`DEFAULT_RESTITUTION`]) and at the
+//! crossing (`*_z0`). Every figure is of the primary ejection height.
 
 use crate::config::Config;
 use crate::inject::{Ejectum, InjectionRecord};
@@ -29,34 +29,36 @@ pub const CELL_FIGURES: [(&str, &str, &str); 15] = [
          (k + 1) / (n + 2))",
     ),
     (
-        "restitution",
+        "restitution_liftoff",
         "1",
-        "|v_out| / |v_in|: rebound at lift-off over incident at first contact",
+        "restitution at lift-off (the default): |v_out| / |v_in|, the rebound's speed at \
+         lift-off over the incident grain's at its first contact",
     ),
     (
-        "restitution_z",
+        "restitution_z_liftoff",
         "1",
-        "v_z,out / |v_z,in|, the same velocities",
+        "vertical restitution at lift-off: v_z,out / |v_z,in|, the same velocities",
     ),
     (
         "restitution_z0",
         "1",
-        "|v_out| / |v_in| with the rebound's velocity at the z0 crossing",
+        "restitution at z0: |v_out| / |v_in| with the rebound's speed at its crossing of z0",
     ),
     (
         "restitution_z_z0",
         "1",
-        "v_z,out / |v_z,in| with the rebound's velocity at the z0 crossing",
+        "vertical restitution at z0: v_z,out / |v_z,in| with the rebound's v_z at its crossing \
+         of z0",
     ),
     (
-        "rebound_angle",
+        "rebound_angle_liftoff",
         "deg",
         "rebound angle at lift-off, atan2(v_z, v_x)",
     ),
     (
         "rebound_angle_z0",
         "deg",
-        "rebound angle at the z0 crossing",
+        "rebound angle at z0, atan2(v_z, v_x) at the crossing",
     ),
     ("bed_ejecta", "1", "bed grains ejected per impact (mean)"),
     (
@@ -91,6 +93,11 @@ pub const CELL_FIGURES: [(&str, &str, &str); 15] = [
         "standard deviation of the bed ejecta's ejection angles",
     ),
 ];
+
+/// The splash function's restitution: the rebound's speed at lift-off over the incident grain's
+/// at its first contact (docs/splash-function.md, "Restitution"). The laws of restitution are
+/// fitted to it, the energy form takes it and the figures draw it.
+pub const DEFAULT_RESTITUTION: &str = "restitution_liftoff";
 
 /// Index of a figure in [`CELL_FIGURES`].
 pub fn figure_index(name: &str) -> usize {
@@ -310,19 +317,23 @@ pub struct LawRecord {
     pub group: Group,
     pub law: Law,
     pub fit: Result<LawFit, String>,
-    /// Rank by AIC among the laws fitted to the same figure and group (1 = best; 0 when the
-    /// law is the only one offered).
-    pub aic_rank: usize,
+    /// Rank by AIC among the laws fitted to the same figure and group (1 = best); `None` where
+    /// the law is not ranked (the only law offered for its figure, or its fit failed).
+    pub aic_rank: Option<usize>,
+    /// For the group [`Group::WeightedOverAngles`]: the impact-angle weight of every cell (in
+    /// the order of the cells) in the law's weighted points, from [`figure_weights`]: per
+    /// speed they sum to 1 over the impact angles whose cell has the law's figure.
+    pub weights: Option<Vec<f64>>,
 }
 
 /// The figure (name) a law is fitted to, and its auxiliary figure.
-fn law_figure(law: &Law) -> (&'static str, Option<&'static str>) {
+pub fn law_figure(law: &Law) -> (&'static str, Option<&'static str>) {
     match law {
-        Law::RestitutionSine => ("restitution", None),
-        Law::VerticalRestitution => ("restitution_z", None),
+        Law::RestitutionSine => (DEFAULT_RESTITUTION, None),
+        Law::VerticalRestitution => ("restitution_z_liftoff", None),
         Law::ReboundProbability => ("rebound_probability", None),
         Law::EjectaThreshold => ("bed_ejecta", None),
-        Law::EjectaEnergy { .. } => ("bed_ejecta", Some("restitution")),
+        Law::EjectaEnergy { .. } => ("bed_ejecta", Some(DEFAULT_RESTITUTION)),
         Law::SpeedPower | Law::SpeedConstant => ("ejection_speed", None),
     }
 }
@@ -341,9 +352,52 @@ fn points(law: &Law, cells: &[&CellFigures], of_angle: bool) -> Vec<LawPoint> {
         .collect()
 }
 
+/// The impact-angle weight of every cell (in the order of `cells`) from `[weighting]`:
+/// wⱼ = f(θⱼ) / Σₖ f(θₖ) over the impact angles of the cell's speed, so that per speed they sum
+/// to 1 (`weighting::cell_weights`).
+pub fn angle_weights(cfg: &Config, cells: &[CellFigures]) -> Result<Vec<f64>, String> {
+    let mut speeds: Vec<f64> = cells.iter().map(|c| c.speed).collect();
+    speeds.dedup();
+    let mut out = vec![f64::NAN; cells.len()];
+    for v in speeds {
+        let at: Vec<usize> = (0..cells.len()).filter(|&i| cells[i].speed == v).collect();
+        let angles: Vec<f64> = at.iter().map(|&i| cells[i].angle).collect();
+        let w = cell_weights(&cfg.weighting, v, &angles)?;
+        for (&i, wi) in at.iter().zip(w) {
+            out[i] = wi;
+        }
+    }
+    Ok(out)
+}
+
+/// The weights (in the order of `cells`) that [`weighted_over_angles`] gives figure `name` at
+/// each speed: the impact-angle weights `angle_w` renormalised over the speed's cells where the
+/// figure and its error are finite, 0 in the others. Per speed they sum to 1 (all 0 where no
+/// cell has the figure).
+pub fn figure_weights(cells: &[CellFigures], angle_w: &[f64], name: &str) -> Vec<f64> {
+    let i = figure_index(name);
+    let used = |c: &CellFigures| c.values[i].0.is_finite() && c.values[i].1.is_finite();
+    cells
+        .iter()
+        .zip(angle_w)
+        .map(|(c, &w)| {
+            if !used(c) {
+                return 0.0;
+            }
+            let sw: f64 = cells
+                .iter()
+                .zip(angle_w)
+                .filter(|(o, _)| o.speed == c.speed && used(o))
+                .map(|(_, &wo)| wo)
+                .sum();
+            w / sw
+        })
+        .collect()
+}
+
 /// Per speed, the cells averaged over angles with the normalised impact-angle weights:
 /// value Σ wⱼ yⱼ, error √(Σ wⱼ² seⱼ²) over the cells where the figure is finite (weights
-/// renormalised over those).
+/// renormalised over those; [`figure_weights`] gives them).
 pub fn weighted_over_angles(
     cfg: &Config,
     cells: &[CellFigures],
@@ -384,9 +438,16 @@ pub fn weighted_over_angles(
 }
 
 /// Every law on every group: the laws of angle per speed and on all cells, the laws of speed
-/// per angle and weighted over angles (`weighted`, from [`weighted_over_angles`]).
-/// `sqrt_gd` = √(g d̄) (m/s) of the energy form.
-pub fn fit_laws(cells: &[CellFigures], weighted: &[CellFigures], sqrt_gd: f64) -> Vec<LawRecord> {
+/// per angle and weighted over angles (`weighted`, from [`weighted_over_angles`] with the
+/// impact-angle weights `angle_w` of the cells, from [`angle_weights`]; a weighted law records
+/// its weights, none if `angle_w` is not one per cell). `sqrt_gd` = √(g d̄) (m/s) of the
+/// energy form.
+pub fn fit_laws(
+    cells: &[CellFigures],
+    weighted: &[CellFigures],
+    angle_w: &[f64],
+    sqrt_gd: f64,
+) -> Vec<LawRecord> {
     let of_angle = [Law::RestitutionSine, Law::VerticalRestitution];
     let of_speed = [
         Law::ReboundProbability,
@@ -428,9 +489,11 @@ pub fn fit_laws(cells: &[CellFigures], weighted: &[CellFigures], sqrt_gd: f64) -
         .into_iter()
         .map(|(group, law, cs, of_a)| LawRecord {
             fit: fit_law(law, &points(&law, &cs, of_a)).map_err(|e| e.to_string()),
+            weights: (group == Group::WeightedOverAngles && angle_w.len() == cells.len())
+                .then(|| figure_weights(cells, angle_w, law_figure(&law).0)),
             group,
             law,
-            aic_rank: 0,
+            aic_rank: None,
         })
         .collect();
     // Rank the laws offered for the same figure on the same group (the same points).
@@ -446,7 +509,7 @@ pub fn fit_laws(cells: &[CellFigures], weighted: &[CellFigures], sqrt_gd: f64) -
             .filter_map(|o| o.fit.as_ref().ok())
             .filter(|o| o.aic < fi.aic)
             .count();
-        out[i].aic_rank = better + 1;
+        out[i].aic_rank = Some(better + 1);
     }
     out
 }
@@ -568,11 +631,12 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{name}: {got} vs {want}");
         };
         close("rebound_probability", 0.5);
-        close("restitution", 1.0 / vin);
-        close("restitution_z", 0.8 / vz.abs());
+        close("restitution_liftoff", 1.0 / vin);
+        close("restitution_z_liftoff", 0.8 / vz.abs());
         close("restitution_z0", 0.6f64.hypot(0.7) / vin);
         close("restitution_z_z0", 0.7 / vz.abs());
-        close("rebound_angle", 0.8f64.atan2(0.6).to_degrees());
+        close("rebound_angle_liftoff", 0.8f64.atan2(0.6).to_degrees());
+        close("rebound_angle_z0", 0.7f64.atan2(0.6).to_degrees());
         close("bed_ejecta", 1.5);
         close("bed_ejecta_variance", 0.5);
         close("ejected_mass", (5e-8 + 4e-8) / 2.0);
@@ -605,7 +669,7 @@ mod tests {
         for &v in &[1.5, 2.0, 3.0, 4.0] {
             for &a in &[10.0, 30.0, 50.0, 70.0, 90.0] {
                 let mut values = vec![(0.5, 0.01); CELL_FIGURES.len()];
-                values[figure_index("restitution")] =
+                values[figure_index(DEFAULT_RESTITUTION)] =
                     (0.6 - 0.4 * libm::sin(f64::to_radians(a)), 0.01);
                 values[figure_index("bed_ejecta")] = (1.2 * (v - 1.0), 0.05);
                 values[figure_index("ejection_speed")] = (0.3 * libm::pow(v, 0.25), 0.01);
@@ -617,7 +681,7 @@ mod tests {
                 });
             }
         }
-        let laws = fit_laws(&cells, &[], 0.0485);
+        let laws = fit_laws(&cells, &[], &[], 0.0485);
         let find = |g: Group, name: &str| {
             laws.iter()
                 .find(|l| l.group == g && l.law.name() == name)
@@ -628,8 +692,10 @@ mod tests {
         assert!((e.value("a") - 0.6).abs() < 1e-8 && (e.value("b") - 0.4).abs() < 1e-8);
         let n = find(Group::Angle(30.0), "ejecta_threshold").fit.unwrap();
         assert!((n.value("a") - 1.2).abs() < 1e-6 && (n.value("v_c") - 1.0).abs() < 1e-6);
-        assert_eq!(find(Group::Angle(30.0), "speed_power").aic_rank, 1);
-        assert_eq!(find(Group::Angle(30.0), "speed_constant").aic_rank, 2);
+        assert_eq!(find(Group::Angle(30.0), "speed_power").aic_rank, Some(1));
+        assert_eq!(find(Group::Angle(30.0), "speed_constant").aic_rank, Some(2));
+        // A law offered alone is not ranked.
+        assert_eq!(find(Group::Angle(30.0), "ejecta_threshold").aic_rank, None);
         // Nothing weighted was given: the weighted group's laws report why.
         assert!(find(Group::WeightedOverAngles, "speed_power").fit.is_err());
     }

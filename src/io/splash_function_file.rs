@@ -2,33 +2,58 @@
 //! and its two plain-text companions, `splash_function.csv` and `splash_function.json`, for
 //! saltation codes that read neither HDF5 nor splash.
 //!
-//! HDF5 layout (every dataset 1-D with `units`):
+//! HDF5 layout (every dataset 1-D with `units`; root attributes `mode`, the counting mode, and
+//! `default_restitution`, the figure that is the splash function's restitution):
 //! - `/cells`: one row per cell (impact speed, angle): `speed` (m/s), `angle` (deg),
-//!   `injections`, and for every figure of `splash_function::CELL_FIGURES` its value and
-//!   `<name>_se`, the bootstrap standard error over injections.
+//!   `injections`, for every figure of `splash_function::CELL_FIGURES` its value and
+//!   `<name>_se`, the bootstrap standard error over injections, and for every law fitted to the
+//!   cells weighted over angles `weight_<law>`, the cell's weight in the law's points.
 //! - `/weighted`: the same per speed, averaged over angles with the impact-angle weights.
-//! - `/laws/<law>/<group>`: one fit; group attributes `formula`, `group`, `x_lo`, `x_hi`,
-//!   `points`, `chi2`, `dof`, `scale` (the covariance factor max(1, χ²/dof)), `aic`,
-//!   `aic_rank` (0: the only law offered), or `error` when the fit failed; one dataset per
-//!   coefficient with attributes `std_error`, `ci_low`, `ci_high` (95 %).
+//! - `/laws/<law>/<group>`: one fit; group attributes `formula`, `group`, `figure` (the figure
+//!   fitted; `aux_figure` for the energy form's e), `x_lo`, `x_hi`, `points`, `chi2`, `dof`,
+//!   `scale` (the covariance factor max(1, χ²/dof)), `aic`, `aic_rank` (only where laws are
+//!   ranked: absent means not ranked), or `error` when the fit failed; for the group
+//!   `weighted` also `weights` (the `/cells` column of its weights), `weights_sum` (1),
+//!   `weights_over` and `weights_normalisation` (what they sum to, over which angles); one
+//!   dataset per coefficient with attributes `std_error`, `ci_low`, `ci_high` (95 %).
 //! - `/histograms/speed_K` (attribute `speed`): `ejection_speed_edges` (m/s),
 //!   `ejection_speed_density` (s/m), `ejection_angle_edges` (deg), `ejection_angle_density`
 //!   (1/deg): the bed ejecta of speed K weighted over angles.
 //!
-//! The CSV holds the `/cells` rows, one header line naming each column with its units in
-//! brackets; the JSON holds everything but the histograms, with the config, the inputs'
+//! The CSV holds the `/cells` rows after two comment lines (`# mode: study`, `# default
+//! restitution: restitution_liftoff`) and one header line naming each column with its units
+//! in brackets; the JSON holds everything but the histograms, with the config, the inputs'
 //! content hashes and the HDF5 file's, and a description of every column.
 
 use super::h5::{format_inputs, FileKind, H5Writer};
 use super::table::Table;
 use super::IoError;
-use crate::splash_function::{CellFigures, LawRecord, CELL_FIGURES};
+use crate::splash_function::{
+    law_figure, CellFigures, Group, LawRecord, CELL_FIGURES, DEFAULT_RESTITUTION,
+};
 use crate::stats::histogram::{Histogram, Normalisation};
 use serde_json::{json, Value};
 use std::path::Path;
 
-/// Version of the layout.
-pub const SPLASH_FUNCTION_FORMAT_VERSION: u64 = 1;
+/// Version of the layout (2: the restitution and rebound angle named `*_liftoff` and `*_z0`,
+/// `default_restitution`, the weights of the weighted laws, `aic_rank` only where ranked).
+pub const SPLASH_FUNCTION_FORMAT_VERSION: u64 = 2;
+
+/// What the weights of a weighted law sum to, over which angles, and how.
+const WEIGHTS_OVER: &str = "impact angles of each speed";
+const WEIGHTS_NORMALISATION: &str = "per impact speed, the weights sum to 1 over the impact \
+     angles of that speed: w_j = f(theta_j) / sum_k f(theta_k) from [weighting], renormalised \
+     over the cells where the law's figure is defined (weight 0 in the others); the law's \
+     point at that speed is sum_j w_j y_j";
+
+/// The laws fitted to the cells weighted over angles, with their weights (one per cell).
+fn weighted_laws(f: &SplashFunctionFile) -> Vec<(&'static str, &[f64])> {
+    f.laws
+        .iter()
+        .filter(|l| l.group == Group::WeightedOverAngles)
+        .filter_map(|l| l.weights.as_deref().map(|w| (l.law.name(), w)))
+        .collect()
+}
 
 /// Everything a splash-function file holds.
 #[derive(Clone, Debug)]
@@ -44,7 +69,7 @@ pub struct SplashFunctionFile {
     pub histograms: Vec<(f64, Histogram, Histogram)>,
 }
 
-fn cell_table(cells: &[CellFigures], with_angle: bool) -> Table {
+fn cell_table(cells: &[CellFigures], with_angle: bool, weights: &[(&str, &[f64])]) -> Table {
     let mut t = Table::new();
     t.push(
         "speed",
@@ -78,6 +103,9 @@ fn cell_table(cells: &[CellFigures], with_angle: bool) -> Table {
             cells.iter().map(|c| c.values[i].1).collect::<Vec<_>>(),
         );
     }
+    for (law, w) in weights {
+        t.push(&format!("weight_{law}"), "1", w.to_vec());
+    }
     t
 }
 
@@ -89,13 +117,25 @@ pub fn write_splash_function(path: &Path, f: &SplashFunctionFile) -> Result<Stri
         &f.config_toml,
         &f.inputs,
     );
-    w.root_attr("mode", f.mode.as_str());
-    w.table("/cells", &cell_table(&f.cells, true));
-    w.table("/weighted", &cell_table(&f.weighted, false));
+    w.root_attr("mode", f.mode.as_str())
+        .root_attr("default_restitution", DEFAULT_RESTITUTION);
+    w.table("/cells", &cell_table(&f.cells, true, &weighted_laws(f)));
+    w.table("/weighted", &cell_table(&f.weighted, false, &[]));
     for l in &f.laws {
         let g = format!("/laws/{}/{}", l.law.name(), l.group.key());
+        let (figure, aux) = law_figure(&l.law);
         w.group_attr(&g, "formula", l.law.formula())
-            .group_attr(&g, "group", l.group.label());
+            .group_attr(&g, "group", l.group.label())
+            .group_attr(&g, "figure", figure);
+        if let Some(a) = aux {
+            w.group_attr(&g, "aux_figure", a);
+        }
+        if l.weights.is_some() {
+            w.group_attr(&g, "weights", format!("weight_{}", l.law.name()))
+                .group_attr(&g, "weights_sum", 1.0)
+                .group_attr(&g, "weights_over", WEIGHTS_OVER)
+                .group_attr(&g, "weights_normalisation", WEIGHTS_NORMALISATION);
+        }
         match &l.fit {
             Err(e) => {
                 w.group_attr(&g, "error", e.as_str());
@@ -107,8 +147,10 @@ pub fn write_splash_function(path: &Path, f: &SplashFunctionFile) -> Result<Stri
                     .group_attr(&g, "chi2", fit.chi2)
                     .group_attr(&g, "dof", fit.dof as u64)
                     .group_attr(&g, "scale", fit.scale)
-                    .group_attr(&g, "aic", fit.aic)
-                    .group_attr(&g, "aic_rank", l.aic_rank as u64);
+                    .group_attr(&g, "aic", fit.aic);
+                if let Some(r) = l.aic_rank {
+                    w.group_attr(&g, "aic_rank", r as u64);
+                }
                 for p in &fit.params {
                     let d = format!("{g}/{}", p.name);
                     w.dataset(&d, p.units, vec![p.value])
@@ -155,8 +197,11 @@ fn num(x: f64) -> String {
     }
 }
 
-/// The `/cells` rows as CSV (header "name [units]"; empty fields where a figure is undefined).
+/// The `/cells` rows as CSV: the comment lines `# mode: <counting mode>` and
+/// `# default restitution: <figure>`, the header "name [units]", the rows (empty fields where a
+/// figure is undefined).
 pub fn splash_function_csv(f: &SplashFunctionFile) -> String {
+    let weights = weighted_laws(f);
     let mut head = vec![
         "speed [m/s]".to_string(),
         "angle [deg]".into(),
@@ -166,23 +211,34 @@ pub fn splash_function_csv(f: &SplashFunctionFile) -> String {
         head.push(format!("{name} [{units}]"));
         head.push(format!("{name}_se [{units}]"));
     }
-    let mut out = head.join(",") + "\n";
-    for c in &f.cells {
+    for (law, _) in &weights {
+        head.push(format!("weight_{law} [1]"));
+    }
+    let mut out = format!(
+        "# mode: {}\n# default restitution: {DEFAULT_RESTITUTION}\n",
+        f.mode
+    );
+    out += &(head.join(",") + "\n");
+    for (i, c) in f.cells.iter().enumerate() {
         let mut row = vec![num(c.speed), num(c.angle), c.injections.to_string()];
         for &(v, se) in &c.values {
             row.push(num(v));
             row.push(num(se));
+        }
+        for (_, w) in &weights {
+            row.push(num(w[i]));
         }
         out += &(row.join(",") + "\n");
     }
     out
 }
 
-fn cells_json(cells: &[CellFigures]) -> Value {
+fn cells_json(cells: &[CellFigures], weights: &[(&str, &[f64])]) -> Value {
     Value::Array(
         cells
             .iter()
-            .map(|c| {
+            .enumerate()
+            .map(|(i, c)| {
                 let mut figs = serde_json::Map::new();
                 for (i, (name, _, _)) in CELL_FIGURES.iter().enumerate() {
                     figs.insert(
@@ -190,12 +246,20 @@ fn cells_json(cells: &[CellFigures]) -> Value {
                         json!({"value": c.values[i].0, "se": c.values[i].1}),
                     );
                 }
-                json!({
+                let mut v = json!({
                     "speed": c.speed,
                     "angle": if c.angle.is_finite() { json!(c.angle) } else { Value::Null },
                     "injections": c.injections,
                     "figures": figs,
-                })
+                });
+                if !weights.is_empty() {
+                    v["weights"] = weights
+                        .iter()
+                        .map(|(law, w)| (law.to_string(), json!(w[i])))
+                        .collect::<serde_json::Map<_, _>>()
+                        .into();
+                }
+                v
             })
             .collect(),
     )
@@ -207,12 +271,25 @@ pub fn splash_function_json(f: &SplashFunctionFile, h5_hash: &str) -> String {
         .laws
         .iter()
         .map(|l| {
+            let (figure, aux) = law_figure(&l.law);
             let mut v = json!({
                 "law": l.law.name(),
                 "formula": l.law.formula(),
                 "group": l.group.label(),
                 "group_key": l.group.key(),
+                "figure": figure,
             });
+            if let Some(a) = aux {
+                v["aux_figure"] = json!(a);
+            }
+            if l.weights.is_some() {
+                v["weights"] = json!({
+                    "column": format!("weight_{}", l.law.name()),
+                    "sum": 1.0,
+                    "over": WEIGHTS_OVER,
+                    "normalisation": WEIGHTS_NORMALISATION,
+                });
+            }
             match &l.fit {
                 Err(e) => v["error"] = json!(e),
                 Ok(fit) => {
@@ -231,7 +308,7 @@ pub fn splash_function_json(f: &SplashFunctionFile, h5_hash: &str) -> String {
                     v["dof"] = json!(fit.dof);
                     v["scale"] = json!(fit.scale);
                     v["aic"] = json!(fit.aic);
-                    v["aic_rank"] = json!(l.aic_rank);
+                    v["aic_rank"] = l.aic_rank.map_or(Value::Null, |r| json!(r));
                 }
             }
             v
@@ -246,6 +323,7 @@ pub fn splash_function_json(f: &SplashFunctionFile, h5_hash: &str) -> String {
         "format_version": SPLASH_FUNCTION_FORMAT_VERSION,
         "splash_version": env!("CARGO_PKG_VERSION"),
         "mode": f.mode,
+        "default_restitution": DEFAULT_RESTITUTION,
         "h5_content_sha256": h5_hash,
         "inputs": format_inputs(&f.inputs),
         "config": f.config_toml,
@@ -253,9 +331,13 @@ pub fn splash_function_json(f: &SplashFunctionFile, h5_hash: &str) -> String {
         "figures": columns,
         "notes": "Each figure has a value and se, its bootstrap standard error over injections. \
                   Intervals of law coefficients are 95 % (value +- 1.96 std_error, the \
-                  covariance scaled by max(1, chi2/dof)). Undefined values are null.",
-        "cells": cells_json(&f.cells),
-        "weighted_over_angles": cells_json(&f.weighted),
+                  covariance scaled by max(1, chi2/dof)). Undefined values are null. The \
+                  restitution is restitution_liftoff (the rebound's speed at lift-off); \
+                  restitution_z0 takes it at the z0 crossing. aic_rank is null where laws are \
+                  not ranked. Each weighted law names the cells' column of its impact-angle \
+                  weights (cells[].weights[law]).",
+        "cells": cells_json(&f.cells, &weighted_laws(f)),
+        "weighted_over_angles": cells_json(&f.weighted, &[]),
         "laws": laws,
     });
     serde_json::to_string_pretty(&doc).expect("a JSON value serialises") + "\n"

@@ -318,12 +318,13 @@ pub fn versus_impact_angle(title: &str, y_label: &str, lines: &[ErrorLine]) -> P
     }
 }
 
-/// The splash function: (a) bed ejecta per impact, (b) the rebound's restitution coefficient,
-/// each against the impact angle, one line per impact speed.
+/// The splash function: (a) bed ejecta per impact, (b) the rebound's restitution coefficient
+/// at lift-off (the splash function's default), each against the impact angle, one line per
+/// impact speed.
 pub fn splash_function(ejecta: &[ErrorLine], restitution: &[ErrorLine]) -> Figure {
     let b = versus_impact_angle(
-        "(b) rebound restitution",
-        "restitution e = vᵣ/vᵢ (dimensionless)",
+        "(b) rebound restitution at lift-off",
+        "restitution at lift-off e = |v_out|/|v_in| (dimensionless)",
         restitution,
     );
     Figure::panels(

@@ -2,8 +2,10 @@
 //! ejecta file: Fig 2 (ejection-angle distributions with the exponential fits, log y, one panel
 //! per speed), Fig 3 (v* distribution per speed with the log-normal LS fit, the ML fits of the
 //! other families and the wind-tunnel log-normal), Fig 4 (ejection angle against speed, (a)
-//! rebound, (b) bed ejecta, per speed) and the splash function (bed ejecta per impact and the
-//! rebound's restitution against impact angle, per speed, mean ± standard error).
+//! rebound, (b) bed ejecta, per speed) and the splash-function overview (bed ejecta per impact
+//! and the rebound's restitution at lift-off against impact angle, per speed, the splash
+//! function's cells with their bootstrap errors, computed from the ejecta file with its stored
+//! config as `splash splash-function` computes them).
 //! With ejection-time windows in the weighted file (`[weighting] time_windows`), also
 //! `vstar_time_windows`: per speed, the survival function of each window's v* and v_z* with
 //! the fitted power-law tail and the best other family.
@@ -18,6 +20,7 @@ use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit, TailGroup};
 use crate::plot::{write_figure, Disk, GrainRole};
 use crate::reference::Reference;
+use crate::splash_function::{cell_figures, DEFAULT_RESTITUTION};
 use crate::stats::tail::family_distribution;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
@@ -44,19 +47,6 @@ fn curve<D: ContinuousDistribution>(label: String, d: &D, hi: f64) -> Curve {
             .filter(|p| p.1.is_finite())
             .collect(),
     }
-}
-
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
 }
 
 /// Fig 1 from a trajectory file: every frame, 3 per row, in a window of ±3 mm around the
@@ -332,64 +322,50 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
 }
 
 /// The lines of the splash-function overview (`splash_function`): per impact speed, (a) the
-/// bed ejecta per impact and (b) the rebound's restitution against the impact angle, each
-/// with its error.
+/// bed ejecta per impact and (b) the restitution at lift-off (the splash function's default,
+/// [`DEFAULT_RESTITUTION`]) against the impact angle, each with its bootstrap error: the
+/// splash function's own cells ([`cell_figures`], with the gravity, bootstrap resamples and
+/// seed of `cfg`), so that the overview draws what `splash_function.csv` holds.
 pub fn overview_lines(
     records: &[InjectionRecord],
-    _cfg: &Config,
+    cfg: &Config,
 ) -> (Vec<ErrorLine>, Vec<ErrorLine>) {
-    let speeds = crate::inject::speeds(records);
-    let mut ejecta_lines = Vec::new();
-    let mut rest_lines = Vec::new();
-    for &v in &speeds {
-        let recs: Vec<_> = records.iter().filter(|r| r.result.speed == v).collect();
-        let mut angles: Vec<f64> = Vec::new();
-        for r in &recs {
-            if !angles.contains(&r.result.angle) {
-                angles.push(r.result.angle);
-            }
+    let cells = cell_figures(
+        records,
+        cfg.material.gravity,
+        cfg.fit.bootstrap_resamples,
+        cfg.fit.seed,
+    );
+    let mut speeds: Vec<f64> = cells.iter().map(|c| c.speed).collect();
+    speeds.dedup();
+    let line = |v: f64, fig: &str| {
+        let mut l = ErrorLine {
+            label: format!("vᵢ = {v} m/s"),
+            x: vec![],
+            y: vec![],
+            err: vec![],
+        };
+        for c in cells
+            .iter()
+            .filter(|c| c.speed == v && c.value(fig).is_finite())
+        {
+            l.x.push(c.angle);
+            l.y.push(c.value(fig));
+            l.err.push(if c.se(fig).is_finite() {
+                c.se(fig)
+            } else {
+                0.0
+            });
         }
-        angles.sort_by(f64::total_cmp);
-        let label = format!("vᵢ = {v} m/s");
-        let (mut e_line, mut r_line) = (
-            ErrorLine {
-                label: label.clone(),
-                x: vec![],
-                y: vec![],
-                err: vec![],
-            },
-            ErrorLine {
-                label,
-                x: vec![],
-                y: vec![],
-                err: vec![],
-            },
-        );
-        for &a in &angles {
-            let cell: Vec<_> = recs.iter().filter(|r| r.result.angle == a).collect();
-            let n: Vec<f64> = cell
-                .iter()
-                .map(|r| r.result.n_bed_ejecta() as f64)
-                .collect();
-            let (m, se) = mean_se(&n);
-            e_line.x.push(a);
-            e_line.y.push(m);
-            e_line.err.push(se);
-            let e: Vec<f64> = cell
-                .iter()
-                .filter_map(|r| r.result.rebound().map(|x| x.speed / v))
-                .collect();
-            if !e.is_empty() {
-                let (m, se) = mean_se(&e);
-                r_line.x.push(a);
-                r_line.y.push(m);
-                r_line.err.push(se);
-            }
-        }
-        ejecta_lines.push(e_line);
-        rest_lines.push(r_line);
-    }
-    (ejecta_lines, rest_lines)
+        l
+    };
+    (
+        speeds.iter().map(|&v| line(v, "bed_ejecta")).collect(),
+        speeds
+            .iter()
+            .map(|&v| line(v, DEFAULT_RESTITUTION))
+            .collect(),
+    )
 }
 
 /// (x, P(X ≥ x)) of a weighted sample, at most about 300 points.

@@ -17,8 +17,8 @@ use crate::plot::figures::{law_panel, Curve, LawGroup};
 use crate::plot::{write_figure, Axis, Figure};
 use crate::reference::Reference;
 use crate::splash_function::{
-    cell_figures, ejection_histograms, fit_laws, weighted_over_angles, CellFigures, Group,
-    LawRecord,
+    angle_weights, cell_figures, ejection_histograms, fit_laws, weighted_over_angles, CellFigures,
+    Group, LawRecord, DEFAULT_RESTITUTION,
 };
 use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
@@ -97,9 +97,12 @@ pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
     );
     let weighted = weighted_over_angles(&cfg, &cells)
         .map_err(|m| anyhow!("[weighting] of the config: {m}"))?;
+    let angle_w =
+        angle_weights(&cfg, &cells).map_err(|m| anyhow!("[weighting] of the config: {m}"))?;
     let laws = fit_laws(
         &cells,
         &weighted,
+        &angle_w,
         (cfg.material.gravity * D_INCIDENT).sqrt(),
     );
     let mut histograms = Vec::new();
@@ -265,17 +268,17 @@ fn draw(f: &SplashFunctionFile, reference: &Reference) -> Vec<(&'static str, Fig
             2,
             vec![
                 law_panel(
-                    "(a) restitution e = |v_out| / |v_in|",
+                    "(a) restitution at lift-off e = |v_out| / |v_in|",
                     angle_axis(),
-                    Axis::linear("e (dimensionless)").range(0.0, 1.4),
-                    &by_speed("restitution", Some("restitution_sine")),
+                    Axis::linear("e at lift-off (dimensionless)").range(0.0, 1.4),
+                    &by_speed(DEFAULT_RESTITUTION, Some("restitution_sine")),
                     &literature_restitution(reference),
                 ),
                 law_panel(
-                    "(b) vertical restitution e_z = v_z,out / |v_z,in|",
+                    "(b) vertical restitution at lift-off e_z = v_z,out / |v_z,in|",
                     angle_axis(),
-                    Axis::log("e_z (dimensionless)"),
-                    &by_speed("restitution_z", Some("vertical_restitution")),
+                    Axis::log("e_z at lift-off (dimensionless)"),
+                    &by_speed("restitution_z_liftoff", Some("vertical_restitution")),
                     &[],
                 ),
             ],
@@ -290,7 +293,7 @@ fn draw(f: &SplashFunctionFile, reference: &Reference) -> Vec<(&'static str, Fig
                 "Rebound angle at lift-off",
                 angle_axis(),
                 Axis::linear("rebound angle (deg)"),
-                &by_speed("rebound_angle", None),
+                &by_speed("rebound_angle_liftoff", None),
                 &[],
             )],
         ),
@@ -300,14 +303,14 @@ fn draw(f: &SplashFunctionFile, reference: &Reference) -> Vec<(&'static str, Fig
         .and_then(|l| l.fit.as_ref().ok())
         .map(|fit| Curve {
             label: format!(
-                "weighted, N = a (1 − e²)(v/√(g d̄) − c): a = {:.4}, c = {:.1}",
+                "weighted, N = a (1 − e²)(v/√(g d̄) − c), e at lift-off: a = {:.4}, c = {:.1}",
                 fit.value("a"),
                 fit.value("c")
             ),
             points: f
                 .weighted
                 .iter()
-                .map(|c| (c.speed, fit.eval(c.speed, c.value("restitution"))))
+                .map(|c| (c.speed, fit.eval(c.speed, c.value(DEFAULT_RESTITUTION))))
                 .collect(),
         })
         .into_iter()

@@ -83,7 +83,8 @@ impl Law {
             Law::ReboundProbability => &[("P_inf", "1"), ("v_r", "m/s")],
             Law::EjectaThreshold => &[("a", "s/m"), ("v_c", "m/s")],
             Law::EjectaEnergy { .. } => &[("a", "1"), ("c", "1")],
-            Law::SpeedPower => &[("k", "m/s"), ("p", "1")],
+            // v_e = k v^p with v_e and v in m/s: k in (m/s)^(1-p).
+            Law::SpeedPower => &[("k", "(m/s)^(1-p)"), ("p", "1")],
             Law::SpeedConstant => &[("c", "m/s")],
         }
     }
