@@ -323,8 +323,8 @@ pub fn versus_impact_angle(title: &str, y_label: &str, lines: &[ErrorLine]) -> P
 /// impact speed.
 pub fn splash_function(ejecta: &[ErrorLine], restitution: &[ErrorLine]) -> Figure {
     let b = versus_impact_angle(
-        "(b) rebound restitution at lift-off",
-        "restitution at lift-off e = |v_out|/|v_in| (dimensionless)",
+        "(b) restitution at lift-off e = |v_out|/|v_in|",
+        "e at lift-off (dimensionless)",
         restitution,
     );
     Figure::panels(
