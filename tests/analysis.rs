@@ -243,8 +243,14 @@ fn weight_fit_plot_on_synthetic_ejecta() {
     );
     // The study's Table 1 beside every speed, from the reference values; edited in a copy of
     // data/reference.toml, the table follows.
-    assert!(md.contains("| 2 published | 0.830 | 17.300 (Δ = "), "{md}");
-    assert!(md.contains("| 4 published | 2.600 | 28.600 (Δ = "), "{md}");
+    assert!(
+        md.contains("| 2 published | 0.830 | 0.830 | 17.300 (Δ = "),
+        "{md}"
+    );
+    assert!(
+        md.contains("| 4 published | 2.600 | 2.600 | 28.600 (Δ = "),
+        "{md}"
+    );
     let column = |csv: &str, name: &str| -> Vec<String> {
         let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let j = head

@@ -2,13 +2,17 @@
 //! ejecta file: Fig 2 (ejection-angle distributions with the exponential fits, log y, one panel
 //! per speed), Fig 3 (v* distribution per speed with the log-normal LS fit, the ML fits of the
 //! other families and the wind-tunnel log-normal), Fig 4 (ejection angle against speed, (a)
-//! rebound, (b) bed ejecta, per speed) and the splash function (bed ejecta per impact and the
-//! rebound's restitution against impact angle, per speed, mean ± standard error).
+//! rebound, (b) bed ejecta, per speed) and the splash-function overview (bed ejecta per impact
+//! and the rebound's restitution at lift-off against impact angle, per speed, the splash
+//! function's cells with their bootstrap errors, computed from the ejecta file with its stored
+//! config as `splash splash-function` computes them).
 //! With ejection-time windows in the weighted file (`[weighting] time_windows`), also
 //! `vstar_time_windows`: per speed, the survival function of each window's v* and v_z* with
 //! the fitted power-law tail and the best other family.
 //! With `--trajectory` also Fig 1, snapshots of one collision. All drawing is `plot::figures`; this stage only reads files and evaluates fitted curves.
 
+use crate::config::Config;
+use crate::inject::InjectionRecord;
 use crate::io::analysis_file::TimeWindowSample;
 use crate::io::analysis_file::{fits_of, read_fits, read_weighted, StoredFit};
 use crate::io::read_ejecta;
@@ -16,6 +20,7 @@ use crate::io::trajectory_file::{read_trajectory, Trajectory};
 use crate::plot::figures::{self, AngleHistogram, Curve, ErrorLine, ExpFit, TailGroup};
 use crate::plot::{write_figure, Disk, GrainRole};
 use crate::reference::Reference;
+use crate::splash_function::{cell_figures, DEFAULT_RESTITUTION};
 use crate::stats::tail::family_distribution;
 use crate::stats::{ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell};
 use anyhow::{Context, Result};
@@ -42,19 +47,6 @@ fn curve<D: ContinuousDistribution>(label: String, d: &D, hi: f64) -> Curve {
             .filter(|p| p.1.is_finite())
             .collect(),
     }
-}
-
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
 }
 
 /// Fig 1 from a trajectory file: every frame, 3 per row, in a window of ±3 mm around the
@@ -150,6 +142,10 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
     let ff = read_fits(&a.fits)?;
     let wf = read_weighted(&a.weighted)?;
     let ej = read_ejecta(&a.ejecta)?;
+    let cfg = Config::from_toml(
+        &ej.config_toml,
+        &format!("{} (stored config)", a.ejecta.display()),
+    )?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the folder {}", out_dir.display()))?;
     let mut written = Vec::new();
@@ -306,8 +302,6 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
 
     // Fig 4 and the splash function, from the ejecta file.
     let speeds = crate::inject::speeds(&ej.records);
-    let mut ejecta_lines = Vec::new();
-    let mut rest_lines = Vec::new();
     for &v in &speeds {
         let recs: Vec<_> = ej.records.iter().filter(|r| r.result.speed == v).collect();
         let pts = |reb: bool| -> Vec<(f64, f64)> {
@@ -321,52 +315,8 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
             &format!("fig4_angle_speed_v{}", speed_tag(v)),
             &figures::angle_speed_scatter(&pts(true), &pts(false)),
         )?;
-        let mut angles: Vec<f64> = Vec::new();
-        for r in &recs {
-            if !angles.contains(&r.result.angle) {
-                angles.push(r.result.angle);
-            }
-        }
-        angles.sort_by(f64::total_cmp);
-        let label = format!("vᵢ = {v} m/s");
-        let (mut e_line, mut r_line) = (
-            ErrorLine {
-                label: label.clone(),
-                x: vec![],
-                y: vec![],
-                err: vec![],
-            },
-            ErrorLine {
-                label,
-                x: vec![],
-                y: vec![],
-                err: vec![],
-            },
-        );
-        for &a in &angles {
-            let cell: Vec<_> = recs.iter().filter(|r| r.result.angle == a).collect();
-            let n: Vec<f64> = cell
-                .iter()
-                .map(|r| r.result.n_bed_ejecta() as f64)
-                .collect();
-            let (m, se) = mean_se(&n);
-            e_line.x.push(a);
-            e_line.y.push(m);
-            e_line.err.push(se);
-            let e: Vec<f64> = cell
-                .iter()
-                .filter_map(|r| r.result.rebound().map(|x| x.speed / v))
-                .collect();
-            if !e.is_empty() {
-                let (m, se) = mean_se(&e);
-                r_line.x.push(a);
-                r_line.y.push(m);
-                r_line.err.push(se);
-            }
-        }
-        ejecta_lines.push(e_line);
-        rest_lines.push(r_line);
     }
+    let (ejecta_lines, rest_lines) = overview_lines(&ej.records, &cfg);
     put(
         "splash_function",
         &figures::splash_function(&ejecta_lines, &rest_lines),
@@ -377,6 +327,53 @@ pub fn run_with(a: &PlotArgs, reference: &Reference) -> Result<()> {
         out_dir.display()
     );
     Ok(())
+}
+
+/// The lines of the splash-function overview (`splash_function`): per impact speed, (a) the
+/// bed ejecta per impact and (b) the restitution at lift-off (the splash function's default,
+/// [`DEFAULT_RESTITUTION`]) against the impact angle, each with its bootstrap error: the
+/// splash function's own cells ([`cell_figures`], with the gravity, bootstrap resamples and
+/// seed of `cfg`), so that the overview draws what `splash_function.csv` holds.
+pub fn overview_lines(
+    records: &[InjectionRecord],
+    cfg: &Config,
+) -> (Vec<ErrorLine>, Vec<ErrorLine>) {
+    let cells = cell_figures(
+        records,
+        cfg.material.gravity,
+        cfg.fit.bootstrap_resamples,
+        cfg.fit.seed,
+    );
+    let mut speeds: Vec<f64> = cells.iter().map(|c| c.speed).collect();
+    speeds.dedup();
+    let line = |v: f64, fig: &str| {
+        let mut l = ErrorLine {
+            label: format!("vᵢ = {v} m/s"),
+            x: vec![],
+            y: vec![],
+            err: vec![],
+        };
+        for c in cells
+            .iter()
+            .filter(|c| c.speed == v && c.value(fig).is_finite())
+        {
+            l.x.push(c.angle);
+            l.y.push(c.value(fig));
+            l.err.push(if c.se(fig).is_finite() {
+                c.se(fig)
+            } else {
+                0.0
+            });
+        }
+        l
+    };
+    (
+        speeds.iter().map(|&v| line(v, "bed_ejecta")).collect(),
+        speeds
+            .iter()
+            .map(|&v| line(v, DEFAULT_RESTITUTION))
+            .collect(),
+    )
 }
 
 /// (x, P(X ≥ x)) of a weighted sample, at most about 300 points.
@@ -500,5 +497,69 @@ fn time_window_figure(
         // Eight panels: a lighter PNG (the SVG is exact at any size).
         png_scale: 1.25,
         ..crate::plot::Figure::panels(None, 2, panels)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::inject::{Ejectum, InjectionResult, StopReason};
+
+    /// A rebound whose speed at lift-off (0.6, 0.8) differs from its speed at z0 (0.6, 0.7),
+    /// after an impact at 2 m/s, 30° whose first contact comes 1 ms after launch.
+    fn record(k: u64) -> InjectionRecord {
+        let (vx, vz) = (0.6, 0.7);
+        InjectionRecord {
+            index: k,
+            cell: 0,
+            k,
+            seed: k,
+            result: InjectionResult {
+                speed: 2.0,
+                angle: 30.0,
+                x0: 0.0,
+                ejecta: vec![Ejectum {
+                    grain: 0,
+                    d: 2.4e-4,
+                    m: 1e-8,
+                    is_rebound: true,
+                    vx,
+                    vz,
+                    speed: f64::hypot(vx, vz),
+                    angle: f64::atan2(vz, vx).to_degrees(),
+                    t: 0.01,
+                    x: 0.0,
+                    after_rebound: false,
+                    height_index: 0,
+                    lift_t: 0.005,
+                    lift_vx: 0.6,
+                    lift_vz: 0.8,
+                    t_contact: 0.004,
+                }],
+                other_heights: vec![],
+                first_contact: 0.001,
+                duration: 0.1,
+                steps: 1,
+                stop: StopReason::Settled,
+            },
+        }
+    }
+
+    #[test]
+    fn the_overview_draws_the_default_restitution_at_lift_off() {
+        let cfg = Config::from_toml("", "test").unwrap();
+        let rs: Vec<InjectionRecord> = (0..4).map(record).collect();
+        let (_, rest) = overview_lines(&rs, &cfg);
+        // |v| at lift-off over |v| at first contact, after the free flight to it.
+        let g = cfg.material.gravity;
+        let th = 30f64.to_radians();
+        let vin = f64::hypot(2.0 * th.cos(), -2.0 * th.sin() - g * 0.001);
+        let want = 1.0 / vin;
+        assert_eq!(rest.len(), 1);
+        let got = rest[0].y[0];
+        assert!(
+            (got - want).abs() < 1e-12,
+            "the overview draws e = {got}, not the restitution at lift-off {want}"
+        );
     }
 }
