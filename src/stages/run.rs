@@ -472,7 +472,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
         let mut why = stale(
             &out.splash_function,
             FileKind::SplashFunction,
-            None,
+            Some(crate::io::splash_function_file::SPLASH_FUNCTION_FORMAT_VERSION),
             &cfg,
             Stage::SplashFunction,
             &[&ejecta_hash, reference.sha256()],
