@@ -109,7 +109,7 @@ fn second_run_is_up_to_date_and_a_sweep_change_reruns_inject_only() {
     assert!(msg.contains("run: generate up to date"), "{msg}");
     assert!(msg.contains("run: relax    up to date"), "{msg}");
     assert!(
-        msg.contains("run: inject   running (config section [sweep] changed)"),
+        msg.contains("run: inject   running (its parameters changed: plan.seed)"),
         "{msg}"
     );
     assert_eq!(mtime(&files[1]), before[1].0, "the bed was rewritten");
