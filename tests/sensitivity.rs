@@ -80,6 +80,8 @@ fn sensitivity_script_measures_every_choice() {
         "35–90°",
         "unweighted line through ln(histogram)",
         "maximum likelihood",
+        "paper's normalisation: fraction per 5° bin at bin centres",
+        "unweighted least squares on the linear histogram",
         "2.5° bins",
         "10° bins",
         "weighting per cell",
@@ -99,12 +101,15 @@ fn sensitivity_script_measures_every_choice() {
     }
     // The heights sweep's h = 1 against the study's same injections (all of them here).
     assert!(md.contains("| bed ejecta per impact |"), "{md}");
-    // The default row's B is Table 1's (the study's table1.csv, written by `splash fit`).
+    // The default row's B and A per bin are Table 1's (the study's table1.csv, written by
+    // `splash fit`), B in the third column, A per bin beside it.
     let csv = std::fs::read_to_string(study.join("table1.csv")).unwrap();
     let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let (cs, cb) = (
-        head.iter().position(|h| *h == "speed").unwrap(),
-        head.iter().position(|h| *h == "B").unwrap(),
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (cs, cb, ca) = (col("speed"), col("B"), col("A_per_bin"));
+    assert!(
+        md.contains("| B (deg) | A per bin | exp(mu) |"),
+        "sensitivity.md has no A per bin beside B:\n{md}"
     );
     let mut checked = 0;
     for row in csv
@@ -112,7 +117,11 @@ fn sensitivity_script_measures_every_choice() {
         .skip(1)
         .map(|l| l.split(',').collect::<Vec<_>>())
     {
-        let (Ok(v), Ok(b)) = (row[cs].parse::<f64>(), row[cb].parse::<f64>()) else {
+        let (Ok(v), Ok(b), Ok(a)) = (
+            row[cs].parse::<f64>(),
+            row[cb].parse::<f64>(),
+            row[ca].parse::<f64>(),
+        ) else {
             continue;
         };
         let start = format!("| {v} | **default** (35–180°");
@@ -122,6 +131,30 @@ fn sensitivity_script_measures_every_choice() {
             cell.starts_with(&format!("{b:.1}")),
             "B {b} at {v} m/s in table1.csv, {cell:?} in sensitivity.md"
         );
+        let cell = line.split('|').nth(4).unwrap().trim();
+        assert!(
+            cell.starts_with(&format!("{a:.2} [")),
+            "A per bin {a} at {v} m/s in table1.csv, {cell:?} in sensitivity.md"
+        );
+        // The fit made per bin gives A per bin itself, close to the density fit's A / width
+        // (the curve at the bin centres instead of averaged over each bin); the maximum-
+        // likelihood A normalises the curve on the fit range only and has none.
+        let a_of = |label: &str| -> String {
+            let start = format!("| {v} | {label}");
+            let line = md.lines().find(|l| l.starts_with(&start)).unwrap();
+            line.split('|').nth(4).unwrap().trim().to_string()
+        };
+        let per_bin: f64 = a_of("paper's normalisation")
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (per_bin / a - 1.0).abs() < 0.2,
+            "A per bin at {v} m/s: {per_bin} fitted per bin, {a} from the density fit"
+        );
+        assert_eq!(a_of("maximum likelihood"), "–");
         checked += 1;
     }
     assert!(checked > 0, "no B in table1.csv:\n{csv}");
@@ -130,7 +163,7 @@ fn sensitivity_script_measures_every_choice() {
     let per_impact = |v: &str, label: &str| -> f64 {
         let start = format!("| {v} | {label}");
         let line = md.lines().find(|l| l.starts_with(&start)).unwrap();
-        let cell = line.split('|').nth(6).unwrap().trim();
+        let cell = line.split('|').nth(7).unwrap().trim();
         cell.split(' ').next().unwrap().parse().unwrap()
     };
     let pairs: Vec<(f64, f64)> = ["2", "4"]
