@@ -88,6 +88,14 @@ run_report() {
     derive fit "$config" "$c/fit_35_90.toml" "angle_max=90.0"
     "$splash" fit --weighted "$study/weighted.h5" --out "$c/fit_35_90.fits.h5" \
         --config "$c/fit_35_90.toml" >/dev/null
+    # The fit method: the histogram as the fraction of all ejecta per bin, the curve at the bin
+    # centres (the normalisation of the published A); every bin weighing the same.
+    derive fit "$config" "$c/fraction_per_bin.toml" 'angle_normalisation="fraction-per-bin"'
+    derive fit "$config" "$c/unweighted.toml" 'angle_errors="unweighted"'
+    for v in fraction_per_bin unweighted; do
+        "$splash" fit --weighted "$study/weighted.h5" --out "$c/$v.fits.h5" \
+            --config "$c/$v.toml" >/dev/null
+    done
     # The bins of the angle histogram.
     for b in 2.5 10.0; do
         derive weighting "$config" "$c/bins_$b.toml" "angle_bin_width=$b"
@@ -124,7 +132,11 @@ run_report() {
         echo "crossing, z0 = z_b + d̄ — the published method wherever the paper states one (the"
         echo "counting, z0, the fit range θe ≥ 35° and least squares); where it does not (the"
         echo "upper end of the range, the errors of the least squares, the bins, the weighting"
-        echo "per injection) the default is this project's choice."
+        echo "per injection) the default is this project's choice. A per bin is A with the angle"
+        echo "histogram as the fraction of all ejecta per bin (5°, the published bins, but in the"
+        echo "rows of other bins), the normalisation the published A reads in (Table 1's"
+        echo "\`A_per_bin\`: the density fit's A / bin width; the log-linear fit's likewise); the"
+        echo "maximum-likelihood fit has none (its A normalises the curve on the fit range only)."
         echo
         echo "## The angle-fit range, the fit method and the bins"
         echo
@@ -133,6 +145,8 @@ run_report() {
             --row "35–90° (forward ejection only)=$c/fit_35_90.fits.h5" \
             --row "unweighted line through ln(histogram)=$study/fits.h5#angle_exp_loglin" \
             --row "maximum likelihood=$study/fits.h5#angle_exp_ml" \
+            --row "paper's normalisation: fraction per 5° bin at bin centres=$c/fraction_per_bin.fits.h5" \
+            --row "unweighted least squares on the linear histogram (a plotting program's default)=$c/unweighted.fits.h5" \
             --row "2.5° bins=$c/bins_2.5.fits.h5" \
             --row "10° bins=$c/bins_10.0.fits.h5"
         echo

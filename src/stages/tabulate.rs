@@ -3,10 +3,11 @@
 //! variation.
 //!
 //! `tabulate` gives, per impact speed and row (a fits file, optionally with another ejection-
-//! angle fit than the least-squares one): B, exp(μ) and σ of all ejecta, bed ejecta per
-//! impact, the backward fraction and the mean ejection speed of all ejecta, the rebound and bed
-//! ejecta, each with its bootstrap 95 % interval (from the fits file's `figures` groups and
-//! fits; nothing is recomputed).
+//! angle fit than the least-squares one): B, A per bin (A with the angle histogram as the
+//! fraction of all ejecta per bin, the published A's normalisation: Table 1's `A_per_bin`),
+//! exp(μ) and σ of all ejecta, bed ejecta per impact, the backward fraction and the mean
+//! ejection speed of all ejecta, the rebound and bed ejecta, each with its bootstrap 95 %
+//! interval (from the fits file's `figures` groups, fits and Table 1; nothing is recomputed).
 //!
 //! `bed-variation` takes one fits file per bed with its bed file and gives the bed's surface
 //! figures (`prep::surface`), the same per-speed figures per bed, the spread between beds
@@ -21,7 +22,7 @@ use anyhow::{anyhow, bail, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Set fits files side by side (Markdown): per impact speed, B, exp(mu), sigma, bed ejecta
+/// Set fits files side by side (Markdown): per impact speed, B, A per bin, exp(mu), sigma, bed ejecta
 /// per impact, backward fraction and mean ejection speeds, each with its bootstrap 95%
 /// interval
 #[derive(clap::Args)]
@@ -96,6 +97,7 @@ impl RowSpec {
 struct SpeedFigures {
     speed: f64,
     b: Val,
+    a_per_bin: Val,
     exp_mu: Val,
     sigma: Val,
     per_impact: Val,
@@ -158,6 +160,49 @@ fn find<'a>(f: &'a FitsFile, k: usize, pop: &str, name: &str) -> Option<&'a Stor
         .find(|x| x.speed_index == k && x.population == pop && x.name == name)
 }
 
+/// A as the fraction of all ejecta per angle bin at speed `speed`, of the angle fit
+/// `angle_fit`: the least-squares fit's from the stored Table 1 (`A_per_bin`, made by `splash
+/// fit`; missing from a fits file made before it), the log-linear fit's as its A (per degree)
+/// over the stored config's bin width; none for the maximum-likelihood fit, whose A normalises
+/// the curve on the fit range only.
+fn a_per_bin(f: &FitsFile, path: &Path, k: usize, speed: f64, angle_fit: &str) -> Result<Val> {
+    match angle_fit {
+        "angle_exp_ls" => {
+            let t = &f.table1;
+            let row = t
+                .f64("speed")
+                .and_then(|s| s.iter().position(|&x| x == speed));
+            let at = |c: &str| {
+                t.f64(c)
+                    .and_then(|v| row.and_then(|i| v.get(i)))
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            };
+            Ok(Val {
+                value: at("A_per_bin"),
+                se: at("A_per_bin_boot_se"),
+                lo: at("A_per_bin_ci_low"),
+                hi: at("A_per_bin_ci_high"),
+            })
+        }
+        "angle_exp_loglin" => {
+            let cfg = crate::config::Config::from_toml(
+                &f.config_toml,
+                &format!("{} (stored config)", path.display()),
+            )?;
+            let w = cfg.weighting.angle_bin_width;
+            let a = Val::of(find(f, k, "all", angle_fit).and_then(|x| x.param("A")));
+            Ok(Val {
+                value: a.value / w,
+                se: a.se / w,
+                lo: a.lo / w,
+                hi: a.hi / w,
+            })
+        }
+        _ => Ok(NO_VAL),
+    }
+}
+
 fn speed_figures(f: &FitsFile, path: &Path, angle_fit: &str) -> Result<Vec<SpeedFigures>> {
     let mut speeds: Vec<(usize, f64)> = f.fits.iter().map(|x| (x.speed_index, x.speed)).collect();
     speeds.dedup();
@@ -171,15 +216,16 @@ fn speed_figures(f: &FitsFile, path: &Path, angle_fit: &str) -> Result<Vec<Speed
             path.display()
         );
     }
-    Ok(speeds
+    speeds
         .iter()
         .map(|&(k, speed)| {
             let p = |pop: &str, fit: &str, name: &str| {
                 Val::of(find(f, k, pop, fit).and_then(|x| x.param(name)))
             };
-            SpeedFigures {
+            Ok(SpeedFigures {
                 speed,
                 b: p("all", angle_fit, "B"),
+                a_per_bin: a_per_bin(f, path, k, speed, angle_fit)?,
                 exp_mu: p("all", "vstar_lognormal_ls", "mu").exp(),
                 sigma: p("all", "vstar_lognormal_ls", "sigma"),
                 per_impact: p("bed", "figures", "per_impact"),
@@ -187,17 +233,18 @@ fn speed_figures(f: &FitsFile, path: &Path, angle_fit: &str) -> Result<Vec<Speed
                 v_all: p("all", "figures", "mean_speed"),
                 v_rebound: p("rebound", "figures", "mean_speed"),
                 v_bed: p("bed", "figures", "mean_speed"),
-            }
+            })
         })
-        .collect())
+        .collect()
 }
 
-const HEADER: &str = "| B (deg) | exp(mu) | sigma | bed ejecta per impact | backward fraction | mean v_e all (m/s) | rebound (m/s) | bed (m/s) |";
+const HEADER: &str = "| B (deg) | A per bin | exp(mu) | sigma | bed ejecta per impact | backward fraction | mean v_e all (m/s) | rebound (m/s) | bed (m/s) |";
 
 fn figure_cells(s: &SpeedFigures) -> String {
     format!(
-        "| {} | {} | {} | {} | {} | {} | {} | {} |",
+        "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
         s.b.cell(1),
+        s.a_per_bin.cell(2),
         s.exp_mu.cell(3),
         s.sigma.cell(3),
         s.per_impact.cell(2),
@@ -222,7 +269,7 @@ pub fn tabulate(rows: &[RowSpec]) -> Result<String> {
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
     let mut out =
-        format!("| v_i (m/s) | choice {HEADER}\n|---|---|---|---|---|---|---|---|---|---|\n");
+        format!("| v_i (m/s) | choice {HEADER}\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for v in speeds {
         for (r, figs) in &data {
             if let Some(s) = figs.iter().find(|s| s.speed == v) {
@@ -358,7 +405,7 @@ pub fn bed_variation(
     )?;
     writeln!(
         out,
-        "| v_i (m/s) | bed {HEADER}\n|---|---|---|---|---|---|---|---|---|---|"
+        "| v_i (m/s) | bed {HEADER}\n|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
     for &v in &speeds {
         for (i, f) in figs.iter().enumerate() {
