@@ -376,7 +376,10 @@ pub fn fast_angle_shares(
             "speed quantile {q}: a quantile must lie in [0, 1) (0: every grain)"
         ));
     }
-    if let Some(b) = bands.iter().find(|b| !(b.lo < b.hi)) {
+    if let Some(b) = bands
+        .iter()
+        .find(|b| b.lo.partial_cmp(&b.hi) != Some(std::cmp::Ordering::Less))
+    {
         return Err(format!(
             "ejection-angle band [{}, {}) deg is empty: give lo < hi",
             b.lo, b.hi

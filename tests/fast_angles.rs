@@ -27,13 +27,7 @@ fn impacts() -> Vec<Impact> {
                 speed: if cell == 0 { x } else { 1.0 + x },
                 is_rebound: true,
             }];
-            let n_bed = if cell == 0 {
-                1
-            } else if i % 2 == 0 {
-                1
-            } else {
-                5
-            };
+            let n_bed = if cell == 0 || i % 2 == 0 { 1 } else { 5 };
             for j in 0..n_bed {
                 let y = (i as f64 + (j as f64 + 0.5) / n_bed as f64) / N as f64;
                 ejecta.push(Eject {

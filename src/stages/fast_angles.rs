@@ -69,7 +69,8 @@ fn band(s: &str) -> Result<AngleBand> {
         lo.trim().parse().map_err(|_| bad())?,
         hi.trim().parse().map_err(|_| bad())?,
     );
-    if !(lo < hi) {
+    // NaN compares as no order: refused with the empty band.
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return Err(bad());
     }
     Ok(AngleBand { lo, hi })
@@ -77,10 +78,10 @@ fn band(s: &str) -> Result<AngleBand> {
 
 /// 0, step, 2 step, … up to q_max.
 fn quantile_grid(q_max: f64, step: f64) -> Result<Vec<f64>> {
-    if !(q_max >= 0.0 && q_max < 1.0) {
+    if !(0.0..1.0).contains(&q_max) {
         bail!("--q-max {q_max}: give a quantile in [0, 1)");
     }
-    if !(step > 0.0) {
+    if step.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         bail!("--q-step {step}: give a positive step");
     }
     let n = (q_max / step + 1e-9).floor() as usize;
