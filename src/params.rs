@@ -157,11 +157,6 @@ impl InjectParams {
             },
         }
     }
-
-    /// Number of injections of the whole sweep.
-    pub fn total(&self) -> u64 {
-        (self.plan.speeds.len() * self.plan.angles.len()) as u64 * self.plan.injections_per_cell
-    }
 }
 
 /// The impact-angle weight function (docs/model.md §7): what `weighting::cell_weights` reads.

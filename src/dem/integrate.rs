@@ -315,11 +315,10 @@ impl Simulation {
     pub fn skip_free_flight(&mut self, flying: &[usize], n: u64) {
         let tau = n as f64 * self.p.dt;
         let g = self.p.gravity;
-        let l = self.p.box_l;
         for &i in flying {
+            let (x, z) = self.flight_position(i, tau);
             let gr = &mut self.g;
-            gr.x[i] = (gr.x[i] + gr.vx[i] * tau).rem_euclid(l);
-            gr.z[i] += gr.vz[i] * tau - 0.5 * g * tau * tau;
+            (gr.x[i], gr.z[i]) = (x, z);
             gr.vz[i] -= g * tau;
             gr.ax[i] = 0.0;
             gr.az[i] = -g;
@@ -328,6 +327,16 @@ impl Simulation {
         }
         self.t += tau;
         self.rebuild();
+    }
+
+    /// Where `tau` seconds of free flight take grain `i` from where it is now: its parabola, x
+    /// wrapped into the period (the skip's formula, also for frames inside a skip).
+    pub fn flight_position(&self, i: usize, tau: f64) -> (f64, f64) {
+        let g = &self.g;
+        (
+            (g.x[i] + g.vx[i] * tau).rem_euclid(self.p.box_l),
+            g.z[i] + (g.vz[i] * tau - 0.5 * self.p.gravity * tau * tau),
+        )
     }
 
     /// Advance `n` steps.

@@ -297,7 +297,7 @@ impl Injection {
     }
 
     /// Show `o` the state `k` steps' worth of time from now, the grains `flying` on their
-    /// free-flight parabolas (the formula of [`Simulation::skip_free_flight`]) and every other
+    /// free-flight parabolas ([`Simulation::flight_position`], the skip's own formula) and every other
     /// grain where it is (k = 0: the state now); returns when the next frame is due.
     fn show(&self, o: &mut dyn Observer, flying: &[usize], k: u64) -> f64 {
         let sim = &self.sim;
@@ -309,11 +309,9 @@ impl Injection {
             (x[b], z[b]) = (g.x[s], g.z[s]);
         }
         let tau = k as f64 * sim.p.dt;
-        let (grav, l) = (sim.p.gravity, sim.p.box_l);
         for &s in flying {
             let b = self.bed_index[s] as usize;
-            x[b] = (g.x[s] + g.vx[s] * tau).rem_euclid(l);
-            z[b] = g.z[s] + (g.vz[s] * tau - 0.5 * grav * tau * tau);
+            (x[b], z[b]) = sim.flight_position(s, tau);
         }
         o.frame(&Frame {
             t: (sim.t + tau) - self.t_start,

@@ -228,7 +228,8 @@ pub fn run(a: &FastAnglesArgs) -> Result<()> {
             &format!("{} (stored config)", ejecta.display()),
         )?,
     };
-    let groups = super::weight::speed_groups(&crate::params::WeightParams::of(&cfg), &e, ejecta)?;
+    let wp = crate::params::WeightParams::of(&cfg);
+    let groups = super::weight::speed_groups(&wp, &e, ejecta)?;
     let rows: Vec<SpeedShares> = groups
         .iter()
         .enumerate()
@@ -240,7 +241,7 @@ pub fn run(a: &FastAnglesArgs) -> Result<()> {
                     fast_angle_shares(
                         &g.impacts,
                         &g.cell_weights,
-                        cfg.weighting.per_injection,
+                        wp.per_injection,
                         pop,
                         &bands,
                         &quantiles,

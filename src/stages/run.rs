@@ -70,15 +70,12 @@ pub fn changed_params(stage: Stage, stored: &Config, now: &Config) -> Vec<String
     }
 }
 
-/// The sections a prepared bed must share with the sweep's config.
-const SHARED_BED_SECTIONS: [&str; 4] = ["material", "contact", "box", "integration"];
-
 /// Every stage in order (generate -> relax, or the config's prepared bed -> inject -> weight
 /// -> fit -> plot), skipping each stage whose output is up to date.
 ///
 /// A stage is up to date when its output exists and records a config that gives the same
-/// stage parameters, the same input content hashes and the current format version; otherwise it is redone, and so
-/// is everything downstream. An interrupted run resumes where it stopped (inject's journal).
+/// stage parameters, the same input content hashes and the current format version; otherwise
+/// it is redone, and so is everything downstream. An interrupted run resumes where it stopped (inject's journal).
 /// With no arguments: data/paper.toml and its prepared bed data/beds/paper_seed1.h5.
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -258,7 +255,7 @@ pub fn run(opt: &RunArgs) -> Result<()> {
                 f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
                 let stored =
                     Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
-                for s in SHARED_BED_SECTIONS {
+                for s in super::inject::BED_PHYSICS {
                     if stored.section_toml(s) != cfg.section_toml(s) {
                         bail!(
                             "the prepared bed {} was made with another [{s}] section than {}; \
