@@ -189,14 +189,8 @@ fn step_for(p: f64) -> f64 {
     1e-4 * p.abs().max(1e-3)
 }
 
-/// Central-difference Hessian of f at p.
-pub fn numerical_hessian<F: Fn(&[f64]) -> f64>(f: &F, p: &[f64]) -> Vec<Vec<f64>> {
-    let h: Vec<f64> = p.iter().map(|&v| step_for(v)).collect();
-    numerical_hessian_steps(f, p, &h)
-}
-
 /// Central-difference Hessian of f at p with given steps.
-pub fn numerical_hessian_steps<F: Fn(&[f64]) -> f64>(f: &F, p: &[f64], h: &[f64]) -> Vec<Vec<f64>> {
+fn numerical_hessian_steps<F: Fn(&[f64]) -> f64>(f: &F, p: &[f64], h: &[f64]) -> Vec<Vec<f64>> {
     let n = p.len();
     let mut out = vec![vec![0.0; n]; n];
     let f0 = f(p);

@@ -269,15 +269,6 @@ impl H5File {
         }
     }
 
-    pub fn attr_i64(&self, object: &str, name: &str) -> Result<i64, IoError> {
-        match self.attr(object, name)? {
-            Attr::I64(v) => Ok(v),
-            Attr::U64(v) if v <= i64::MAX as u64 => Ok(v as i64),
-            Attr::Bool(b) => Ok(i64::from(b)),
-            a => Err(self.wrong_attr(object, name, &a, "i64")),
-        }
-    }
-
     pub fn attr_bool(&self, object: &str, name: &str) -> Result<bool, IoError> {
         match self.attr(object, name)? {
             Attr::Bool(b) => Ok(b),
