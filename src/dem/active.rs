@@ -1,25 +1,13 @@
 //! The optional active set: grains at rest far from the action are frozen (not integrated, their
 //! mutual contacts not evaluated) and woken when a neighbour moves. It changes the computation,
-//! so it is off unless a run enables it (`Simulation::enable_active_set`); see docs/validation.md,
-//! "Validation", for the statistical comparison with the exact computation.
+//! so it is off unless a run enables it (`Simulation::enable_active_set`).
 //!
-//! The rules, all functions of the state (so a run is as deterministic as the exact one):
-//! - **Quiet**: a grain touching a grain or the floor, slower than `speed`, whose net
-//!   acceleration (contacts and gravity) is below `accel`. A flying grain is never quiet, not
-//!   even at the top of a hop.
-//! - **Freeze**, checked every [`SLEEP_EVERY`] steps: a grain quiet at
-//!   [`ActiveSetParams::quiet_checks`] (default [`QUIET_CHECKS`]) consecutive checks whose
-//!   listed neighbours (the Verlet list: every grain within the skin) are all quiet or frozen
-//!   now stops: velocity and acceleration zero, no gravity, no integration. Every non-quiet
-//!   grain so keeps a ring of awake neighbours.
-//! - **Wake**, checked every step before the drift: a frozen grain listed with an awake grain
-//!   faster than `wake_speed` or accelerated by more than `wake_accel` (at or above the quiet
-//!   thresholds; equal by default) starts moving again, from rest. A grain flying in wakes what it is about
-//!   to hit as soon as the pair is listed (before they touch), and a disturbance spreading
-//!   through the bed wakes one ring of grains per step, faster than any elastic wave.
-//! - Contacts between two frozen grains keep their history untouched and are not evaluated;
-//!   contacts between a frozen and an awake grain are evaluated as usual (the frozen grain acts as
-//!   a fixed grain on the awake one).
+//! The rules, all functions of the state (so a run is as deterministic as the exact one), in
+//! short: a grain touching something, slower than `speed` and accelerated by less than `accel`
+//! at [`ActiveSetParams::quiet_checks`] consecutive checks [`SLEEP_EVERY`] steps apart, with
+//! every listed neighbour quiet or frozen, freezes; before every step, a frozen grain listed
+//! with an awake one at least as fast as `wake_speed` or accelerated by at least `wake_accel`
+//! wakes, from rest. The rules in full, their reasons and their validation: docs/model.md §5.7.
 //!
 //! [`ActiveSet`] holds the lists (frozen grains, the pairs evaluated, the awake grains) and
 //! decides who freezes and wakes; the `impl Simulation` below applies its decisions to the
@@ -40,9 +28,9 @@ pub struct ActiveSetParams {
     pub speed: f64,
     /// ...and its net acceleration below this (m/s^2).
     pub accel: f64,
-    /// A frozen grain wakes when a listed awake grain is faster than this (m/s)...
+    /// A frozen grain wakes when a listed awake grain is at least this fast (m/s)...
     pub wake_speed: f64,
-    /// ...or accelerated by more than this (m/s^2).
+    /// ...or accelerated by at least this (m/s^2).
     pub wake_accel: f64,
     /// Consecutive quiet checks ([`SLEEP_EVERY`] steps apart) before a grain may freeze (>= 1).
     pub quiet_checks: u8,

@@ -177,7 +177,7 @@ impl ContactLaw {
 /// Analytic contact time t_c = pi / (omega0 sqrt(1 - zeta^2)) (s) and restitution coefficient
 /// e = exp(-pi zeta / sqrt(1 - zeta^2)) of a linear spring–dashpot contact with reduced mass
 /// `m_red` (kg), stiffness `kn` and damping `eta`. Returns None when overdamped (zeta >= 1).
-/// The time step is chosen from it (docs/numerics.md).
+/// The time step is chosen from it (docs/model.md §2.7).
 pub fn contact_time(m_red: f64, kn: f64, eta: f64) -> Option<(f64, f64)> {
     let omega0 = (kn / m_red).sqrt();
     let zeta = eta / (2.0 * (m_red * kn).sqrt());

@@ -163,7 +163,7 @@ impl Injection {
         holds
     }
 
-    /// The conditions of the stopping rule of the module doc, now.
+    /// The conditions of the stopping rule (docs/model.md §5.6), now.
     pub(super) fn stop_state(&self) -> StopState {
         let sim = &self.sim;
         let g = &sim.g;

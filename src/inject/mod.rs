@@ -34,21 +34,12 @@
 //! contact ([`Ejectum::t_contact`]).
 //!
 //! # Stopping rule
-//! Checked every [`CHECK_EVERY`] steps; the injection ends ("settled") when all of these hold
-//! for the grains still in the simulation:
-//! 1. no grain can still reach z0 ballistically: z + max(v_z, 0)^2 / (2 g) < z0;
-//! 2. with `airborne = "below-z0"` (the default), every grain that has been at or above z0
-//!    since the launch touches another grain or the floor: the incident grain and, in study
-//!    mode, every recorded grain must have landed, while hops inside the bed's surface (grains
-//!    that never reached z0, carrying energy they got from the bed) may still be in the air;
-//!    with `airborne = "none"`, every grain touches another grain or the floor;
-//! 3. the grains' kinetic energy is below `energy_fraction` x the incident kinetic energy.
-//!
-//! A grain that cannot reach z0 in free flight (1) could only be lifted by a collision, and (3)
-//! bounds the energy left for one; a grain coming down from above z0 (2) is a new impact and is
-//! waited for. Otherwise the injection stops at the hard cap `max_time` of physical time
-//! ("time cap", counted separately). `splash check-stop` validates the rule: it runs injections
-//! far past the stop and counts what came up to z0 after it, for this rule and its variants.
+//! Checked every [`CHECK_EVERY`] steps, in short: the injection ends ("settled") when (1) no
+//! grain can still reach z0 ballistically, (2) every grain that has been at or above z0 since
+//! the launch (with `airborne = "none"`: every grain) touches a grain or the floor, and (3) the
+//! kinetic energy is below `energy_fraction` x the incident one; else at the hard cap
+//! `max_time` ("time cap"). The rule in full, its reasons and its validation (`splash
+//! check-stop`): docs/model.md §5.6.
 
 mod free_flight;
 mod injection;

@@ -6,7 +6,7 @@ use super::*;
 /// Why an injection stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopReason {
-    /// The stopping rule of the module doc held.
+    /// The stopping rule (docs/model.md §5.6) held.
     Settled,
     /// The hard cap `sweep.max_time` was reached first.
     TimeCap,

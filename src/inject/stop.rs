@@ -3,7 +3,7 @@
 
 use super::*;
 
-/// A variant of the stopping rule checked by [`probe_stop`]: condition 1 of the module doc,
+/// A variant of the stopping rule checked by [`probe_stop`]: condition 1 of docs/model.md §5.6,
 /// kinetic energy below `energy_fraction` x the incident energy, and condition 2 with
 /// `airborne` (`None` for no condition 2 at all: any grain may fly).
 #[derive(Clone, Copy, Debug, PartialEq)]
