@@ -212,8 +212,8 @@ pub enum SweepMode {
     SingleImpact,
 }
 
-/// Which airborne grains the stopping rule lets fly at the stop (condition 2 of the rule in
-/// `inject`).
+/// Which airborne grains the stopping rule lets fly at the stop (condition 2 of the rule,
+/// docs/model.md §5.6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Airborne {
@@ -270,20 +270,19 @@ pub struct Sweep {
     /// grains fly touching nothing, advance them along their parabolas to just before the first
     /// comes within reach of the bed, another flying grain, or z0 on its way up.
     pub free_flight: bool,
-    /// Active set (off by default; on in the presets, shown statistically equivalent to the
-    /// exact computation in single-impact mode and, with the free-flight skip, in study mode;
-    /// docs/validation.md): grains at rest far from moving ones are frozen, and woken when a
-    /// neighbour moves (see the engine's `active.rs`). Both off: the exact computation, every
-    /// grain integrated every step.
+    /// Active set (off by default; on in the presets): grains at rest far from moving ones are
+    /// frozen, and woken when a neighbour moves; docs/model.md §5.7. Both off: the exact
+    /// computation, every grain integrated every step.
     pub active_set: bool,
     /// With the active set: a grain slower than this (m/s)...
     pub sleep_speed: f64,
     /// ...whose net acceleration is below this (m/s^2) is quiet; quiet grains with quiet
     /// neighbours freeze.
     pub sleep_acceleration: f64,
-    /// With the active set: a frozen grain wakes when a neighbour moves faster than this (m/s)...
+    /// With the active set: a frozen grain wakes when a listed awake neighbour is at least this
+    /// fast (m/s)...
     pub wake_speed: f64,
-    /// ...or is accelerated by more than this (m/s^2).
+    /// ...or accelerated by at least this (m/s^2).
     pub wake_acceleration: f64,
     /// With the active set: consecutive quiet checks, 100 steps apart, before a grain may
     /// freeze (1 to 255). Written only when not the default, so that the configs (and the
