@@ -1,5 +1,7 @@
 //! `splash`: a 2-D discrete-element study of the grain–bed collision ("splash") process.
 //!
+//! - [`analysis`]: the fits of the weighted distributions with their bootstrap, Table 1, the
+//!   ejection-time windows' tail fits and the comparison of two sweeps, without files.
 //! - [`dem`]: the engine (grains, contact law, neighbour list, time step); no files, no CLI.
 //! - [`config`]: the TOML configuration, its defaults (the published study) and validation.
 //! - [`params`]: what each stage reads of the configuration, one struct per stage, and the
@@ -18,6 +20,7 @@
 
 #![deny(unsafe_code)]
 
+pub mod analysis;
 pub mod config;
 pub mod dem;
 pub mod inject;

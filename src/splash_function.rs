@@ -549,9 +549,9 @@ pub fn ejection_histograms(
     let nb = (speed_max / speed_bin).round().max(1.0) as usize;
     let mut hv = Histogram::uniform(0.0, speed_max, nb).map_err(|e| e.to_string())?;
     let mut ha = Histogram::uniform(0.0, 180.0, 36).map_err(|e| e.to_string())?;
-    for (angle, v, wi) in weigh(&refs, &w, true, Population::Bed) {
-        hv.fill_weighted(v, wi);
-        ha.fill_weighted(angle, wi);
+    for x in weigh(&refs, &w, true, Population::Bed) {
+        hv.fill_weighted(x.speed, x.weight);
+        ha.fill_weighted(x.angle, x.weight);
     }
     Ok((hv, ha))
 }

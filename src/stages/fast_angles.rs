@@ -219,7 +219,7 @@ pub fn run(a: &FastAnglesArgs) -> Result<()> {
         .collect::<Result<_>>()?;
     let bands: Vec<AngleBand> = a.bands.iter().map(|s| band(s)).collect::<Result<_>>()?;
     let quantiles = quantile_grid(a.q_max, a.q_step)?;
-    let (e, _) = super::weight::pool(&a.ejecta)?;
+    let (e, _) = super::read_pooled_ejecta(&a.ejecta)?;
     let ejecta = &a.ejecta[0];
     let cfg = match &a.config {
         Some(p) => Config::load(p)?,
@@ -229,7 +229,7 @@ pub fn run(a: &FastAnglesArgs) -> Result<()> {
         )?,
     };
     let wp = crate::params::WeightParams::of(&cfg);
-    let groups = super::weight::speed_groups(&wp, &e, ejecta)?;
+    let groups = crate::weighting::speed_groups(&wp, &e, ejecta)?;
     let rows: Vec<SpeedShares> = groups
         .iter()
         .enumerate()

@@ -259,7 +259,7 @@ fn inspect_fits(path: &Path) -> Result<()> {
         }
         time_window_lines(&f.fits, k);
     }
-    let (_, md) = super::fit::table_text(&f.table1);
+    let (_, md) = crate::analysis::table_text(&f.table1);
     println!();
     print!("{md}");
     Ok(())

@@ -2,7 +2,7 @@
 //! or the statistics, and writes one output atomically through `io`. A stage's module defines
 //! its subcommand's arguments as a `clap::Args` struct (`relax::RelaxArgs`, ...) whose doc
 //! comments are the subcommand's `--help`, and its `run` takes that struct. Shared helpers for
-//! progress display and config loading live here.
+//! progress display, config loading and the reading of pooled ejecta files live here.
 
 pub mod bench;
 pub mod check_stop;
@@ -17,7 +17,6 @@ pub mod relax;
 pub mod run;
 pub mod splash_function;
 pub mod tabulate;
-pub mod time_windows;
 pub mod trajectory;
 pub mod verify;
 pub mod weight;
@@ -33,6 +32,25 @@ pub fn load_config(path: Option<&Path>) -> Result<Config> {
         Some(p) => Config::load(p)?,
         None => Config::default(),
     })
+}
+
+/// Read the ejecta files and pool their injections (same bed, same mode, no injection twice:
+/// `weighting::EjectaPool`); returns the pooled file (config, bed, mode of the first) and each
+/// file's label and content hash.
+pub fn read_pooled_ejecta(
+    files: &[std::path::PathBuf],
+) -> Result<(crate::io::EjectaFile, Vec<(String, String)>)> {
+    let mut pool = crate::weighting::EjectaPool::default();
+    let mut inputs = Vec::new();
+    for path in files {
+        let e = crate::io::read_ejecta(path)?;
+        inputs.push((
+            file_label(path),
+            crate::io::h5::H5File::open(path)?.attr_str("/", "content_sha256")?,
+        ));
+        pool.add(&path.display().to_string(), e)?;
+    }
+    Ok((pool.finish()?, inputs))
 }
 
 /// The worker pool of a sweep: `threads` workers, or one per core.

@@ -80,7 +80,7 @@ pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
             ));
         }
     }
-    let (e, mut inputs) = super::weight::pool(files)?;
+    let (e, mut inputs) = super::read_pooled_ejecta(files)?;
     inputs.push(("reference".into(), reference.sha256().to_string()));
     let cfg = match &a.config {
         Some(p) => Config::load(p)?,

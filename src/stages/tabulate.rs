@@ -18,6 +18,8 @@
 use crate::io::analysis_file::{read_fits, FitsFile, StoredFit, StoredParam};
 use crate::io::bed_file::read_bed;
 use crate::prep::{surface, Surface};
+use crate::stats::correlation::{pearson, r_critical, spread, Spread};
+use crate::stats::Estimate;
 use anyhow::{anyhow, bail, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -138,6 +140,13 @@ impl Val {
             se: self.value.exp() * self.se,
             lo: self.lo.exp(),
             hi: self.hi.exp(),
+        }
+    }
+    /// The value with its bootstrap standard error.
+    fn estimate(self) -> Estimate {
+        Estimate {
+            mean: self.value,
+            se: self.se,
         }
     }
     fn cell(self, digits: usize) -> String {
@@ -280,64 +289,6 @@ pub fn tabulate(rows: &[RowSpec]) -> Result<String> {
     Ok(out)
 }
 
-/// Pearson's correlation coefficient (NaN for fewer than 3 finite pairs or no spread).
-fn pearson(x: &[f64], y: &[f64]) -> f64 {
-    let p: Vec<(f64, f64)> = x
-        .iter()
-        .zip(y)
-        .filter(|(a, b)| a.is_finite() && b.is_finite())
-        .map(|(a, b)| (*a, *b))
-        .collect();
-    let n = p.len() as f64;
-    if p.len() < 3 {
-        return f64::NAN;
-    }
-    let (mx, my) = (
-        p.iter().map(|q| q.0).sum::<f64>() / n,
-        p.iter().map(|q| q.1).sum::<f64>() / n,
-    );
-    let sxy: f64 = p.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-    let sxx: f64 = p.iter().map(|q| (q.0 - mx).powi(2)).sum();
-    let syy: f64 = p.iter().map(|q| (q.1 - my).powi(2)).sum();
-    sxy / (sxx * syy).sqrt()
-}
-
-/// The two-sided 5 % critical value of |r| for n pairs (Student's t with n − 2 degrees of
-/// freedom, t from a short table of the 97.5 % quantiles).
-fn r_critical(n: usize) -> f64 {
-    const T975: [f64; 10] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-    ];
-    if n < 3 {
-        return f64::NAN;
-    }
-    let df = n - 2;
-    let t = if df <= T975.len() { T975[df - 1] } else { 1.96 };
-    t / (t * t + df as f64).sqrt()
-}
-
-/// Between-bed spread against within-bed error of one figure over beds: (mean, standard
-/// deviation over beds, mean bootstrap standard error, χ²/dof about the inverse-variance
-/// weighted mean).
-fn spread(v: &[Val]) -> (f64, f64, f64, f64) {
-    let x: Vec<&Val> = v.iter().filter(|x| x.value.is_finite()).collect();
-    let n = x.len() as f64;
-    if x.len() < 2 {
-        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
-    }
-    let mean = x.iter().map(|a| a.value).sum::<f64>() / n;
-    let sd = (x.iter().map(|a| (a.value - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    let se = x.iter().map(|a| a.se).sum::<f64>() / n;
-    let w: Vec<f64> = x.iter().map(|a| 1.0 / (a.se * a.se)).collect();
-    let wm = x.iter().zip(&w).map(|(a, w)| a.value * w).sum::<f64>() / w.iter().sum::<f64>();
-    let chi2 = x
-        .iter()
-        .map(|a| ((a.value - wm) / a.se).powi(2))
-        .sum::<f64>()
-        / (n - 1.0);
-    (mean, sd, se, chi2)
-}
-
 /// The bed-to-bed variation report: `beds[i]` is the bed of `fits[i]`; `pooled` (optional) a
 /// fits file of all beds together, `single` (optional) the one-bed study.
 pub fn bed_variation(
@@ -364,29 +315,7 @@ pub fn bed_variation(
         surf.push(surface(&bed.state.grains, cfg.box_.length));
         figs.push(speed_figures(&read_fits(f)?, f, "angle_exp_ls")?);
     }
-    let label = |i: usize| super::file_label(&beds[i]);
-    let mut out = String::new();
-    writeln!(
-        out,
-        "### Surface of each bed\n\nThe surface h(x) is the upper envelope of the grain discs \
-         ({} samples across the box); z0 = z_b + d̄.\n",
-        crate::prep::SURFACE_SAMPLES
-    )?;
-    writeln!(out, "| bed | z_b (mm) | median surface (mm) | roughness, rms (µm) | z_b − median (µm) | z0 above the surface, mean (µm) | slope over d̄, rms (deg) | area fraction, 3 d̄ below the median |\n|---|---|---|---|---|---|---|---|")?;
-    for (i, s) in surf.iter().enumerate() {
-        writeln!(
-            out,
-            "| {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} |",
-            label(i),
-            s.z_b * 1e3,
-            s.median * 1e3,
-            s.roughness * 1e6,
-            s.z_b_above_median * 1e6,
-            s.z0_above_surface * 1e6,
-            s.slope_rms,
-            s.top_packing
-        )?;
-    }
+    let labels: Vec<String> = beds.iter().map(|b| super::file_label(b)).collect();
     let extra: Vec<(String, Vec<SpeedFigures>)> =
         [("all beds pooled", pooled), ("one-bed study", single)]
             .iter()
@@ -399,6 +328,56 @@ pub fn bed_variation(
             })
             .collect::<Result<_>>()?;
     let speeds: Vec<f64> = figs[0].iter().map(|s| s.speed).collect();
+    let mut out = surface_section(&labels, &surf)?;
+    out.push_str(&per_bed_section(&labels, &figs, &extra, &speeds)?);
+    out.push_str(&spread_section(&figs, &speeds)?);
+    out.push_str(&correlation_section(&surf, &figs, &speeds)?);
+    Ok(out)
+}
+
+/// A figure of one speed of one fits file.
+type Pick = fn(&SpeedFigures) -> Val;
+
+/// Figure `p` at speed `v` of bed `i` (none if the bed's fits lack the speed).
+fn at(figs: &[Vec<SpeedFigures>], i: usize, v: f64, p: Pick) -> Val {
+    figs[i].iter().find(|s| s.speed == v).map_or(NO_VAL, p)
+}
+
+/// The report's first section: each bed's surface figures.
+fn surface_section(labels: &[String], surf: &[Surface]) -> Result<String> {
+    let mut out = String::new();
+    writeln!(
+        out,
+        "### Surface of each bed\n\nThe surface h(x) is the upper envelope of the grain discs \
+         ({} samples across the box); z0 = z_b + d̄.\n",
+        crate::prep::SURFACE_SAMPLES
+    )?;
+    writeln!(out, "| bed | z_b (mm) | median surface (mm) | roughness, rms (µm) | z_b − median (µm) | z0 above the surface, mean (µm) | slope over d̄, rms (deg) | area fraction, 3 d̄ below the median |\n|---|---|---|---|---|---|---|---|")?;
+    for (i, s) in surf.iter().enumerate() {
+        writeln!(
+            out,
+            "| {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} |",
+            labels[i],
+            s.z_b * 1e3,
+            s.median * 1e3,
+            s.roughness * 1e6,
+            s.z_b_above_median * 1e6,
+            s.z0_above_surface * 1e6,
+            s.slope_rms,
+            s.top_packing
+        )?;
+    }
+    Ok(out)
+}
+
+/// The per-speed figures of every bed, then of the pooled and one-bed fits (`extra`).
+fn per_bed_section(
+    labels: &[String],
+    figs: &[Vec<SpeedFigures>],
+    extra: &[(String, Vec<SpeedFigures>)],
+    speeds: &[f64],
+) -> Result<String> {
+    let mut out = String::new();
     writeln!(
         out,
         "\n### Per bed, per impact speed\n\nValue [bootstrap 95 % interval over injections].\n"
@@ -407,18 +386,25 @@ pub fn bed_variation(
         out,
         "| v_i (m/s) | bed {HEADER}\n|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
-    for &v in &speeds {
+    for &v in speeds {
         for (i, f) in figs.iter().enumerate() {
             if let Some(s) = f.iter().find(|s| s.speed == v) {
-                writeln!(out, "| {v} | {} {}", label(i), figure_cells(s))?;
+                writeln!(out, "| {v} | {} {}", labels[i], figure_cells(s))?;
             }
         }
-        for (n, f) in &extra {
+        for (n, f) in extra {
             if let Some(s) = f.iter().find(|s| s.speed == v) {
                 writeln!(out, "| {v} | **{n}** {}", figure_cells(s))?;
             }
         }
     }
+    Ok(out)
+}
+
+/// The spread between beds against the spread within a bed, per figure and speed
+/// (`stats::correlation::spread`).
+fn spread_section(figs: &[Vec<SpeedFigures>], speeds: &[f64]) -> Result<String> {
+    let mut out = String::new();
     writeln!(
         out,
         "\n### Between beds against within a bed\n\nPer figure and speed: the mean over beds, \
@@ -427,7 +413,6 @@ pub fn bed_variation(
          inverse-variance weighted mean (about 1 if the beds differed only by sampling).\n"
     )?;
     writeln!(out, "| figure | v_i (m/s) | mean over beds | SD between beds | SE within a bed | ratio | χ²/dof |\n|---|---|---|---|---|---|---|")?;
-    type Pick = fn(&SpeedFigures) -> Val;
     let picks: [(&str, Pick); 5] = [
         ("B (deg)", |s| s.b),
         ("exp(mu)", |s| s.exp_mu),
@@ -435,11 +420,17 @@ pub fn bed_variation(
         ("bed ejecta per impact", |s| s.per_impact),
         ("backward fraction", |s| s.backward),
     ];
-    let at = |i: usize, v: f64, p: Pick| figs[i].iter().find(|s| s.speed == v).map_or(NO_VAL, p);
     for (name, p) in picks {
-        for &v in &speeds {
-            let vals: Vec<Val> = (0..figs.len()).map(|i| at(i, v, p)).collect();
-            let (m, sd, se, chi2) = spread(&vals);
+        for &v in speeds {
+            let vals: Vec<Estimate> = (0..figs.len())
+                .map(|i| at(figs, i, v, p).estimate())
+                .collect();
+            let Spread {
+                mean: m,
+                sd,
+                se,
+                chi2_per_dof: chi2,
+            } = spread(&vals);
             writeln!(
                 out,
                 "| {name} | {v} | {m:.3} | {sd:.3} | {se:.3} | {:.2} | {chi2:.2} |",
@@ -447,7 +438,17 @@ pub fn bed_variation(
             )?;
         }
     }
-    let n = beds.len();
+    Ok(out)
+}
+
+/// Pearson's r over beds of each surface figure with each speed's B and backward fraction.
+fn correlation_section(
+    surf: &[Surface],
+    figs: &[Vec<SpeedFigures>],
+    speeds: &[f64],
+) -> Result<String> {
+    let n = surf.len();
+    let mut out = String::new();
     writeln!(
         out,
         "\n### What goes with B and the backward fraction\n\nPearson's r over the {n} beds of \
@@ -466,11 +467,11 @@ pub fn bed_variation(
     ];
     let mut head = String::from("| surface figure |");
     let mut rule = String::from("|---|");
-    for &v in &speeds {
+    for &v in speeds {
         write!(head, " r with B at {v} m/s |")?;
         rule.push_str("---|");
     }
-    for &v in &speeds {
+    for &v in speeds {
         write!(head, " r with backward fraction at {v} m/s |")?;
         rule.push_str("---|");
     }
@@ -479,8 +480,8 @@ pub fn bed_variation(
         let x: Vec<f64> = surf.iter().map(f).collect();
         let mut line = format!("| {name} |");
         for p in [(|s: &SpeedFigures| s.b) as Pick, |s| s.backward] {
-            for &v in &speeds {
-                let y: Vec<f64> = (0..n).map(|i| at(i, v, p).value).collect();
+            for &v in speeds {
+                let y: Vec<f64> = (0..n).map(|i| at(figs, i, v, p).value).collect();
                 write!(line, " {:+.2} |", pearson(&x, &y))?;
             }
         }
@@ -520,29 +521,6 @@ pub fn emit(text: &str, out: Option<&Path>) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pearson_and_its_critical_value() {
-        let x = [1.0, 2.0, 3.0, 4.0];
-        assert!((pearson(&x, &[2.0, 4.0, 6.0, 8.0]) - 1.0).abs() < 1e-15);
-        assert!((pearson(&x, &[8.0, 6.0, 4.0, 2.0]) + 1.0).abs() < 1e-15);
-        assert!(pearson(&x, &[1.0, 1.0, 1.0, 1.0]).is_nan());
-        // 8 beds: df 6, t = 2.447, r = 0.707 (the tabulated critical value).
-        assert!((r_critical(8) - 0.7067).abs() < 1e-3);
-    }
-
-    #[test]
-    fn spread_of_beds_that_differ_only_by_their_errors() {
-        let v = |value: f64| Val {
-            value,
-            se: 1.0,
-            lo: value - 2.0,
-            hi: value + 2.0,
-        };
-        let (m, sd, se, chi2) = spread(&[v(9.0), v(10.0), v(11.0)]);
-        assert_eq!((m, sd, se), (10.0, 1.0, 1.0));
-        assert!((chi2 - 1.0).abs() < 1e-15);
-    }
 
     #[test]
     fn row_specs_parse_and_refuse() {

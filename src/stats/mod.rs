@@ -12,12 +12,16 @@
 //! - [`laws`]: the laws of a splash function fitted to per-cell figures with known errors.
 //! - [`tail`]: a power law above a fitted cut-off, and the other families on the same tail.
 //! - [`estimate`]: a value with its standard error; the per-cell splash-function summary.
+//! - [`paired`]: two samples of one plan compared: the difference, its 90 % interval, equivalence.
+//! - [`correlation`]: Pearson's r and its critical value; the spread between groups against the
+//!   error within one.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
 
 // `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bootstrap;
+pub mod correlation;
 pub mod distributions;
 pub mod estimate;
 pub mod fit;
@@ -26,6 +30,7 @@ pub mod histogram;
 pub mod laws;
 pub mod lsq;
 pub mod mle;
+pub mod paired;
 pub mod tail;
 
 pub use bootstrap::{bootstrap_groups, BootstrapResult};
