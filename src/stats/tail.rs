@@ -73,8 +73,18 @@ fn rescaled(tail: &[(f64, f64)]) -> (Vec<f64>, f64) {
     (tail.iter().map(|&(_, w)| w * n_eff / s).collect(), n_eff)
 }
 
+/// A power law fitted above a given cut-off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PowerLawFit {
+    /// Exponent α and its standard error.
+    alpha: f64,
+    alpha_se: f64,
+    /// KS distance of the tail from the fitted power law.
+    ks: f64,
+}
+
 /// The power-law exponent of `tail` above `x_min` (weighted MLE) and the KS distance.
-fn power_law_at(tail: &[(f64, f64)], x_min: f64) -> (f64, f64, f64) {
+fn power_law_at(tail: &[(f64, f64)], x_min: f64) -> PowerLawFit {
     let (w, n_eff) = rescaled(tail);
     let sl: f64 = tail
         .iter()
@@ -97,7 +107,11 @@ fn power_law_at(tail: &[(f64, f64)], x_min: f64) -> (f64, f64, f64) {
         }
         d = d.max((below / total - f).abs());
     }
-    (alpha, (alpha - 1.0) / n_eff.sqrt(), d)
+    PowerLawFit {
+        alpha,
+        alpha_se: (alpha - 1.0) / n_eff.sqrt(),
+        ks: d,
+    }
 }
 
 /// The power law fitted to the values at or above a given cut-off `x_min`.
@@ -118,7 +132,11 @@ pub fn power_law_above(xs: &[f64], ws: Option<&[f64]>, x_min: f64) -> Result<Pow
 /// The power law of the sorted `tail` whose smallest value is `x_min`; `total` is the weight of
 /// the whole sample.
 fn tail_above(tail: &[(f64, f64)], x_min: f64, total: f64) -> PowerLawTail {
-    let (alpha, alpha_se, ks) = power_law_at(tail, x_min);
+    let PowerLawFit {
+        alpha,
+        alpha_se,
+        ks,
+    } = power_law_at(tail, x_min);
     PowerLawTail {
         x_min,
         alpha,
