@@ -4,8 +4,12 @@
 //! projected to the full study.
 
 use crate::config::Config;
-use crate::dem::Simulation;
+use crate::dem::{BedState, Simulation};
+use crate::inject::{
+    inject_measured, plan, Band, InjectionRecord, PlannedInjection, Work, AWAKE_BANDS,
+};
 use crate::io::bed_file::read_bed;
+use crate::io::ejecta_file::{write_ejecta, EjectaFile};
 use crate::params::InjectParams;
 use anyhow::{bail, Result};
 use std::path::{Path, PathBuf};
@@ -142,9 +146,6 @@ fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result
 /// config with `injections_per_cell` = `--per-cell`.
 pub fn sweep(opt: &BenchArgs) -> Result<()> {
     let bed_path = opt.bed.as_path();
-    use crate::inject::{inject_measured, plan, Band, InjectionRecord, Work, AWAKE_BANDS};
-    use crate::io::ejecta_file::{write_ejecta, EjectaFile};
-    use rayon::prelude::*;
     if let Some(out) = &opt.out {
         super::check_distinct(bed_path, out)?;
     }
@@ -167,11 +168,46 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
     let full = cfg.sweep.injections_per_cell;
     cfg.sweep.injections_per_cell = opt.per_cell.max(1);
     let inject_params = InjectParams::of(&cfg);
-    let sample = &inject_params.plan;
-    let planned = plan(sample);
-    let params = inject_params.sim;
+    let planned = plan(&inject_params.plan);
     let pool = super::thread_pool(opt.threads)?;
-    let threads = pool.current_num_threads();
+    print_sample(
+        &cfg,
+        &inject_params,
+        planned.len(),
+        pool.current_num_threads(),
+    );
+    let t0 = Instant::now();
+    let results = run_sample(&pool, &inject_params, &bed.state, &planned, opt.by_awake)?;
+    let wall = t0.elapsed().as_secs_f64();
+    print_speeds(&inject_params.plan.speeds, &results, wall);
+    print_grain_step_cost(&results, bed_path)?;
+    if opt.by_awake {
+        let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
+        for b in results.iter().filter_map(|r| r.work.bands) {
+            for (sum, &one) in bands.iter_mut().zip(&b) {
+                *sum += one;
+            }
+        }
+        print_bands(&bands, bed.state.grains.len() + 1);
+    }
+    let factor = full as f64 / inject_params.plan.injections_per_cell as f64;
+    if let Some(out) = &opt.out {
+        write_sample(out, bed_path, &cfg, results)?;
+    }
+    println!("projected full study: {:.0} s", wall * factor);
+    Ok(())
+}
+
+/// One injection of the sample: its record, its wall time on its thread (s) and its work.
+struct Timed {
+    record: InjectionRecord,
+    secs: f64,
+    work: Work,
+}
+
+/// The sample's first line: its cells, mode, computation, threads and time step.
+fn print_sample(cfg: &Config, inject_params: &InjectParams, planned: usize, threads: usize) {
+    let sample = &inject_params.plan;
     let computation = match (cfg.sweep.active_set, cfg.sweep.free_flight) {
         (false, false) => "exact (every grain integrated every step)",
         (true, false) => "active set",
@@ -183,61 +219,81 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         sample.speeds.len(),
         sample.angles.len(),
         sample.injections_per_cell,
-        planned.len(),
+        planned,
         cfg.sweep.mode.as_str(),
         computation,
         threads,
-        params.dt
+        inject_params.sim.dt
     );
+}
+
+/// Every planned injection of the sample, in parallel on `pool`, each timed on its thread.
+fn run_sample(
+    pool: &rayon::ThreadPool,
+    inject_params: &InjectParams,
+    bed: &BedState,
+    planned: &[PlannedInjection],
+    by_awake: bool,
+) -> Result<Vec<Timed>> {
+    use rayon::prelude::*;
     let pb = super::progress_bar(
         Some(planned.len() as u64),
         "bench [{elapsed_precise}] {bar:30} {pos}/{len} ({per_sec}, ETA {eta})",
     );
-    let t0 = Instant::now();
-    let results: Vec<(InjectionRecord, f64, Work)> = pool.install(|| {
+    let results = pool.install(|| {
         planned
             .par_iter()
-            .map(|p| -> Result<(InjectionRecord, f64, Work)> {
+            .map(|p| -> Result<Timed> {
                 let t = Instant::now();
-                let (r, work) = inject_measured(
-                    &inject_params,
-                    &bed.state,
-                    &p.launch(inject_params.mode),
-                    opt.by_awake,
-                )
-                .map_err(anyhow::Error::msg)?;
+                let (r, work) =
+                    inject_measured(inject_params, bed, &p.launch(inject_params.mode), by_awake)
+                        .map_err(anyhow::Error::msg)?;
                 pb.inc(1);
-                let rec = InjectionRecord {
+                let record = InjectionRecord {
                     index: p.index,
                     cell: p.cell,
                     k: p.k,
                     seed: p.seed,
                     result: r,
                 };
-                Ok((rec, t.elapsed().as_secs_f64(), work))
+                Ok(Timed {
+                    record,
+                    secs: t.elapsed().as_secs_f64(),
+                    work,
+                })
             })
             .collect::<Result<Vec<_>>>()
     })?;
     pb.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
-    let mut speeds = sample.speeds.clone();
+    Ok(results)
+}
+
+/// Per impact speed the injections, their mean steps and wall time; then the sample's totals
+/// (`wall`: its wall time, s).
+fn print_speeds(speeds: &[f64], results: &[Timed], wall: f64) {
+    let mut speeds = speeds.to_vec();
     speeds.sort_by(f64::total_cmp);
     println!(
         "impact speed (m/s)  injections  mean steps  mean wall time per injection (s, one thread)"
     );
     for v in speeds {
-        let rows: Vec<&(InjectionRecord, f64, Work)> =
-            results.iter().filter(|r| r.0.result.speed == v).collect();
+        let rows: Vec<&Timed> = results
+            .iter()
+            .filter(|r| r.record.result.speed == v)
+            .collect();
         let n = rows.len().max(1) as f64;
         println!(
             "{v:>18.2}  {:>10}  {:>10.0}  {:>10.2}",
             rows.len(),
-            rows.iter().map(|r| r.0.result.steps as f64).sum::<f64>() / n,
-            rows.iter().map(|r| r.1).sum::<f64>() / n
+            rows.iter()
+                .map(|r| r.record.result.steps as f64)
+                .sum::<f64>()
+                / n,
+            rows.iter().map(|r| r.secs).sum::<f64>() / n
         );
     }
     let n = results.len() as f64;
-    let steps: u64 = results.iter().map(|r| r.0.result.steps).sum();
+    let steps: u64 = results.iter().map(|r| r.record.result.steps).sum();
     println!(
         "{} injections in {:.1} s: {:.3} injections per second, {:.0} injections per hour, {:.0} steps per injection",
         results.len(),
@@ -246,11 +302,14 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         3600.0 * n / wall,
         steps as f64 / n
     );
-    // The cost per grain-step the computation integrated, against the exact engine's on the
-    // same bed measured just after (one thread each: thread time over grain-steps).
-    let thread_secs: f64 = results.iter().map(|r| r.1).sum();
-    let grain_steps: u64 = results.iter().map(|r| r.2.grain_steps).sum();
-    let integrated: u64 = results.iter().map(|r| r.2.steps).sum();
+}
+
+/// The cost per grain-step the computation integrated, against the exact engine's on the same
+/// bed measured just after (one thread each: thread time over grain-steps).
+fn print_grain_step_cost(results: &[Timed], bed_path: &Path) -> Result<()> {
+    let thread_secs: f64 = results.iter().map(|r| r.secs).sum();
+    let grain_steps: u64 = results.iter().map(|r| r.work.grain_steps).sum();
+    let integrated: u64 = results.iter().map(|r| r.work.steps).sum();
     let per_grain_step = thread_secs * 1e9 / grain_steps.max(1) as f64;
     let exact = engine_ns(bed_path, ENGINE_STEPS, 3, false)?;
     println!(
@@ -260,41 +319,32 @@ pub fn sweep(opt: &BenchArgs) -> Result<()> {
         grain_steps as f64 / integrated.max(1) as f64,
         per_grain_step / exact
     );
-    if opt.by_awake {
-        let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
-        for b in results.iter().filter_map(|r| r.2.bands) {
-            for (sum, &one) in bands.iter_mut().zip(&b) {
-                *sum += one;
-            }
-        }
-        print_bands(&bands, bed.state.grains.len() + 1);
-    }
-    let factor = full as f64 / sample.injections_per_cell as f64;
-    if let Some(out) = &opt.out {
-        let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
-        let records: Vec<_> = results.into_iter().map(|r| r.0).collect();
-        let file = EjectaFile {
-            config_toml: cfg.to_toml(),
-            bed_hash,
-            mode: cfg.sweep.mode.as_str().to_string(),
-            total: records.len() as u64,
-            shard: None,
-            heights: cfg.sweep.heights.clone(),
-            cells: crate::inject::cell_summary(&records),
-            records,
-        };
-        write_ejecta(out, &file)?;
-        eprintln!("bench: the sample's ejecta -> {}", out.display());
-    }
-    println!("projected full study: {:.0} s", wall * factor);
+    Ok(())
+}
+
+/// Write the sample's injections to `out` as the ejecta file `splash inject` writes for `cfg`.
+fn write_sample(out: &Path, bed_path: &Path, cfg: &Config, results: Vec<Timed>) -> Result<()> {
+    let bed_hash = crate::io::h5::H5File::open(bed_path)?.attr_str("/", "content_sha256")?;
+    let records: Vec<_> = results.into_iter().map(|r| r.record).collect();
+    let file = EjectaFile {
+        config_toml: cfg.to_toml(),
+        bed_hash,
+        mode: cfg.sweep.mode.as_str().to_string(),
+        total: records.len() as u64,
+        shard: None,
+        heights: cfg.sweep.heights.clone(),
+        cells: crate::inject::cell_summary(&records),
+        records,
+    };
+    write_ejecta(out, &file)?;
+    eprintln!("bench: the sample's ejecta -> {}", out.display());
     Ok(())
 }
 
 /// The step profile of `splash bench --sweep --by-awake`: per band of awake grains per step
 /// (`AWAKE_BANDS`), the share of the steps, of the grain-steps and of the time, and the cost per
 /// step and per awake grain-step; `grains`: the grains of an injection (bed and incident).
-fn print_bands(bands: &[crate::inject::Band], grains: usize) {
-    use crate::inject::AWAKE_BANDS;
+fn print_bands(bands: &[Band], grains: usize) {
     let steps: u64 = bands.iter().map(|b| b.steps).sum();
     let grain_steps: u64 = bands.iter().map(|b| b.grain_steps).sum();
     let nanos: u64 = bands.iter().map(|b| b.nanos).sum();
