@@ -7,6 +7,7 @@
 //! `splash merge` (also here) joins the shards of one sweep into the file an unsharded run writes.
 
 use crate::config::Config;
+use crate::dem::BedState;
 use crate::inject::{inject, plan, InjectParams, InjectionRecord, PlannedInjection};
 use crate::io::bed_file::read_bed;
 use crate::io::ejecta_file::{read_ejecta, write_ejecta, EjectaFile};
@@ -120,44 +121,17 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
             out.display()
         );
     }
-    let Some(bed_path) = beds.first() else {
+    if beds.is_empty() {
         bail!("inject: give a prepared bed with --bed");
-    };
-    let mut states = Vec::with_capacity(beds.len());
-    let mut hashes = Vec::with_capacity(beds.len());
-    let mut made_with = Vec::with_capacity(beds.len());
-    for b in beds {
-        super::check_distinct(b, out)?;
-        let bed = read_bed(b)?;
-        hashes.push(H5File::open(b)?.attr_str("/", "content_sha256")?);
-        made_with.push(Config::from_toml(
-            &bed.config_toml,
-            &format!("{} (stored config)", b.display()),
-        )?);
-        states.push(bed.state);
     }
-    let bed_hash = beds_key(&hashes);
+    let loaded = read_beds(beds, out)?;
+    let bed_hash = beds_key(&loaded.hashes);
     let cfg = match &opt.config {
         Some(p) => Config::load(p)?,
-        None => made_with[0].clone(),
+        None => loaded.made_with[0].clone(),
     };
     if !opt.allow_bed_mismatch {
-        for (b, made) in beds.iter().zip(&made_with) {
-            for name in BED_PHYSICS {
-                if made.section_toml(name) != cfg.section_toml(name) {
-                    bail!(
-                        "{}: the bed was made with another [{name}] section than {}; injecting \
-                         into it would mix two models. Use a bed made with this config, or pass \
-                         --allow-bed-mismatch to inject anyway",
-                        b.display(),
-                        match &opt.config {
-                            Some(p) => p.display().to_string(),
-                            None => format!("the config of {}", bed_path.display()),
-                        }
-                    );
-                }
-            }
-        }
+        check_bed_physics(opt, &loaded.made_with, &cfg)?;
     }
     let params = InjectParams::of(&cfg);
     let config_toml = cfg.to_toml();
@@ -169,28 +143,7 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
     };
     let key = journal_key(&params, &bed_hash, opt.shard);
     let jpath = journal_path(out);
-    let (journal, recovered) = Journal::open(&jpath, &key)?;
-    if let Some(problem) = &recovered.problem {
-        eprintln!(
-            "inject: journal {}: {problem}; dropped the last {} bytes (that injection is rerun)",
-            jpath.display(),
-            recovered.dropped_bytes
-        );
-    }
-    let wanted: BTreeMap<u64, &PlannedInjection> = mine.iter().map(|p| (p.index, p)).collect();
-    let mut done: BTreeMap<u64, InjectionRecord> = BTreeMap::new();
-    for r in recovered.records {
-        match wanted.get(&r.index) {
-            Some(p) if p.seed == r.seed => {
-                done.insert(r.index, r);
-            }
-            _ => bail!(
-                "{}: holds injection {} which is not part of this sweep/shard; remove the journal",
-                jpath.display(),
-                r.index
-            ),
-        }
-    }
+    let (journal, mut done) = resume(&jpath, &key, &mine)?;
     let resumed = done.len() as u64;
     let todo: Vec<&PlannedInjection> = mine
         .iter()
@@ -204,31 +157,9 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
     pb.set_position(resumed);
     let _log = super::BatchLog::start(&pb, "inject", "injections");
     let start = Instant::now();
-    let journal = Mutex::new(journal);
-    let new: Vec<InjectionRecord> = pool.install(|| {
-        todo.par_iter()
-            .map(|p| -> Result<InjectionRecord> {
-                let b = (p.k % states.len() as u64) as usize;
-                let result = inject(&params, &states[b], &p.launch(params.mode))
-                    .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
-                let rec = InjectionRecord {
-                    index: p.index,
-                    cell: p.cell,
-                    k: p.k,
-                    seed: p.seed,
-                    result,
-                };
-                journal
-                    .lock()
-                    .map_err(|_| anyhow!("journal lock poisoned"))?
-                    .append(&rec)?;
-                pb.inc(1);
-                Ok(rec)
-            })
-            .collect::<Result<Vec<_>>>()
-    })?;
+    let new =
+        pool.install(|| run_injections(&params, (beds, &loaded.states), &todo, journal, &pb))?;
     pb.finish_and_clear();
-    drop(journal);
     for r in new {
         done.insert(r.index, r);
     }
@@ -250,6 +181,120 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
     }
     summary("inject", &file, resumed, start.elapsed().as_secs_f64(), out);
     Ok(())
+}
+
+/// The beds of a sweep as read: each bed's state, content hash and stored config.
+struct Beds {
+    states: Vec<BedState>,
+    hashes: Vec<String>,
+    made_with: Vec<Config>,
+}
+
+/// Read every bed of `beds` (none of them the output `out`).
+fn read_beds(beds: &[PathBuf], out: &Path) -> Result<Beds> {
+    let mut loaded = Beds {
+        states: Vec::with_capacity(beds.len()),
+        hashes: Vec::with_capacity(beds.len()),
+        made_with: Vec::with_capacity(beds.len()),
+    };
+    for b in beds {
+        super::check_distinct(b, out)?;
+        let bed = read_bed(b)?;
+        loaded
+            .hashes
+            .push(H5File::open(b)?.attr_str("/", "content_sha256")?);
+        loaded.made_with.push(Config::from_toml(
+            &bed.config_toml,
+            &format!("{} (stored config)", b.display()),
+        )?);
+        loaded.states.push(bed.state);
+    }
+    Ok(loaded)
+}
+
+/// Refuse a bed made with other [`BED_PHYSICS`] sections than `cfg`.
+fn check_bed_physics(opt: &InjectArgs, made_with: &[Config], cfg: &Config) -> Result<()> {
+    for (b, made) in opt.bed.iter().zip(made_with) {
+        for name in BED_PHYSICS {
+            if made.section_toml(name) != cfg.section_toml(name) {
+                bail!(
+                    "{}: the bed was made with another [{name}] section than {}; injecting \
+                     into it would mix two models. Use a bed made with this config, or pass \
+                     --allow-bed-mismatch to inject anyway",
+                    b.display(),
+                    match &opt.config {
+                        Some(p) => p.display().to_string(),
+                        None => format!("the config of {}", opt.bed[0].display()),
+                    }
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Open the journal `jpath` of the sweep `key` and take the injections it holds, each checked
+/// to be one of `mine` (the sweep or shard).
+fn resume(
+    jpath: &Path,
+    key: &str,
+    mine: &[PlannedInjection],
+) -> Result<(Journal, BTreeMap<u64, InjectionRecord>)> {
+    let (journal, recovered) = Journal::open(jpath, key)?;
+    if let Some(problem) = &recovered.problem {
+        eprintln!(
+            "inject: journal {}: {problem}; dropped the last {} bytes (that injection is rerun)",
+            jpath.display(),
+            recovered.dropped_bytes
+        );
+    }
+    let wanted: BTreeMap<u64, &PlannedInjection> = mine.iter().map(|p| (p.index, p)).collect();
+    let mut done: BTreeMap<u64, InjectionRecord> = BTreeMap::new();
+    for r in recovered.records {
+        match wanted.get(&r.index) {
+            Some(p) if p.seed == r.seed => {
+                done.insert(r.index, r);
+            }
+            _ => bail!(
+                "{}: holds injection {} which is not part of this sweep/shard; remove the journal",
+                jpath.display(),
+                r.index
+            ),
+        }
+    }
+    Ok((journal, done))
+}
+
+/// Run the injections of `todo` in parallel (in the current rayon pool), injection k of a cell
+/// on bed k mod the number of beds, each appended to the journal as it finishes.
+fn run_injections(
+    params: &InjectParams,
+    (beds, states): (&[PathBuf], &[BedState]),
+    todo: &[&PlannedInjection],
+    journal: Journal,
+    pb: &indicatif::ProgressBar,
+) -> Result<Vec<InjectionRecord>> {
+    let journal = Mutex::new(journal);
+    todo.par_iter()
+        .map(|p| -> Result<InjectionRecord> {
+            let b = (p.k % states.len() as u64) as usize;
+            let result = inject(params, &states[b], &p.launch(params.mode))
+                .map_err(|e| anyhow!("{}: {e}", beds[b].display()))?;
+            let rec = InjectionRecord {
+                index: p.index,
+                cell: p.cell,
+                k: p.k,
+                seed: p.seed,
+                result,
+            };
+            journal
+                .lock()
+                .map_err(|_| anyhow!("journal lock poisoned"))?
+                .append(&rec)?;
+            pb.inc(1);
+            Ok(rec)
+        })
+        .collect::<Result<Vec<_>>>()
 }
 
 fn summary(stage: &str, f: &EjectaFile, resumed: u64, secs: f64, out: &Path) {
