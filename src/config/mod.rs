@@ -1,9 +1,10 @@
 //! The TOML configuration: one type per section, each in its own file beside the ranges it
 //! checks (`validate`), defaults equal to the published study (docs/model.md), unknown keys
-//! rejected, and every field validated with its name, value and the allowed range.
-//! [`Config::validate`] calls each section's and adds the checks that span two sections. Stages
-//! read the config through their parameter structs (`crate::params`); [`Config::section_toml`]
-//! gives the canonical text of a section, which provenance hashes.
+//! rejected, and every field validated with its name, value and the allowed range. `[contact]`
+//! is the engine's own [`ContactLaw`](crate::dem::ContactLaw). [`Config::validate`] calls each
+//! section's and adds the checks that span two sections. Stages read the config through their
+//! parameter structs (`crate::params`); [`Config::section_toml`] gives the canonical text of a
+//! section, which provenance hashes.
 
 mod bed;
 mod contact;
@@ -16,7 +17,6 @@ mod sweep;
 mod weighting;
 
 pub use bed::{BedSection, BoxSection};
-pub use contact::ContactSection;
 pub use fit::{AngleErrors, AngleNormalisation, FitSection};
 pub use integration::{Integration, Relax};
 pub use material::Material;
@@ -94,7 +94,7 @@ impl<'a> Checks<'a> {
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     pub material: Material,
-    pub contact: ContactSection,
+    pub contact: crate::dem::ContactLaw,
     #[serde(rename = "box")]
     pub box_: BoxSection,
     pub bed: BedSection,
@@ -257,7 +257,7 @@ impl Config {
             .cloned()
             .fold(f64::INFINITY, f64::min);
         crate::dem::SimParams {
-            law: self.contact.law(),
+            law: self.contact,
             gravity: self.material.gravity,
             box_l: self.box_.length,
             dt: self.shortest_contact_time() / self.integration.steps_per_contact,

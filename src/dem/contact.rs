@@ -7,8 +7,10 @@
 //! delta_n = (d_i + d_j)/2 - |r_j - r_i| > 0; rates delta_n' = (v_i - v_j).n and
 //! delta_t' = (v_i - v_j).t. The returned forces act on i along n and t; j receives the opposite.
 
-/// Parameters of the contact law (SI units).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+/// Parameters of the contact law (SI units). Serde reads them as they are named here, each
+/// missing one at its default.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ContactLaw {
     /// Normal stiffness k_n (kg/s^2 = N/m).
     pub kn: f64,
