@@ -217,10 +217,10 @@ pub fn surface(g: &Grains, box_l: f64) -> Surface {
 /// Summarise a running simulation's state at its last evaluation.
 pub fn summarize(sim: &Simulation) -> BedSummary {
     let (ke, vmax) = sim.kinetic_and_max_speed();
-    let weight: f64 = sim.g.m.iter().sum::<f64>() * sim.p.gravity;
+    let weight: f64 = sim.grains.m.iter().sum::<f64>() * sim.params.gravity;
     let coord = sim.coordination();
-    let z_b = (0..sim.g.len())
-        .map(|i| sim.g.z[i] + 0.5 * sim.g.d[i])
+    let z_b = (0..sim.grains.len())
+        .map(|i| sim.grains.z[i] + 0.5 * sim.grains.d[i])
         .fold(f64::NEG_INFINITY, f64::max);
     BedSummary {
         z_b,
@@ -235,8 +235,8 @@ pub fn summarize(sim: &Simulation) -> BedSummary {
         } else {
             f64::NAN
         },
-        packing_fraction: area_fraction(&sim.g, sim.p.box_l, 0.0, z_b),
-        bulk_packing_fraction: area_fraction(&sim.g, sim.p.box_l, 1e-3, z_b - 1e-3),
+        packing_fraction: area_fraction(&sim.grains, sim.params.box_l, 0.0, z_b),
+        bulk_packing_fraction: area_fraction(&sim.grains, sim.params.box_l, 1e-3, z_b - 1e-3),
     }
 }
 
@@ -246,7 +246,7 @@ pub fn summarize(sim: &Simulation) -> BedSummary {
 /// grain touching another grain or the floor (none still in flight).
 pub fn at_rest(sim: &Simulation, r: &crate::config::Relax) -> bool {
     let (_, vmax) = sim.kinetic_and_max_speed();
-    let weight: f64 = sim.g.m.iter().sum::<f64>() * sim.p.gravity;
+    let weight: f64 = sim.grains.m.iter().sum::<f64>() * sim.params.gravity;
     vmax < r.max_speed
         && (sim.floor_force / weight - 1.0).abs() < r.max_force_imbalance
         && (!r.require_contact || sim.coordination().iter().all(|&c| c > 0))

@@ -34,7 +34,7 @@ fn a_bed_at_rest_freezes_and_then_does_not_move() {
     let mut sim = Simulation::new(p, state).unwrap();
     sim.enable_active_set(cfg.active_set_params());
     sim.run(500);
-    let n = sim.g.len();
+    let n = sim.grains.len();
     assert_eq!(
         sim.frozen_count(),
         n,
@@ -102,8 +102,11 @@ fn a_grain_in_flight_never_freezes() {
     }
     let t = steps as f64 * p.dt;
     let z = z0 + vz0 * t - 0.5 * p.gravity * t * t;
-    assert!((sim.g.z[i] - z).abs() < 1e-9, "it followed its parabola");
-    assert_eq!(sim.frozen_count(), sim.g.len() - 1);
+    assert!(
+        (sim.grains.z[i] - z).abs() < 1e-9,
+        "it followed its parabola"
+    );
+    assert_eq!(sim.frozen_count(), sim.grains.len() - 1);
 }
 
 /// Vertical velocity of the dropped grain `steps` steps after it was released above the bed,
@@ -124,7 +127,12 @@ fn drop_and_rebound(vz: f64, steps: u64) -> (f64, f64, usize, usize) {
             least = least.min(act.frozen_count());
         }
     }
-    (exact.g.vz[i], act.g.vz[i], least, act.frozen_count())
+    (
+        exact.grains.vz[i],
+        act.grains.vz[i],
+        least,
+        act.frozen_count(),
+    )
 }
 
 #[test]
@@ -158,7 +166,7 @@ fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
     let mut sim = Simulation::new(p, s).unwrap();
     sim.enable_active_set(cfg.active_set_params());
     let steps = (0.05 / p.dt) as u64;
-    let n = sim.g.len();
+    let n = sim.grains.len();
     // The bed is frozen before the strike (the grain still falling, awake)...
     let first = 500;
     sim.run(first);

@@ -55,11 +55,11 @@ fn collide(cfg: &Config, d1: f64, d2: Option<f64>, v: f64, phase: f64, x0: f64) 
     };
     let mut sim = Simulation::new(p, state).unwrap();
     let overlap = |sim: &Simulation| -> f64 {
-        let g = &sim.g;
+        let g = &sim.grains;
         match d2 {
             Some(d2) => {
                 let mut dx = g.x[1] - g.x[0];
-                let l = sim.p.box_l;
+                let l = sim.params.box_l;
                 if dx > 0.5 * l {
                     dx -= l;
                 } else if dx < -0.5 * l {
@@ -72,8 +72,8 @@ fn collide(cfg: &Config, d1: f64, d2: Option<f64>, v: f64, phase: f64, x0: f64) 
     };
     let rel_v = |sim: &Simulation| -> f64 {
         match d2 {
-            Some(_) => sim.g.vx[0] - sim.g.vx[1],
-            None => -sim.g.vz[0],
+            Some(_) => sim.grains.vx[0] - sim.grains.vx[1],
+            None => -sim.grains.vz[0],
         }
     };
     let v_in = rel_v(&sim);

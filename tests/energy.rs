@@ -43,7 +43,7 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
         sim.step();
         let e = sim.energy();
         max_dev = max_dev.max((e.mechanical() + e.dropped_tangential - e0).abs());
-        let dv = (sim.g.vx[i] - v * theta.cos()).hypot(sim.g.vz[i] + v * theta.sin());
+        let dv = (sim.grains.vx[i] - v * theta.cos()).hypot(sim.grains.vz[i] + v * theta.sin());
         max_dv = max_dv.max(dv);
     }
     // The grain did strike the bed (a flight alone would conserve energy trivially): in free

@@ -545,32 +545,34 @@ fn crossings_by_stepping(
     bed_index.push(inc as u32);
     let mut sim = Simulation::new(*p, state).unwrap();
     let t_start = sim.t;
-    let n = sim.g.len();
+    let n = sim.grains.len();
     let (mut recorded, mut touched) = (vec![false; n], false);
     let in_contact = |g: &splash::dem::Grains, i: usize| g.ax[i] != 0.0 || g.az[i] != -p.gravity;
-    let mut contact: Vec<bool> = (0..n).map(|i| in_contact(&sim.g, i)).collect();
-    let mut lift: Vec<(f64, f64, f64)> = (0..n).map(|i| (0.0, sim.g.vx[i], sim.g.vz[i])).collect();
+    let mut contact: Vec<bool> = (0..n).map(|i| in_contact(&sim.grains, i)).collect();
+    let mut lift: Vec<(f64, f64, f64)> = (0..n)
+        .map(|i| (0.0, sim.grains.vx[i], sim.grains.vz[i]))
+        .collect();
     let mut first_contact = f64::NAN;
     let mut found = Vec::new();
     for step in 1..=steps {
-        let z_before = sim.g.z.clone();
+        let z_before = sim.grains.z.clone();
         sim.step();
-        if !touched && in_contact(&sim.g, inc) {
+        if !touched && in_contact(&sim.grains, inc) {
             touched = true;
             first_contact = sim.t - t_start;
         }
         for i in 0..n {
-            let now = in_contact(&sim.g, i);
+            let now = in_contact(&sim.grains, i);
             if contact[i] && !now {
-                lift[i] = (sim.t - t_start, sim.g.vx[i], sim.g.vz[i]);
+                lift[i] = (sim.t - t_start, sim.grains.vx[i], sim.grains.vz[i]);
             }
             contact[i] = now;
         }
         let mut leaving = Vec::new();
         for i in 0..n {
-            let (zb, za) = (z_before[i], sim.g.z[i]);
+            let (zb, za) = (z_before[i], sim.grains.z[i]);
             let crossed = zb < z0 && za >= z0;
-            if !crossed || recorded[i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+            if !crossed || recorded[i] || sim.removed[i] || sim.grains.vz[i] <= 0.0 {
                 continue;
             }
             if i == inc && !touched {
@@ -583,11 +585,11 @@ fn crossings_by_stepping(
                 t: sim.t - t_start,
                 z_before: zb,
                 z_after: za,
-                x: sim.g.x[i],
-                vx: sim.g.vx[i],
-                vz: sim.g.vz[i],
+                x: sim.grains.x[i],
+                vx: sim.grains.vx[i],
+                vz: sim.grains.vz[i],
                 lift: if contact[i] {
-                    (sim.t - t_start, sim.g.vx[i], sim.g.vz[i])
+                    (sim.t - t_start, sim.grains.vx[i], sim.grains.vz[i])
                 } else {
                     lift[i]
                 },

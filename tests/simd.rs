@@ -45,7 +45,7 @@ fn not_in(a: &[(u32, u32)], b: &[(u32, u32)]) -> usize {
 }
 
 fn same_motion(a: &Simulation, b: &Simulation, step: u64) {
-    let (ga, gb) = (&a.g, &b.g);
+    let (ga, gb) = (&a.grains, &b.grains);
     for (name, x, y) in [
         ("x", &ga.x, &gb.x),
         ("z", &ga.z, &gb.z),

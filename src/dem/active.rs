@@ -108,12 +108,12 @@ impl ActiveSet {
 
     /// Recompute the awake, boundary and floor pair lists for the grain pairs and floor pairs.
     pub fn refresh_pairs(&mut self, pairs: &PairList, floor: &PairList) {
-        let (a, b) = (&pairs.a, &pairs.b);
+        let (a, b) = (&pairs.first, &pairs.second);
         self.pairs.clear();
         self.boundary.clear();
         self.floor_pairs.clear();
         for k in 0..floor.len() {
-            if !self.frozen[floor.a[k] as usize] {
+            if !self.frozen[floor.first[k] as usize] {
                 self.floor_pairs.push(k as u32);
             }
         }
@@ -157,7 +157,7 @@ impl ActiveSet {
         if !self.adj_fresh {
             self.adj_start.clear();
             self.adj_start.resize(n + 1, 0);
-            for (&a, &b) in pairs.a.iter().zip(&pairs.b) {
+            for (&a, &b) in pairs.first.iter().zip(&pairs.second) {
                 self.adj_start[a as usize + 1] += 1;
                 self.adj_start[b as usize + 1] += 1;
             }
@@ -167,7 +167,7 @@ impl ActiveSet {
             self.adj.clear();
             self.adj.resize(2 * pairs.len(), 0);
             let mut next: Vec<u32> = self.adj_start[..n].to_vec();
-            for (k, (&a, &b)) in pairs.a.iter().zip(&pairs.b).enumerate() {
+            for (k, (&a, &b)) in pairs.first.iter().zip(&pairs.second).enumerate() {
                 for g in [a as usize, b as usize] {
                     self.adj[next[g] as usize] = k as u32;
                     next[g] += 1;
@@ -185,7 +185,10 @@ impl ActiveSet {
         for &w in woken {
             let (s, e) = (self.adj_start[w] as usize, self.adj_start[w + 1] as usize);
             for &k in &self.adj[s..e] {
-                let (a, b) = (pairs.a[k as usize] as usize, pairs.b[k as usize] as usize);
+                let (a, b) = (
+                    pairs.first[k as usize] as usize,
+                    pairs.second[k as usize] as usize,
+                );
                 let other = if a == w { b } else { a };
                 if self.frozen[other] {
                     self.add.push(k);
@@ -208,8 +211,8 @@ impl ActiveSet {
         // Floor pairs come sorted by grain.
         self.add.clear();
         for &w in woken {
-            let s = floor.a.partition_point(|&a| (a as usize) < w);
-            let e = floor.a.partition_point(|&a| (a as usize) <= w);
+            let s = floor.first.partition_point(|&a| (a as usize) < w);
+            let e = floor.first.partition_point(|&a| (a as usize) <= w);
             self.add.extend(s as u32..e as u32);
         }
         merge_into(&mut self.floor_pairs, &self.add, &mut self.merged);
@@ -297,8 +300,8 @@ impl Simulation {
     /// Switch the active set on (this module): from now on grains at rest far from moving
     /// ones are frozen and woken when a neighbour moves. Not the exact computation.
     pub fn enable_active_set(&mut self, params: ActiveSetParams) {
-        let mut act = ActiveSet::new(params, self.g.len());
-        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        let mut act = ActiveSet::new(params, self.grains.len());
+        act.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
         act.refresh_awake(&self.removed);
         self.active = Some(act);
         self.scratch.lists_valid = false;
@@ -330,7 +333,7 @@ impl Simulation {
     fn freeze(&mut self, i: usize) {
         self.inv_m[i] = 0.0;
         self.grav[i] = 0.0;
-        let g = &mut self.g;
+        let g = &mut self.grains;
         (
             g.vx[i],
             g.vz[i],
@@ -339,35 +342,39 @@ impl Simulation {
             g.ax_prev[i],
             g.az_prev[i],
         ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        self.mo[i] = Motion::default();
+        self.motion[i] = Motion::default();
     }
 
     /// The active set's wake rule, before the drift of a step.
     pub(super) fn wake_moving_neighbours(&mut self) {
         let Some(act) = &mut self.active else { return };
-        let g = &self.g;
-        let wake = act.to_wake(&self.nl.pairs.a, &self.nl.pairs.b, |m| {
-            (
-                g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
-                g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
-            )
-        });
+        let g = &self.grains;
+        let wake = act.to_wake(
+            &self.neighbors.pairs.first,
+            &self.neighbors.pairs.second,
+            |m| {
+                (
+                    g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
+                    g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
+                )
+            },
+        );
         if wake.is_empty() {
             return;
         }
         self.scratch.lists_valid = false;
         for &i in &wake {
             act.mark_awake(i);
-            self.inv_m[i] = 1.0 / self.g.m[i];
-            self.grav[i] = self.p.gravity;
+            self.inv_m[i] = 1.0 / self.grains.m[i];
+            self.grav[i] = self.params.gravity;
             // Forces from awake neighbours were summed into it while frozen.
             (self.fx[i], self.fz[i]) = (0.0, 0.0);
         }
-        act.woken(&wake, &self.nl.pairs, &self.nl.floor);
+        act.woken(&wake, &self.neighbors.pairs, &self.neighbors.floor);
         #[cfg(debug_assertions)]
         {
             let mut full = act.clone();
-            full.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+            full.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
             full.refresh_awake(&self.removed);
             assert_eq!(
                 (&act.pairs, &act.boundary, &act.floor_pairs, &act.awake),
@@ -386,12 +393,16 @@ impl Simulation {
             act.params.speed * act.params.speed,
             act.params.accel * act.params.accel,
         );
-        let g = &self.g;
-        let freeze = act.to_freeze(&self.nl.pairs.a, &self.nl.pairs.b, |i| {
-            coord[i] > 0
-                && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
-                && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
-        });
+        let g = &self.grains;
+        let freeze = act.to_freeze(
+            &self.neighbors.pairs.first,
+            &self.neighbors.pairs.second,
+            |i| {
+                coord[i] > 0
+                    && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
+                    && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
+            },
+        );
         if freeze.is_empty() {
             return;
         }
@@ -399,7 +410,7 @@ impl Simulation {
         for &i in &freeze {
             act.mark_frozen(i);
         }
-        act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+        act.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
         act.refresh_awake(&self.removed);
         for i in freeze {
             self.freeze(i);

@@ -33,9 +33,9 @@ impl Simulation {
     /// Overlap (d_i + d_j)/2 - |r_j - r_i| of two grains (m), or -1 if they do not touch,
     /// computed exactly as the force loop computes it.
     pub(super) fn pair_overlap(&self, i: usize, j: usize, s: f64) -> f64 {
-        let l = self.p.box_l;
-        let dx = min_image(self.g.x[j] - self.g.x[i], l, 0.5 * l);
-        let dz = self.g.z[j] - self.g.z[i];
+        let l = self.params.box_l;
+        let dx = min_image(self.grains.x[j] - self.grains.x[i], l, 0.5 * l);
+        let dz = self.grains.z[j] - self.grains.z[i];
         let r2 = dx * dx + dz * dz;
         if r2 >= s * s {
             -1.0
@@ -46,9 +46,9 @@ impl Simulation {
 
     /// Overlap of grain i with floor grain f (m), or -1 if they do not touch.
     pub(super) fn floor_overlap(&self, i: usize, f: usize, s: f64) -> f64 {
-        let l = self.p.box_l;
-        let dx = min_image(self.floor.x[f] - self.g.x[i], l, 0.5 * l);
-        let dz = -self.g.z[i];
+        let l = self.params.box_l;
+        let dx = min_image(self.floor.x[f] - self.grains.x[i], l, 0.5 * l);
+        let dz = -self.grains.z[i];
         let r2 = dx * dx + dz * dz;
         if r2 >= s * s {
             -1.0
@@ -59,36 +59,36 @@ impl Simulation {
 
     /// Grain–grain pairs in contact (at the last evaluation), with their history.
     pub fn contacts(&self) -> Vec<Contact> {
-        let pl = &self.nl.pairs;
+        let pl = &self.neighbors.pairs;
         (0..pl.len())
-            .filter(|&k| pl.ov[k] >= 0.0)
+            .filter(|&k| pl.overlap[k] >= 0.0)
             .map(|k| Contact {
-                i: pl.a[k],
-                j: pl.b[k],
+                i: pl.first[k],
+                j: pl.second[k],
                 delta_t: pl.hist[k],
-                f_damp: pl.fd[k],
-                f_t: pl.ft[k],
+                f_damp: pl.dashpot_force[k],
+                f_t: pl.tangential_force[k],
             })
             .collect()
     }
 
     /// Grain–floor contacts (at the last evaluation), with their history.
     pub fn floor_contacts(&self) -> Vec<FloorContact> {
-        let fl = &self.nl.floor;
+        let fl = &self.neighbors.floor;
         (0..fl.len())
-            .filter(|&k| fl.ov[k] >= 0.0)
+            .filter(|&k| fl.overlap[k] >= 0.0)
             .map(|k| FloorContact {
-                i: fl.a[k],
-                k: fl.b[k],
-                f_damp: fl.fd[k],
+                i: fl.first[k],
+                k: fl.second[k],
+                f_damp: fl.dashpot_force[k],
             })
             .collect()
     }
 
     /// Energy bookkeeping at the current positions and velocities.
     pub fn energy(&self) -> Energy {
-        let g = &self.g;
-        let law = self.p.law;
+        let g = &self.grains;
+        let law = self.params.law;
         let mut e = Energy {
             dropped_tangential: self.dropped_tangential,
             ..Energy::default()
@@ -98,19 +98,19 @@ impl Simulation {
                 continue;
             }
             e.kinetic += 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]);
-            e.potential += g.m[i] * self.p.gravity * g.z[i];
+            e.potential += g.m[i] * self.params.gravity * g.z[i];
         }
-        let pl = &self.nl.pairs;
+        let pl = &self.neighbors.pairs;
         for k in 0..pl.len() {
-            let ov = self.pair_overlap(pl.a[k] as usize, pl.b[k] as usize, pl.rsum[k]);
+            let ov = self.pair_overlap(pl.first[k] as usize, pl.second[k] as usize, pl.rsum[k]);
             if ov >= 0.0 {
                 e.normal_spring += law.normal_energy(ov);
                 e.tangential_spring += law.tangential_energy(pl.hist[k]);
             }
         }
-        let fl = &self.nl.floor;
+        let fl = &self.neighbors.floor;
         for k in 0..fl.len() {
-            let ov = self.floor_overlap(fl.a[k] as usize, fl.b[k] as usize, fl.rsum[k]);
+            let ov = self.floor_overlap(fl.first[k] as usize, fl.second[k] as usize, fl.rsum[k]);
             if ov >= 0.0 {
                 e.normal_spring += law.normal_energy(ov);
             }
@@ -120,7 +120,7 @@ impl Simulation {
 
     /// Kinetic energy (J) and largest speed (m/s) of the grains still in the simulation.
     pub fn kinetic_and_max_speed(&self) -> (f64, f64) {
-        let g = &self.g;
+        let g = &self.grains;
         let mut ke = 0.0;
         let mut v2max: f64 = 0.0;
         for i in 0..g.len() {
@@ -138,19 +138,19 @@ impl Simulation {
     /// active set, the count of an awake grain is exact and that of a frozen grain covers only
     /// its contacts with awake grains (contacts between frozen grains are not evaluated).
     pub fn coordination(&self) -> Vec<u32> {
-        let mut c = vec![0u32; self.g.len()];
-        let (pl, fl) = (&self.nl.pairs, &self.nl.floor);
+        let mut c = vec![0u32; self.grains.len()];
+        let (pl, fl) = (&self.neighbors.pairs, &self.neighbors.floor);
         // Branch-free: which pairs touch has no pattern a branch predictor could learn.
         let mut pair = |k: usize| {
-            let touch = (pl.ov[k] >= 0.0) as u32;
-            c[pl.a[k] as usize] += touch;
-            c[pl.b[k] as usize] += touch;
+            let touch = (pl.overlap[k] >= 0.0) as u32;
+            c[pl.first[k] as usize] += touch;
+            c[pl.second[k] as usize] += touch;
         };
         match &self.active {
             Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
             None => (0..pl.len()).for_each(&mut pair),
         }
-        let mut floor = |k: usize| c[fl.a[k] as usize] += (fl.ov[k] >= 0.0) as u32;
+        let mut floor = |k: usize| c[fl.first[k] as usize] += (fl.overlap[k] >= 0.0) as u32;
         match &self.active {
             Some(act) => act.floor_pairs.iter().for_each(|&k| floor(k as usize)),
             None => (0..fl.len()).for_each(&mut floor),

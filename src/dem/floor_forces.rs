@@ -12,14 +12,14 @@ impl Simulation {
     /// awake grains only (a frozen grain's are unchanged).
     #[inline(never)]
     pub(super) fn floor_forces(&mut self) {
-        let law = self.p.law;
-        let dt = self.p.dt;
-        let l = self.p.box_l;
+        let law = self.params.law;
+        let dt = self.params.dt;
+        let l = self.params.box_l;
         let hl = 0.5 * l;
-        let (x, z) = (&self.g.x, &self.g.z);
-        let mo = &self.mo;
+        let (x, z) = (&self.grains.x, &self.grains.z);
+        let mo = &self.motion;
         let (fx, fz) = (&mut self.fx, &mut self.fz);
-        let fl = &mut self.nl.floor;
+        let fl = &mut self.neighbors.floor;
         let floor_x = &self.floor.x;
         let mut support = 0.0;
         let mut count = 0;
@@ -27,23 +27,23 @@ impl Simulation {
         macro_rules! pair {
             ($k:expr) => {{
                 let k: usize = $k;
-                let i = fl.a[k] as usize;
-                let dx = min_image(floor_x[fl.b[k] as usize] - x[i], l, hl);
+                let i = fl.first[k] as usize;
+                let dx = min_image(floor_x[fl.second[k] as usize] - x[i], l, hl);
                 let dz = -z[i];
                 let r2 = dx * dx + dz * dz;
                 let s = fl.rsum[k];
                 let s2 = s * s;
-                let ov_prev = fl.ov[k];
+                let ov_prev = fl.overlap[k];
                 if r2 >= s2 {
                     if ov_prev >= 0.0 {
                         let r = r2.sqrt();
-                        let f = fl.fd[k] * end_correction(ov_prev, s - r);
+                        let f = fl.dashpot_force[k] * end_correction(ov_prev, s - r);
                         let inv_r = 1.0 / r;
                         fx[i] += f * dx * inv_r;
                         fz[i] += f * dz * inv_r;
                         support += f * dz * inv_r;
-                        fl.fd[k] = 0.0;
-                        fl.ov[k] = -1.0;
+                        fl.dashpot_force[k] = 0.0;
+                        fl.overlap[k] = -1.0;
                     }
                     continue;
                 }
@@ -55,8 +55,8 @@ impl Simulation {
                 let delta = s - r;
                 let onset = (ov_prev < 0.0).then(|| onset_fraction(delta, rate_n, dt));
                 let (f, f_damp) = law.floor(delta, rate_n, onset);
-                fl.fd[k] = f_damp;
-                fl.ov[k] = delta;
+                fl.dashpot_force[k] = f_damp;
+                fl.overlap[k] = delta;
                 fx[i] += f * nx;
                 fz[i] += f * nz;
                 support += f * nz;
@@ -71,7 +71,7 @@ impl Simulation {
                 }
             }
             None => {
-                for k in 0..fl.a.len() {
+                for k in 0..fl.first.len() {
                     pair!(k);
                 }
             }

@@ -121,25 +121,33 @@ pub struct StepCounts {
 /// A running simulation: the state plus the working arrays of the step.
 #[derive(Clone, Debug)]
 pub struct Simulation {
-    pub p: SimParams,
-    pub g: Grains,
+    /// The contact law, gravity, period, time step and Verlet skin of the run (SI units).
+    pub params: SimParams,
+    /// The moving grains: positions (m), velocities (m/s), accelerations now and one step
+    /// earlier (m/s^2), diameters (m) and masses (kg), one entry per grain.
+    pub grains: Grains,
+    /// The fixed floor row (centres at z = 0, m).
     pub floor: Floor,
     /// Physical time (s) and steps taken.
     pub t: f64,
     pub steps: u64,
     /// Grains taken out of the simulation (not integrated, never in contact).
     pub removed: Vec<bool>,
-    pub(super) nl: NeighborList,
+    /// The Verlet lists of grain pairs and (grain, floor grain) pairs within contact distance
+    /// plus the skin, each pair carrying its contact history (see [`NeighborList`]).
+    pub(super) neighbors: NeighborList,
+    /// Inverse mass of each grain (1/kg); 0 for a removed or frozen grain.
     pub(super) inv_m: Vec<f64>,
     /// Gravity of each grain (m/s^2): g, or 0 for a removed grain.
     pub(super) grav: Vec<f64>,
     /// Upper bound of any grain's displacement since the last neighbour-list build (m).
     pub(super) moved: f64,
-    /// Each grain's predicted velocity and displacement in the current step, grain-major (see
-    /// [`Motion`]).
-    pub(super) mo: Vec<Motion>,
+    /// Each grain's dashpot-predicted velocity (m/s) and displacement (m) in the current step,
+    /// grain-major (see [`Motion`]).
+    pub(super) motion: Vec<Motion>,
     /// Scratch of the force loop.
     pub(super) scratch: PairScratch,
+    /// Force sum on each grain in the current step (N), cleared after the kick.
     pub(super) fx: Vec<f64>,
     pub(super) fz: Vec<f64>,
     /// Vertical force of the floor on the grains at the last step (N).
@@ -162,20 +170,20 @@ impl Simulation {
     /// Start from a bed state. Its contact history is loaded into the neighbour lists; a
     /// contact of the history between grains that do not touch is an error (the state is
     /// inconsistent).
-    pub fn new(p: SimParams, state: BedState) -> Result<Simulation, String> {
+    pub fn new(params: SimParams, state: BedState) -> Result<Simulation, String> {
         let n = state.grains.len();
         let mut sim = Simulation {
-            p,
+            params,
             inv_m: state.grains.m.iter().map(|m| 1.0 / m).collect(),
-            grav: vec![p.gravity; n],
+            grav: vec![params.gravity; n],
             moved: 0.0,
-            g: state.grains,
+            grains: state.grains,
             floor: state.floor,
             t: state.t,
             steps: state.steps,
             removed: vec![false; n],
-            nl: NeighborList::new(p.skin),
-            mo: vec![Motion::default(); n],
+            neighbors: NeighborList::new(params.skin),
+            motion: vec![Motion::default(); n],
             scratch: PairScratch::default(),
             fx: vec![0.0; n],
             fz: vec![0.0; n],
@@ -189,20 +197,26 @@ impl Simulation {
         };
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
-        for k in 0..sim.nl.pairs.len() {
-            let (i, j) = (sim.nl.pairs.a[k] as usize, sim.nl.pairs.b[k] as usize);
-            sim.nl.pairs.ov[k] = sim.pair_overlap(i, j, sim.nl.pairs.rsum[k]);
+        for k in 0..sim.neighbors.pairs.len() {
+            let (i, j) = (
+                sim.neighbors.pairs.first[k] as usize,
+                sim.neighbors.pairs.second[k] as usize,
+            );
+            sim.neighbors.pairs.overlap[k] = sim.pair_overlap(i, j, sim.neighbors.pairs.rsum[k]);
         }
-        for k in 0..sim.nl.floor.len() {
-            let (i, f) = (sim.nl.floor.a[k] as usize, sim.nl.floor.b[k] as usize);
-            sim.nl.floor.ov[k] = sim.floor_overlap(i, f, sim.nl.floor.rsum[k]);
+        for k in 0..sim.neighbors.floor.len() {
+            let (i, f) = (
+                sim.neighbors.floor.first[k] as usize,
+                sim.neighbors.floor.second[k] as usize,
+            );
+            sim.neighbors.floor.overlap[k] = sim.floor_overlap(i, f, sim.neighbors.floor.rsum[k]);
         }
         for c in &state.contacts {
-            match sim.nl.pairs.find(c.i, c.j) {
-                Some(k) if sim.nl.pairs.ov[k] >= 0.0 => {
-                    sim.nl.pairs.hist[k] = c.delta_t;
-                    sim.nl.pairs.fd[k] = c.f_damp;
-                    sim.nl.pairs.ft[k] = c.f_t;
+            match sim.neighbors.pairs.find(c.i, c.j) {
+                Some(k) if sim.neighbors.pairs.overlap[k] >= 0.0 => {
+                    sim.neighbors.pairs.hist[k] = c.delta_t;
+                    sim.neighbors.pairs.dashpot_force[k] = c.f_damp;
+                    sim.neighbors.pairs.tangential_force[k] = c.f_t;
                 }
                 _ => {
                     return Err(format!(
@@ -213,8 +227,8 @@ impl Simulation {
             }
         }
         for c in &state.floor_contacts {
-            match sim.nl.floor.find(c.i, c.k) {
-                Some(k) if sim.nl.floor.ov[k] >= 0.0 => sim.nl.floor.fd[k] = c.f_damp,
+            match sim.neighbors.floor.find(c.i, c.k) {
+                Some(k) if sim.neighbors.floor.overlap[k] >= 0.0 => sim.neighbors.floor.dashpot_force[k] = c.f_damp,
                 _ => {
                     return Err(format!(
                         "the floor contact history lists grain {} on floor grain {}, which do not touch",
@@ -231,18 +245,18 @@ impl Simulation {
         self.moved = 0.0;
         self.scratch.lists_valid = false;
         // With an active set, grains frozen since the last build keep their pairs.
-        self.nl.build(
-            &self.g.x,
-            &self.g.z,
-            &self.g.d,
+        self.neighbors.build(
+            &self.grains.x,
+            &self.grains.z,
+            &self.grains.d,
             &self.removed,
             self.active.as_ref().map(|a| &a.moved_since_build[..]),
             &self.floor.x,
             self.floor.d,
-            self.p.box_l,
+            self.params.box_l,
         );
         if let Some(act) = &mut self.active {
-            act.refresh_pairs(&self.nl.pairs, &self.nl.floor);
+            act.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
             act.list_built();
         }
     }
@@ -268,7 +282,7 @@ impl Simulation {
     /// The current state, with the history of every contact, sorted.
     pub fn state(&self) -> BedState {
         BedState {
-            grains: self.g.clone(),
+            grains: self.grains.clone(),
             floor: self.floor.clone(),
             contacts: self.contacts(),
             floor_contacts: self.floor_contacts(),
@@ -279,12 +293,12 @@ impl Simulation {
 
     /// Number of listed grain–grain and floor pairs.
     pub fn listed_pairs(&self) -> (usize, usize) {
-        (self.nl.pairs.len(), self.nl.floor.len())
+        (self.neighbors.pairs.len(), self.neighbors.floor.len())
     }
 
     /// Number of neighbour-list builds so far.
     pub fn list_builds(&self) -> u64 {
-        self.nl.builds
+        self.neighbors.builds
     }
 
     /// Take grain `i` out of the simulation: it stops moving and touches nothing from now on.
@@ -298,12 +312,12 @@ impl Simulation {
         }
         self.inv_m[i] = 0.0;
         self.grav[i] = 0.0;
-        self.g.ax_prev[i] = 0.0;
-        self.g.az_prev[i] = 0.0;
-        self.g.vx[i] = 0.0;
-        self.g.vz[i] = 0.0;
-        self.g.ax[i] = 0.0;
-        self.g.az[i] = 0.0;
+        self.grains.ax_prev[i] = 0.0;
+        self.grains.az_prev[i] = 0.0;
+        self.grains.vx[i] = 0.0;
+        self.grains.vz[i] = 0.0;
+        self.grains.ax[i] = 0.0;
+        self.grains.az[i] = 0.0;
         // Rebuild at once so that no pair slot refers to it.
         self.rebuild();
     }
@@ -313,11 +327,11 @@ impl Simulation {
     /// step count is not advanced (those steps were not integrated). The caller guarantees that
     /// nothing would have touched them meanwhile.
     pub fn skip_free_flight(&mut self, flying: &[usize], n: u64) {
-        let tau = n as f64 * self.p.dt;
-        let g = self.p.gravity;
+        let tau = n as f64 * self.params.dt;
+        let g = self.params.gravity;
         for &i in flying {
             let (x, z) = self.flight_position(i, tau);
-            let gr = &mut self.g;
+            let gr = &mut self.grains;
             (gr.x[i], gr.z[i]) = (x, z);
             gr.vz[i] -= g * tau;
             gr.ax[i] = 0.0;
@@ -332,10 +346,10 @@ impl Simulation {
     /// Where `tau` seconds of free flight take grain `i` from where it is now: its parabola, x
     /// wrapped into the period (the skip's formula, also for frames inside a skip).
     pub fn flight_position(&self, i: usize, tau: f64) -> (f64, f64) {
-        let g = &self.g;
+        let g = &self.grains;
         (
-            (g.x[i] + g.vx[i] * tau).rem_euclid(self.p.box_l),
-            g.z[i] + (g.vz[i] * tau - 0.5 * self.p.gravity * tau * tau),
+            (g.x[i] + g.vx[i] * tau).rem_euclid(self.params.box_l),
+            g.z[i] + (g.vz[i] * tau - 0.5 * self.params.gravity * tau * tau),
         )
     }
 
@@ -363,7 +377,7 @@ impl Simulation {
         let awake = self.active.as_mut().map(|a| std::mem::take(&mut a.awake));
         let list = awake
             .as_deref()
-            .filter(|l| self.packed_above * l.len() < self.g.x.len());
+            .filter(|l| self.packed_above * l.len() < self.grains.x.len());
         // 1–2: drift and predicted velocity.
         let s2max = self.drift(list);
         // Every grain has moved at most `moved` since the last build; listed pairs are
@@ -371,7 +385,7 @@ impl Simulation {
         // displacements would rebuild less often, but the active set's wake rule acts on
         // listed pairs: rebuilding later wakes grains later and changes the computation.)
         self.moved += s2max.sqrt();
-        if self.moved > 0.5 * self.p.skin {
+        if self.moved > 0.5 * self.params.skin {
             self.rebuild();
         }
         // 3: forces.
@@ -382,7 +396,7 @@ impl Simulation {
         if let (Some(act), Some(list)) = (&mut self.active, awake) {
             act.awake = list;
         }
-        self.t += self.p.dt;
+        self.t += self.params.dt;
         self.steps += 1;
     }
 
@@ -397,16 +411,16 @@ impl Simulation {
 
     #[inline(always)]
     fn drift_body(&mut self, list: Option<&[u32]>) -> f64 {
-        let dt = self.p.dt;
+        let dt = self.params.dt;
         let half_dt2 = 0.5 * dt * dt;
-        let l = self.p.box_l;
-        let g = &mut self.g;
+        let l = self.params.box_l;
+        let g = &mut self.grains;
         let n = g.x.len();
         let (x, z) = (&mut g.x[..n], &mut g.z[..n]);
         let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
         let (ax, az) = (&g.ax[..n], &g.az[..n]);
         let (apx, apz) = (&g.ax_prev[..n], &g.az_prev[..n]);
-        let mo = &mut self.mo[..n];
+        let mo = &mut self.motion[..n];
         // The loop body, expanded in both loops below (a closure would not always be inlined).
         macro_rules! drift {
             ($i:expr) => {{
@@ -455,9 +469,9 @@ impl Simulation {
 
     #[inline(always)]
     fn kick_body(&mut self, list: Option<&[u32]>) {
-        let dt = self.p.dt;
+        let dt = self.params.dt;
         let half_dt = 0.5 * dt;
-        let g = &mut self.g;
+        let g = &mut self.grains;
         let n = g.x.len();
         let (vx, vz) = (&mut g.vx[..n], &mut g.vz[..n]);
         let (ax, az) = (&mut g.ax[..n], &mut g.az[..n]);

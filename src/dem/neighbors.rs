@@ -19,21 +19,24 @@ pub fn min_image(dx: f64, l: f64, hl: f64) -> f64 {
     }
 }
 
-/// Pairs (a, b) sorted by (a, b) with their per-contact history.
+/// Pairs (first, second) sorted by (first, second) with their per-contact history.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
-    pub a: Vec<u32>,
-    pub b: Vec<u32>,
+    /// Index of each pair's first grain: i of a grain pair (i < j), the moving grain of a floor
+    /// pair.
+    pub first: Vec<u32>,
+    /// Index of each pair's second grain: j of a grain pair, the floor grain k of a floor pair.
+    pub second: Vec<u32>,
     /// Contact distance (d_a + d_b) / 2 (m).
     pub rsum: Vec<f64>,
     /// Tangential spring elongation delta_t (m); zero when not in contact.
     pub hist: Vec<f64>,
     /// Overlap at the last force evaluation (m) if the pair was in contact then, else -1.
-    pub ov: Vec<f64>,
+    pub overlap: Vec<f64>,
     /// Normal dashpot force at the last evaluation, unweighted (N); zero when not in contact.
-    pub fd: Vec<f64>,
+    pub dashpot_force: Vec<f64>,
     /// Tangential force at the last evaluation (N); zero when not in contact.
-    pub ft: Vec<f64>,
+    pub tangential_force: Vec<f64>,
     /// Separation minus contact distance when the list was built (m): a pair cannot touch
     /// before its grains have moved this much closer.
     pub gap: Vec<f64>,
@@ -46,44 +49,46 @@ fn key(a: u32, b: u32) -> u64 {
 
 impl PairList {
     pub fn len(&self) -> usize {
-        self.a.len()
+        self.first.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.a.is_empty()
+        self.first.is_empty()
     }
 
     fn clear(&mut self) {
-        self.a.clear();
-        self.b.clear();
+        self.first.clear();
+        self.second.clear();
         self.rsum.clear();
         self.hist.clear();
-        self.ov.clear();
-        self.fd.clear();
-        self.ft.clear();
+        self.overlap.clear();
+        self.dashpot_force.clear();
+        self.tangential_force.clear();
         self.gap.clear();
     }
 
     fn push(&mut self, a: u32, b: u32, rsum: f64, gap: f64) {
-        self.a.push(a);
-        self.b.push(b);
+        self.first.push(a);
+        self.second.push(b);
         self.rsum.push(rsum);
         self.hist.push(0.0);
-        self.ov.push(-1.0);
-        self.fd.push(0.0);
-        self.ft.push(0.0);
+        self.overlap.push(-1.0);
+        self.dashpot_force.push(0.0);
+        self.tangential_force.push(0.0);
         self.gap.push(gap);
     }
 
     /// Append the pairs `old[range]`, history and gaps included.
     fn extend_from(&mut self, old: &PairList, range: std::ops::Range<usize>) {
-        self.a.extend_from_slice(&old.a[range.clone()]);
-        self.b.extend_from_slice(&old.b[range.clone()]);
+        self.first.extend_from_slice(&old.first[range.clone()]);
+        self.second.extend_from_slice(&old.second[range.clone()]);
         self.rsum.extend_from_slice(&old.rsum[range.clone()]);
         self.hist.extend_from_slice(&old.hist[range.clone()]);
-        self.ov.extend_from_slice(&old.ov[range.clone()]);
-        self.fd.extend_from_slice(&old.fd[range.clone()]);
-        self.ft.extend_from_slice(&old.ft[range.clone()]);
+        self.overlap.extend_from_slice(&old.overlap[range.clone()]);
+        self.dashpot_force
+            .extend_from_slice(&old.dashpot_force[range.clone()]);
+        self.tangential_force
+            .extend_from_slice(&old.tangential_force[range.clone()]);
         self.gap.extend_from_slice(&old.gap[range]);
     }
 
@@ -92,24 +97,24 @@ impl PairList {
         self.push(a, b, rsum, gap);
         let last = self.len() - 1;
         self.hist[last] = old.hist[k];
-        self.ov[last] = old.ov[k];
-        self.fd[last] = old.fd[k];
-        self.ft[last] = old.ft[k];
+        self.overlap[last] = old.overlap[k];
+        self.dashpot_force[last] = old.dashpot_force[k];
+        self.tangential_force[last] = old.tangential_force[k];
     }
 
     /// Copy the history of the pairs that `old` also lists.
     fn carry_from(&mut self, old: &PairList) {
         let mut k_old = 0;
         for k in 0..self.len() {
-            let kk = key(self.a[k], self.b[k]);
-            while k_old < old.len() && key(old.a[k_old], old.b[k_old]) < kk {
+            let kk = key(self.first[k], self.second[k]);
+            while k_old < old.len() && key(old.first[k_old], old.second[k_old]) < kk {
                 k_old += 1;
             }
-            if k_old < old.len() && key(old.a[k_old], old.b[k_old]) == kk {
+            if k_old < old.len() && key(old.first[k_old], old.second[k_old]) == kk {
                 self.hist[k] = old.hist[k_old];
-                self.ov[k] = old.ov[k_old];
-                self.fd[k] = old.fd[k_old];
-                self.ft[k] = old.ft[k_old];
+                self.overlap[k] = old.overlap[k_old];
+                self.dashpot_force[k] = old.dashpot_force[k_old];
+                self.tangential_force[k] = old.tangential_force[k_old];
             }
         }
     }
@@ -121,7 +126,7 @@ impl PairList {
         let mut hi = self.len();
         while lo < hi {
             let mid = (lo + hi) / 2;
-            match key(self.a[mid], self.b[mid]).cmp(&kk) {
+            match key(self.first[mid], self.second[mid]).cmp(&kk) {
                 std::cmp::Ordering::Less => lo = mid + 1,
                 std::cmp::Ordering::Greater => hi = mid,
                 std::cmp::Ordering::Equal => return Some(mid),
@@ -476,8 +481,8 @@ impl NeighborList {
         found.dedup_by_key(|f| f.0);
         let gone = &self.gone;
         let old = &self.pairs;
-        let keep = |k: usize| !(gone[old.a[k] as usize] | gone[old.b[k] as usize]);
-        let okey = |k: usize| key(old.a[k], old.b[k]);
+        let keep = |k: usize| !(gone[old.first[k] as usize] | gone[old.second[k] as usize]);
+        let okey = |k: usize| key(old.first[k], old.second[k]);
         let (mut p, mut q) = (0, 0);
         loop {
             // The run of kept old pairs before the next found pair.
@@ -555,7 +560,7 @@ impl NeighborList {
                 let dx = min_image(floor_x[k as usize] - x[i], box_l, hl);
                 let s = 0.5 * (d[i] + floor_d);
                 let gap = (dx * dx + z[i] * z[i]).sqrt() - s;
-                match range.clone().find(|&q| old.b[q] == k) {
+                match range.clone().find(|&q| old.second[q] == k) {
                     Some(q) => new.push_carried(i as u32, k, s, gap, old, q),
                     None => new.push(i as u32, k, s, gap),
                 }
@@ -566,7 +571,7 @@ impl NeighborList {
             None => {
                 for i in 0..n {
                     let start = p;
-                    while p < old.len() && old.a[p] as usize == i {
+                    while p < old.len() && old.first[p] as usize == i {
                         p += 1;
                     }
                     search(&mut new, i, start..p);
@@ -576,9 +581,9 @@ impl NeighborList {
                 // The old pairs of the other grains are copied in runs.
                 for &i in redo {
                     let i = i as usize;
-                    let s = p + old.a[p..].partition_point(|&a| (a as usize) < i);
+                    let s = p + old.first[p..].partition_point(|&a| (a as usize) < i);
                     new.extend_from(old, p..s);
-                    p = s + old.a[s..].partition_point(|&a| a as usize == i);
+                    p = s + old.first[s..].partition_point(|&a| a as usize == i);
                     search(&mut new, i, s..p);
                 }
                 new.extend_from(old, p..old.len());
@@ -598,7 +603,11 @@ mod tests {
 
     fn listed(p: &PairList) -> Listed {
         (
-            p.a.iter().zip(&p.b).map(|(&a, &b)| (a, b)).collect(),
+            p.first
+                .iter()
+                .zip(&p.second)
+                .map(|(&a, &b)| (a, b))
+                .collect(),
             p.gap.clone(),
             p.hist.clone(),
         )
@@ -670,7 +679,7 @@ mod tests {
             assert!(!full.pairs.is_empty());
             let high = full
                 .pairs
-                .a
+                .first
                 .iter()
                 .filter(|&&a| z[a as usize] > 0.02)
                 .count();

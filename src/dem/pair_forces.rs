@@ -70,9 +70,9 @@ struct ContactInput {
 #[derive(Clone, Copy, Debug, Default)]
 struct ContactOutput {
     hist: f64,
-    fd: f64,
-    ft: f64,
-    ov: f64,
+    dashpot_force: f64,
+    tangential_force: f64,
+    overlap: f64,
     fx: f64,
     fz: f64,
     sliding: bool,
@@ -95,9 +95,9 @@ fn established_contact(law: &ContactLaw, c: &ContactInput) -> ContactOutput {
     let pf = law.pair(delta, rate_n, c.hist, rate_t, shift_t, None);
     ContactOutput {
         hist: pf.delta_t,
-        fd: pf.f_damp,
-        ft: pf.f_t,
-        ov: delta,
+        dashpot_force: pf.f_damp,
+        tangential_force: pf.f_t,
+        overlap: delta,
         fx: pf.f_n * nx - pf.f_t * nz,
         fz: pf.f_n * nz + pf.f_t * nx,
         sliding: pf.sliding,
@@ -120,9 +120,9 @@ struct ChunkGeometry {
 #[derive(Clone, Copy, Debug, Default)]
 struct ChunkForces {
     hist: [f64; LANES],
-    fd: [f64; LANES],
-    ft: [f64; LANES],
-    ov: [f64; LANES],
+    dashpot_force: [f64; LANES],
+    tangential_force: [f64; LANES],
+    overlap: [f64; LANES],
     fx: [f64; LANES],
     fz: [f64; LANES],
     sliding: [f64; LANES],
@@ -133,7 +133,8 @@ struct ChunkForces {
 struct GrainView<'a> {
     x: &'a [f64],
     z: &'a [f64],
-    mo: &'a [Motion],
+    /// Each grain's predicted velocity and step displacement.
+    motion: &'a [Motion],
     /// The horizontal period and its half (m).
     l: f64,
     hl: f64,
@@ -157,9 +158,9 @@ struct PairView<'a> {
     second: &'a [u32],
     rsum: &'a [f64],
     hist: &'a mut [f64],
-    ov: &'a mut [f64],
-    fd: &'a mut [f64],
-    ft: &'a mut [f64],
+    overlap: &'a mut [f64],
+    dashpot_force: &'a mut [f64],
+    tangential_force: &'a mut [f64],
 }
 
 impl PairView<'_> {
@@ -199,37 +200,37 @@ impl Simulation {
 
     #[inline(always)]
     fn pair_forces_body<I: Isa>(&mut self, isa: I) {
-        let law = self.p.law;
-        let dt = self.p.dt;
+        let law = self.params.law;
+        let dt = self.params.dt;
         // A pair apart at the last evaluation can touch only if its grains came closer by
         // more than its gap at the list build: by at most 2 x `moved` (plus a margin far
         // above round-off).
-        let reach = 2.0 * self.moved + 1e-6 * self.p.skin;
-        let n = self.g.x.len();
+        let reach = 2.0 * self.moved + 1e-6 * self.params.skin;
+        let n = self.grains.x.len();
         let grains = GrainView {
-            x: &self.g.x[..n],
-            z: &self.g.z[..n],
-            mo: &self.mo[..n],
-            l: self.p.box_l,
-            hl: 0.5 * self.p.box_l,
+            x: &self.grains.x[..n],
+            z: &self.grains.z[..n],
+            motion: &self.motion[..n],
+            l: self.params.box_l,
+            hl: 0.5 * self.params.box_l,
         };
         let (fx, fz) = (&mut self.fx[..n], &mut self.fz[..n]);
-        let pl = &mut self.nl.pairs;
-        let np = pl.a.len();
+        let pl = &mut self.neighbors.pairs;
+        let np = pl.first.len();
         let gaps = &pl.gap[..np];
         let mut pairs = PairView {
-            first: &pl.a[..np],
-            second: &pl.b[..np],
+            first: &pl.first[..np],
+            second: &pl.second[..np],
             rsum: &pl.rsum[..np],
             hist: &mut pl.hist[..np],
-            ov: &mut pl.ov[..np],
-            fd: &mut pl.fd[..np],
-            ft: &mut pl.ft[..np],
+            overlap: &mut pl.overlap[..np],
+            dashpot_force: &mut pl.dashpot_force[..np],
+            tangential_force: &mut pl.tangential_force[..np],
         };
         let sc = &mut self.scratch;
         sc.prepare(np);
         let evaluated = self.active.as_ref().map(|a| &a.pairs[..]);
-        let (n_in_contact, n_candidates) = sc.classify(pairs.ov, gaps, reach, evaluated);
+        let (n_in_contact, n_candidates) = sc.classify(pairs.overlap, gaps, reach, evaluated);
         let (n_opened, n_edges, n_still_closed, onsets, sliding, dropped);
         {
             let PairScratch {
@@ -303,7 +304,7 @@ impl PairScratch {
     #[inline(always)]
     fn classify(
         &mut self,
-        ovs: &[f64],
+        overlaps: &[f64],
         gaps: &[f64],
         reach: f64,
         evaluated: Option<&[u32]>,
@@ -325,7 +326,7 @@ impl PairScratch {
                     None => (0..np as u32).collect(),
                 };
                 let (touch, apart): (Vec<u32>, Vec<u32>) =
-                    listed.iter().partition(|&&k| ovs[k as usize] >= 0.0);
+                    listed.iter().partition(|&&k| overlaps[k as usize] >= 0.0);
                 assert_eq!(
                     (&in_contact[..n_in_contact], &self.apart[..]),
                     (&touch[..], &apart[..]),
@@ -346,7 +347,7 @@ impl PairScratch {
         macro_rules! split {
             ($p:expr, $k:expr) => {{
                 let (p, k): (usize, usize) = ($p, $k);
-                let was = ovs[k] >= 0.0;
+                let was = overlaps[k] >= 0.0;
                 let maybe = !was & (gaps[k] < reach);
                 in_contact[n_in_contact.min(p)] = k as u32;
                 n_in_contact += was as usize;
@@ -452,7 +453,7 @@ fn established<I: Isa>(
             ij[q] = (i, j);
         }
         let mut diffs = LaneDiffs::default();
-        isa.motion_differences(g.mo, &ij, &mut diffs);
+        isa.motion_differences(g.motion, &ij, &mut diffs);
         let mut out = ChunkForces::default();
         for q in 0..LANES {
             let c = established_contact(
@@ -469,9 +470,9 @@ fn established<I: Isa>(
                 },
             );
             out.hist[q] = c.hist;
-            out.fd[q] = c.fd;
-            out.ft[q] = c.ft;
-            out.ov[q] = c.ov;
+            out.dashpot_force[q] = c.dashpot_force;
+            out.tangential_force[q] = c.tangential_force;
+            out.overlap[q] = c.overlap;
             out.fx[q] = c.fx;
             out.fz[q] = c.fz;
             out.sliding[q] = if c.sliding { 1.0 } else { 0.0 };
@@ -481,9 +482,21 @@ fn established<I: Isa>(
             let k = k as usize;
             let touch = out.touching[q] != 0.0;
             pairs.hist[k] = if touch { out.hist[q] } else { pairs.hist[k] };
-            pairs.fd[k] = if touch { out.fd[q] } else { pairs.fd[k] };
-            pairs.ft[k] = if touch { out.ft[q] } else { pairs.ft[k] };
-            pairs.ov[k] = if touch { out.ov[q] } else { pairs.ov[k] };
+            pairs.dashpot_force[k] = if touch {
+                out.dashpot_force[q]
+            } else {
+                pairs.dashpot_force[k]
+            };
+            pairs.tangential_force[k] = if touch {
+                out.tangential_force[q]
+            } else {
+                pairs.tangential_force[k]
+            };
+            pairs.overlap[k] = if touch {
+                out.overlap[q]
+            } else {
+                pairs.overlap[k]
+            };
             slots.fx[k] = out.fx[q];
             slots.fz[k] = out.fz[q];
             sliding += (touch & (out.sliding[q] != 0.0)) as usize;
@@ -494,7 +507,7 @@ fn established<I: Isa>(
     for &k in chunks.remainder() {
         let k = k as usize;
         let (i, j) = pairs.grains(k);
-        let [dvx, dvz, dsx, dsz] = g.mo[i].minus(&g.mo[j]);
+        let [dvx, dvz, dsx, dsz] = g.motion[i].minus(&g.motion[j]);
         let (dx, dz) = g.separation(i, j);
         let c = established_contact(
             law,
@@ -511,9 +524,9 @@ fn established<I: Isa>(
         );
         if c.touch {
             pairs.hist[k] = c.hist;
-            pairs.fd[k] = c.fd;
-            pairs.ft[k] = c.ft;
-            pairs.ov[k] = c.ov;
+            pairs.dashpot_force[k] = c.dashpot_force;
+            pairs.tangential_force[k] = c.tangential_force;
+            pairs.overlap[k] = c.overlap;
             slots.fx[k] = c.fx;
             slots.fz[k] = c.fz;
             sliding += c.sliding as usize;
@@ -580,13 +593,13 @@ fn closing_and_opening(
         let inv_r = 1.0 / r;
         let nx = dx * inv_r;
         let nz = dz * inv_r;
-        let [dvx, dvz, dsx, dsz] = g.mo[i].minus(&g.mo[j]);
+        let [dvx, dvz, dsx, dsz] = g.motion[i].minus(&g.motion[j]);
         let shift_t = dsz * nx - dsx * nz;
         if r2 >= s * s {
             // The contact opened during this step.
-            let late = end_correction(pairs.ov[k], s - r);
-            let f = pairs.fd[k] * late;
-            let ft = pairs.ft[k] * late;
+            let late = end_correction(pairs.overlap[k], s - r);
+            let f = pairs.dashpot_force[k] * late;
+            let ft = pairs.tangential_force[k] * late;
             // The spring's elongation when the contact opened, a fraction late + 1/2 into
             // this step: its energy is what is dropped.
             let at_open = pairs.hist[k] + (late + 0.5) * shift_t;
@@ -594,9 +607,9 @@ fn closing_and_opening(
             slots.fz[k] = f * nz + ft * nx;
             dropped += law.tangential_energy(at_open);
             pairs.hist[k] = 0.0;
-            pairs.fd[k] = 0.0;
-            pairs.ft[k] = 0.0;
-            pairs.ov[k] = -1.0;
+            pairs.dashpot_force[k] = 0.0;
+            pairs.tangential_force[k] = 0.0;
+            pairs.overlap[k] = -1.0;
             continue;
         }
         // A new contact.
@@ -606,9 +619,9 @@ fn closing_and_opening(
         let onset = Some(onset_fraction(delta, rate_n, dt));
         let pf = law.pair(delta, rate_n, pairs.hist[k], rate_t, shift_t, onset);
         pairs.hist[k] = pf.delta_t;
-        pairs.fd[k] = pf.f_damp;
-        pairs.ft[k] = pf.f_t;
-        pairs.ov[k] = delta;
+        pairs.dashpot_force[k] = pf.f_damp;
+        pairs.tangential_force[k] = pf.f_t;
+        pairs.overlap[k] = delta;
         slots.fx[k] = pf.f_n * nx - pf.f_t * nz;
         slots.fz[k] = pf.f_n * nz + pf.f_t * nx;
         onsets += 1;

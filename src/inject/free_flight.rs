@@ -17,9 +17,9 @@ pub(super) fn free_flight_plan(
     recorded: &[Vec<bool>],
     time_left: f64,
 ) -> Option<(Vec<usize>, u64)> {
-    let g = &sim.g;
-    let grav = sim.p.gravity;
-    let dt = sim.p.dt;
+    let g = &sim.grains;
+    let grav = sim.params.gravity;
+    let dt = sim.params.dt;
     if grav <= 0.0 {
         return None;
     }
@@ -66,7 +66,7 @@ pub(super) fn free_flight_plan(
             z_bed = z_bed.max(g.z[i] + 0.5 * g.d[i]);
         }
     }
-    let margin = d_max + sim.p.skin;
+    let margin = d_max + sim.params.skin;
     let mut tau = time_left;
     for &i in &flying {
         let (z, vz, r) = (g.z[i], g.vz[i], 0.5 * g.d[i]);
@@ -85,10 +85,10 @@ pub(super) fn free_flight_plan(
         }
     }
     // Pairs of flying grains: relative motion is uniform (gravity cancels).
-    let l = sim.p.box_l;
+    let l = sim.params.box_l;
     for (a, &i) in flying.iter().enumerate() {
         for &j in &flying[a + 1..] {
-            let reach = 0.5 * (g.d[i] + g.d[j]) + sim.p.skin;
+            let reach = 0.5 * (g.d[i] + g.d[j]) + sim.params.skin;
             let (ux, uz) = (g.vx[j] - g.vx[i], g.vz[j] - g.vz[i]);
             for shift in [-l, 0.0, l] {
                 let px = g.x[j] - g.x[i] + shift;
@@ -116,7 +116,7 @@ pub(super) fn free_flight_plan(
 impl Injection {
     /// The highest point grain i can reach in free flight (m).
     pub(super) fn ballistic_top(&self, i: usize) -> f64 {
-        let (g, grav) = (&self.sim.g, self.sim.p.gravity);
+        let (g, grav) = (&self.sim.grains, self.sim.params.gravity);
         let up = g.vz[i].max(0.0);
         if grav > 0.0 {
             g.z[i] + up * up / (2.0 * grav)
@@ -136,7 +136,7 @@ impl Injection {
         let Some(awake) = sim.awake() else {
             return self.stop_state().holds(ke_max, airborne);
         };
-        let g = &sim.g;
+        let g = &sim.grains;
         let c = sim.coordination();
         let moving_ok = awake.iter().all(|&i| {
             let i = i as usize;
@@ -144,7 +144,7 @@ impl Injection {
             let grounded = c[i] > 0
                 || match airborne {
                     Airborne::Nothing => false,
-                    Airborne::BelowZ0 => !self.above[i],
+                    Airborne::BelowZ0 => !self.reached_z0[i],
                 };
             reach < self.z0 && grounded
         });
@@ -166,7 +166,7 @@ impl Injection {
     /// The conditions of the stopping rule of the module doc, now.
     pub(super) fn stop_state(&self) -> StopState {
         let sim = &self.sim;
-        let g = &sim.g;
+        let g = &sim.grains;
         let live = |i: &usize| !sim.removed[*i];
         let out_of_reach = (0..g.len())
             .filter(live)
@@ -179,7 +179,7 @@ impl Injection {
             all_grounded: (0..g.len()).filter(live).all(grounded),
             above_grounded: (0..g.len())
                 .filter(live)
-                .all(|i| grounded(i) || !self.above[i]),
+                .all(|i| grounded(i) || !self.reached_z0[i]),
             ke: sim.kinetic_and_max_speed().0,
         }
     }

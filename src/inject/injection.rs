@@ -7,33 +7,43 @@ use super::*;
 /// bookkeeping of the module doc. [`inject`] steps it under the stopping rule; [`probe_stop`]
 /// steps it past the rule's stop to check what the rule would have missed.
 pub(super) struct Injection {
+    /// The bed and the incident grain, integrated.
     pub(super) sim: Simulation,
+    /// How recorded grains are counted (study or single impact).
     pub(super) mode: SweepMode,
-    pub(super) inc: usize,
+    /// The incident grain's index in the simulation (the last grain).
+    pub(super) incident: usize,
     /// The lowest of the heights' z0 (m): the stopping rule's, the freeze's, the skip's.
     pub(super) z0: f64,
     /// z0 of each listed height (m), the primary first.
     pub(super) z0s: Vec<f64>,
-    pub(super) e_inc: f64,
+    /// The incident grain's kinetic energy at the launch (J).
+    pub(super) incident_energy: f64,
+    /// The simulation's time (s) and step count at the launch.
     pub(super) t_start: f64,
     pub(super) s_start: u64,
     /// Per height, grain at or above its z0 after the last step: a grain crossed z0 upward in a
     /// step when this changes from false to true (z_prev < z0 <= z_now).
-    pub(super) up: Vec<Vec<bool>>,
+    pub(super) at_or_above: Vec<Vec<bool>>,
     /// Per height, grain recorded there.
     pub(super) recorded: Vec<Vec<bool>>,
     /// Grain has been at or above the lowest z0 since the launch (the incident grain from the
     /// start).
-    pub(super) above: Vec<bool>,
+    pub(super) reached_z0: Vec<bool>,
     /// Grain in contact after the last step (acceleration other than free fall).
     pub(super) contact: Vec<bool>,
-    /// Time since launch and velocity at each grain's last lift-off (module doc).
-    pub(super) lift: Vec<(f64, f64, f64)>,
+    /// Each grain's last lift-off (module doc).
+    pub(super) lift: Vec<LiftOff>,
+    /// The incident grain has touched the bed; the time since launch of its first contact (s,
+    /// NaN before).
     pub(super) touched: bool,
     pub(super) first_contact: f64,
+    /// The rebound (the incident grain's crossing of the primary z0) is recorded.
     pub(super) rebound_done: bool,
+    /// The records at the primary height, in the order of the crossings.
     pub(super) ejecta: Vec<Ejectum>,
-    pub(super) other: Vec<Ejectum>,
+    /// The records at the other heights, in the order of the crossings.
+    pub(super) other_heights: Vec<Ejectum>,
     /// Scratch of [`Injection::step`]: the (height, grain) that went to the other side of the
     /// height's z0 in the step.
     pub(super) crossed: Vec<(u32, u32)>,
@@ -43,6 +53,17 @@ pub(super) struct Injection {
     /// the active set's awake grains, or every grain still in the simulation without one.
     pub(super) n_removed: usize,
     pub(super) grain_steps: u64,
+}
+
+/// A grain's last lift-off: the end of the last step in which it went from contact to no
+/// contact (module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct LiftOff {
+    /// Time since launch (s).
+    pub(super) t: f64,
+    /// Velocity (m/s).
+    pub(super) vx: f64,
+    pub(super) vz: f64,
 }
 
 impl Injection {
@@ -71,32 +92,38 @@ impl Injection {
         // Simulated in spatial order (faster); records name the grains by their bed index.
         let (mut state, mut bed_index) = in_spatial_order(bed);
         state.grains.push(x0, z_launch, vx, vz, g, d_inc, m_inc);
-        let inc = state.grains.len() - 1;
-        bed_index.push(inc as u32);
+        let incident = state.grains.len() - 1;
+        bed_index.push(incident as u32);
         let mut sim = Simulation::new(p.sim, state)?;
         if let Some(a) = p.active_set {
             sim.enable_active_set(a);
         }
-        let n = sim.g.len();
-        let up: Vec<Vec<bool>> = z0s
+        let n = sim.grains.len();
+        let at_or_above: Vec<Vec<bool>> = z0s
             .iter()
-            .map(|&z0| sim.g.z.iter().map(|&z| z >= z0).collect())
+            .map(|&z0| sim.grains.z.iter().map(|&z| z >= z0).collect())
             .collect();
-        let grav = sim.p.gravity;
+        let grav = sim.params.gravity;
         let contact: Vec<bool> = (0..n)
-            .map(|i| sim.g.ax[i] != 0.0 || sim.g.az[i] != -grav)
+            .map(|i| sim.grains.ax[i] != 0.0 || sim.grains.az[i] != -grav)
             .collect();
-        let lift: Vec<(f64, f64, f64)> = (0..n).map(|i| (0.0, sim.g.vx[i], sim.g.vz[i])).collect();
+        let lift: Vec<LiftOff> = (0..n)
+            .map(|i| LiftOff {
+                t: 0.0,
+                vx: sim.grains.vx[i],
+                vz: sim.grains.vz[i],
+            })
+            .collect();
         Ok(Injection {
             mode,
-            inc,
+            incident,
             z0,
-            e_inc: 0.5 * m_inc * speed * speed,
+            incident_energy: 0.5 * m_inc * speed * speed,
             t_start: sim.t,
             s_start: sim.steps,
             recorded: vec![vec![false; n]; z0s.len()],
-            above: sim.g.z.iter().map(|&z| z >= z0).collect(),
-            up,
+            reached_z0: sim.grains.z.iter().map(|&z| z >= z0).collect(),
+            at_or_above,
             z0s,
             contact,
             lift,
@@ -104,7 +131,7 @@ impl Injection {
             first_contact: f64::NAN,
             rebound_done: false,
             ejecta: Vec::new(),
-            other: Vec::new(),
+            other_heights: Vec::new(),
             crossed: Vec::new(),
             bed_index,
             n_removed: 0,
@@ -125,13 +152,13 @@ impl Injection {
     /// One time step, the lift-offs and the crossings it made.
     pub(super) fn step(&mut self) {
         let sim = &mut self.sim;
-        let inc = self.inc;
+        let incident = self.incident;
         sim.step();
-        self.grain_steps += sim
-            .awake()
-            .map_or(sim.g.len() - self.n_removed, <[u32]>::len) as u64;
-        let grav = sim.p.gravity;
-        if !self.touched && (sim.g.ax[inc] != 0.0 || sim.g.az[inc] != -grav) {
+        self.grain_steps +=
+            sim.awake()
+                .map_or(sim.grains.len() - self.n_removed, <[u32]>::len) as u64;
+        let grav = sim.params.gravity;
+        if !self.touched && (sim.grains.ax[incident] != 0.0 || sim.grains.az[incident] != -grav) {
             self.touched = true;
             self.first_contact = sim.t - self.t_start;
         }
@@ -140,16 +167,20 @@ impl Injection {
         // grain): only they can have crossed it upward, and in most steps there are none.
         let crossed = &mut self.crossed;
         crossed.clear();
-        let n = sim.g.len();
-        let g = &sim.g;
+        let n = sim.grains.len();
+        let g = &sim.grains;
         let (ax, az, z) = (&g.ax[..n], &g.az[..n], &g.z[..n]);
         let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
         let (contact, lift) = (&mut self.contact[..n], &mut self.lift[..n]);
         // Grain i's contact state after this step, and its lift-off if it just left contact.
-        let update = |i: usize, contact: &mut [bool], lift: &mut [(f64, f64, f64)]| {
+        let update = |i: usize, contact: &mut [bool], lift: &mut [LiftOff]| {
             let now = (ax[i] != 0.0) | (az[i] != -grav);
             if contact[i] & !now {
-                lift[i] = (t_now, vx[i], vz[i]);
+                lift[i] = LiftOff {
+                    t: t_now,
+                    vx: vx[i],
+                    vz: vz[i],
+                };
             }
             contact[i] = now;
         };
@@ -159,7 +190,7 @@ impl Injection {
                 // or crossed z0: one pass over them with the first height, one more per other
                 // height, so that the crossings come in the order of the heights, then of the
                 // awake list.
-                let (z0, up) = (self.z0s[0], &self.up[0][..n]);
+                let (z0, up) = (self.z0s[0], &self.at_or_above[0][..n]);
                 for &i in awake {
                     let i = i as usize;
                     update(i, contact, lift);
@@ -167,7 +198,7 @@ impl Injection {
                         crossed.push((0, i as u32));
                     }
                 }
-                for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate().skip(1) {
+                for (h, (&z0, up)) in self.z0s.iter().zip(&self.at_or_above).enumerate().skip(1) {
                     let up = &up[..n];
                     for &i in awake {
                         if (z[i as usize] >= z0) != up[i as usize] {
@@ -196,7 +227,7 @@ impl Injection {
                         }
                     }
                 }
-                for (h, (&z0, up)) in self.z0s.iter().zip(&self.up).enumerate() {
+                for (h, (&z0, up)) in self.z0s.iter().zip(&self.at_or_above).enumerate() {
                     let up = &up[..n];
                     let changed = z
                         .iter()
@@ -216,40 +247,44 @@ impl Injection {
         for &(h, i) in &self.crossed {
             let (h, i) = (h as usize, i as usize);
             let z0 = self.z0s[h];
-            let up = sim.g.z[i] >= z0;
-            self.up[h][i] = up;
+            let up = sim.grains.z[i] >= z0;
+            self.at_or_above[h][i] = up;
             if !up {
                 continue;
             }
             if z0 == self.z0 {
-                self.above[i] = true;
+                self.reached_z0[i] = true;
             }
-            if self.recorded[h][i] || sim.removed[i] || sim.g.vz[i] <= 0.0 {
+            if self.recorded[h][i] || sim.removed[i] || sim.grains.vz[i] <= 0.0 {
                 continue;
             }
-            let is_rebound = i == inc;
+            let is_rebound = i == incident;
             if is_rebound && !self.touched {
                 continue;
             }
             self.recorded[h][i] = true;
-            let (vx, vz) = (sim.g.vx[i], sim.g.vz[i]);
+            let (vx, vz) = (sim.grains.vx[i], sim.grains.vz[i]);
             let t = sim.t - self.t_start;
-            let (lift_t, lift_vx, lift_vz) = if self.contact[i] {
-                (t, vx, vz)
+            let LiftOff {
+                t: lift_t,
+                vx: lift_vx,
+                vz: lift_vz,
+            } = if self.contact[i] {
+                LiftOff { t, vx, vz }
             } else {
                 self.lift[i]
             };
             let e = Ejectum {
                 grain: self.bed_index[i],
-                d: sim.g.d[i],
-                m: sim.g.m[i],
+                d: sim.grains.d[i],
+                m: sim.grains.m[i],
                 is_rebound,
                 vx,
                 vz,
                 speed: (vx * vx + vz * vz).sqrt(),
                 angle: libm::atan2(vz, vx).to_degrees(),
                 t,
-                x: sim.g.x[i],
+                x: sim.grains.x[i],
                 after_rebound: self.rebound_done,
                 height_index: h as u32,
                 lift_t,
@@ -258,7 +293,7 @@ impl Injection {
                 t_contact: t - self.first_contact,
             };
             if h > 0 {
-                self.other.push(e);
+                self.other_heights.push(e);
                 continue;
             }
             self.ejecta.push(e);
@@ -283,7 +318,7 @@ impl Injection {
             duration: self.elapsed(),
             steps: self.steps(),
             ejecta: self.ejecta,
-            other_heights: self.other,
+            other_heights: self.other_heights,
             first_contact: self.first_contact,
             stop,
         }
@@ -293,7 +328,7 @@ impl Injection {
 impl Injection {
     /// When `o`'s next frame is due: the time since launch it asks for, less half a step.
     fn due(&self, o: &dyn Observer) -> f64 {
-        o.next_time() - 0.5 * self.sim.p.dt
+        o.next_time() - 0.5 * self.sim.params.dt
     }
 
     /// Show `o` the state `k` steps' worth of time from now, the grains `flying` on their
@@ -301,14 +336,14 @@ impl Injection {
     /// grain where it is (k = 0: the state now); returns when the next frame is due.
     fn show(&self, o: &mut dyn Observer, flying: &[usize], k: u64) -> f64 {
         let sim = &self.sim;
-        let g = &sim.g;
+        let g = &sim.grains;
         let n = g.len();
         let (mut x, mut z) = (vec![f64::NAN; n], vec![f64::NAN; n]);
         for s in (0..n).filter(|&s| !sim.removed[s]) {
             let b = self.bed_index[s] as usize;
             (x[b], z[b]) = (g.x[s], g.z[s]);
         }
-        let tau = k as f64 * sim.p.dt;
+        let tau = k as f64 * sim.params.dt;
         for &s in flying {
             let b = self.bed_index[s] as usize;
             (x[b], z[b]) = sim.flight_position(s, tau);
@@ -327,7 +362,7 @@ impl Injection {
     /// as [`Injection::show`] evaluates it, at most one per step; returns when the next frame
     /// is due.
     fn show_skip(&self, o: &mut dyn Observer, flying: &[usize], n: u64, mut due: f64) -> f64 {
-        let dt = self.sim.p.dt;
+        let dt = self.sim.params.dt;
         let at = |k: u64| (self.sim.t + k as f64 * dt) - self.t_start;
         // The last step shown (0: the one before the skip, already looked at).
         let mut k = 0;
@@ -465,7 +500,7 @@ fn run_injection(
     mut observer: Option<&mut dyn Observer>,
 ) -> Result<(InjectionResult, Work), String> {
     let mut run = Injection::new(p, bed, launch)?;
-    let ke_max = run.e_inc * p.stop.energy_fraction;
+    let ke_max = run.incident_energy * p.stop.energy_fraction;
     let mut bands = [Band::default(); AWAKE_BANDS.len() + 1];
     // The time since launch from which the observer's next frame is due (never without one).
     let mut due = f64::INFINITY;
@@ -513,9 +548,9 @@ fn run_injection(
                     // Nothing unrecorded reached its z0 meanwhile (see `free_flight_plan`).
                     for &i in &flying {
                         for (h, &z0) in run.z0s.iter().enumerate() {
-                            run.up[h][i] = run.sim.g.z[i] >= z0;
+                            run.at_or_above[h][i] = run.sim.grains.z[i] >= z0;
                         }
-                        run.above[i] |= run.sim.g.z[i] >= run.z0;
+                        run.reached_z0[i] |= run.sim.grains.z[i] >= run.z0;
                     }
                 }
             }

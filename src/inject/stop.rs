@@ -83,7 +83,7 @@ pub fn probe_stop(
             let state = run.stop_state();
             for f in found.iter_mut().chain(std::iter::once(&mut rule)) {
                 let v = f.variant;
-                let ke_max = run.e_inc * v.energy_fraction;
+                let ke_max = run.incident_energy * v.energy_fraction;
                 let held = match v.airborne {
                     Some(a) => state.holds(ke_max, a),
                     None => state.out_of_reach && state.ke < ke_max,

@@ -39,11 +39,11 @@ pub struct RelaxArgs {
 /// Bed info with the summary figures of a running simulation.
 pub fn info_of(sim: &Simulation, at_rest: bool) -> BedInfo {
     let s = prep::summarize(sim);
-    let n = sim.g.len() as f64;
+    let n = sim.grains.len() as f64;
     BedInfo {
         t: sim.t,
         steps: sim.steps,
-        dt: sim.p.dt,
+        dt: sim.params.dt,
         z_b: s.z_b,
         kinetic_energy: s.kinetic_energy,
         max_speed: s.max_speed,
@@ -138,7 +138,7 @@ pub fn run(opt: &RelaxArgs) -> Result<()> {
         if at_rest { "at rest" } else { "stopped (step limit), not at rest" },
         sim.steps - steps0,
         sim.t * 1e3,
-        sim.p.dt,
+        sim.params.dt,
         start.elapsed().as_secs_f64(),
         info.z_b * 1e3,
         info.packing_fraction.unwrap_or(f64::NAN),
