@@ -138,19 +138,52 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
     );
     w.root_attr("weight_kind", f.weight_kind.as_str())
         .root_attr("per_injection", f.per_injection);
-    let mut cells = (vec![], vec![], vec![], vec![], vec![]);
-    let mut inj = (vec![], vec![], vec![], vec![]);
-    let mut smp = (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let cells = cells_table(&f.speeds);
+    let (injections, samples) = impact_tables(path, &f.speeds)?;
     for (k, s) in f.speeds.iter().enumerate() {
+        population_groups(&mut w, k, s);
+    }
+    w.table("/cells", &cells);
+    w.table("/injections", &injections);
+    w.table("/samples", &samples);
+    if !f.time_windows.is_empty() {
+        let (windows, window_samples) = time_window_tables(path, &f.time_windows)?;
+        w.table("/time_windows", &windows);
+        w.table("/time_window_samples", &window_samples);
+    }
+    w.write(path)
+}
+
+/// `/cells`: one row per (speed, impact angle) cell.
+fn cells_table(speeds: &[WeightedSpeed]) -> Table {
+    let (mut speed_index, mut speed, mut angle, mut weight, mut n_injections) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    for (k, s) in speeds.iter().enumerate() {
         for (j, (&a, &cw)) in s.angles.iter().zip(&s.cell_weights).enumerate() {
-            cells.0.push(k as u64);
-            cells.1.push(s.speed);
-            cells.2.push(a);
-            cells.3.push(cw);
-            cells
-                .4
-                .push(s.impacts.iter().filter(|i| i.cell == j).count() as u64);
+            speed_index.push(k as u64);
+            speed.push(s.speed);
+            angle.push(a);
+            weight.push(cw);
+            n_injections.push(s.impacts.iter().filter(|i| i.cell == j).count() as u64);
         }
+    }
+    let mut t = Table::new();
+    t.push("speed_index", "1", speed_index)
+        .push("speed", "m/s", speed)
+        .push("angle", "deg", angle)
+        .push("weight", "1", weight)
+        .push("n_injections", "1", n_injections);
+    t
+}
+
+/// `/injections` (one row per impact) and `/samples` (one row per ejectum, naming its impact's
+/// row); an error if a speed's sample weights or v* values do not match its ejecta.
+fn impact_tables(path: &Path, speeds: &[WeightedSpeed]) -> Result<(Table, Table), IoError> {
+    let (mut speed_index, mut cell, mut ejecta_row, mut n_ejecta) =
+        (vec![], vec![], vec![], vec![]);
+    let (mut impact, mut angle, mut speed, mut is_rebound, mut weight, mut v_star) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    for (k, s) in speeds.iter().enumerate() {
         let n_samples: usize = s.impacts.iter().map(|i| i.ejecta.len()).sum();
         if s.sample_weights.len() != n_samples || s.sample_v_star.len() != n_samples {
             return Err(IoError::Write {
@@ -166,69 +199,71 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
         }
         let mut q = 0;
         for (i, imp) in s.impacts.iter().enumerate() {
-            let row = inj.0.len() as u64;
-            inj.0.push(k as u64);
-            inj.1.push(imp.cell as u64);
-            inj.2
-                .push(s.ejecta_rows.get(i).copied().unwrap_or(u64::MAX));
-            inj.3.push(imp.ejecta.len() as u64);
+            let row = speed_index.len() as u64;
+            speed_index.push(k as u64);
+            cell.push(imp.cell as u64);
+            ejecta_row.push(s.ejecta_rows.get(i).copied().unwrap_or(u64::MAX));
+            n_ejecta.push(imp.ejecta.len() as u64);
             for e in &imp.ejecta {
-                smp.0.push(row);
-                smp.1.push(e.angle);
-                smp.2.push(e.speed);
-                smp.3.push(e.is_rebound);
-                smp.4.push(s.sample_weights[q]);
-                smp.5.push(s.sample_v_star[q]);
+                impact.push(row);
+                angle.push(e.angle);
+                speed.push(e.speed);
+                is_rebound.push(e.is_rebound);
+                weight.push(s.sample_weights[q]);
+                v_star.push(s.sample_v_star[q]);
                 q += 1;
             }
         }
-        let g = format!("/speed_{k}");
-        w.group_attr(&g, "speed", s.speed);
-        for p in &s.populations {
-            let pg = format!("{g}/{}", p.population);
-            hist_datasets(&mut w, &pg, "angle", "deg", "1/deg", &p.angle);
-            hist_datasets(&mut w, &pg, "vstar", "1", "1", &p.vstar);
-            w.dataset(&format!("{pg}/mean_speed"), "m/s", vec![p.mean_speed])
-                .group_attr(&pg, "speed", s.speed)
-                .group_attr(
-                    &pg,
-                    "angle_normalisation",
-                    crate::weighting::ANGLE_NORMALISATION,
-                )
-                .group_attr(
-                    &pg,
-                    "vstar_normalisation",
-                    crate::weighting::VSTAR_NORMALISATION,
-                )
-                .group_attr(&pg, "n_ejecta", p.n_ejecta)
-                .group_attr(&pg, "effective_entries", p.effective_entries);
-        }
     }
-    let mut t = Table::new();
-    t.push("speed_index", "1", cells.0)
-        .push("speed", "m/s", cells.1)
-        .push("angle", "deg", cells.2)
-        .push("weight", "1", cells.3)
-        .push("n_injections", "1", cells.4);
-    w.table("/cells", &t);
-    let mut t = Table::new();
-    t.push("speed_index", "1", inj.0)
-        .push("cell", "1", inj.1)
-        .push("ejecta_row", "1", inj.2)
-        .push("n_ejecta", "1", inj.3);
-    w.table("/injections", &t);
-    let mut t = Table::new();
-    t.push("impact", "1", smp.0)
-        .push("angle", "deg", smp.1)
-        .push("speed", "m/s", smp.2)
-        .push("is_rebound", "1", super::Column::from_bools(&smp.3))
-        .push("weight", "1", smp.4)
-        .push("v_star", "1", smp.5);
-    w.table("/samples", &t);
-    if !f.time_windows.is_empty() {
-        let tw = &f.time_windows;
-        let mut t = Table::new();
-        t.push(
+    let mut injections = Table::new();
+    injections
+        .push("speed_index", "1", speed_index)
+        .push("cell", "1", cell)
+        .push("ejecta_row", "1", ejecta_row)
+        .push("n_ejecta", "1", n_ejecta);
+    let mut samples = Table::new();
+    samples
+        .push("impact", "1", impact)
+        .push("angle", "deg", angle)
+        .push("speed", "m/s", speed)
+        .push("is_rebound", "1", super::Column::from_bools(&is_rebound))
+        .push("weight", "1", weight)
+        .push("v_star", "1", v_star);
+    Ok((injections, samples))
+}
+
+/// `/speed_K/{all,rebound,bed}/`: the histograms and attributes of each population at speed
+/// `k`, and the group's `speed` attribute.
+fn population_groups(w: &mut H5Writer, k: usize, s: &WeightedSpeed) {
+    let g = format!("/speed_{k}");
+    w.group_attr(&g, "speed", s.speed);
+    for p in &s.populations {
+        let pg = format!("{g}/{}", p.population);
+        hist_datasets(w, &pg, "angle", "deg", "1/deg", &p.angle);
+        hist_datasets(w, &pg, "vstar", "1", "1", &p.vstar);
+        w.dataset(&format!("{pg}/mean_speed"), "m/s", vec![p.mean_speed])
+            .group_attr(&pg, "speed", s.speed)
+            .group_attr(
+                &pg,
+                "angle_normalisation",
+                crate::weighting::ANGLE_NORMALISATION,
+            )
+            .group_attr(
+                &pg,
+                "vstar_normalisation",
+                crate::weighting::VSTAR_NORMALISATION,
+            )
+            .group_attr(&pg, "n_ejecta", p.n_ejecta)
+            .group_attr(&pg, "effective_entries", p.effective_entries);
+    }
+}
+
+/// `/time_windows` (one row per speed and window) and `/time_window_samples` (one row per bed
+/// ejectum of a window); an error if a window's samples are of unequal lengths.
+fn time_window_tables(path: &Path, tw: &[TimeWindowSample]) -> Result<(Table, Table), IoError> {
+    let mut windows = Table::new();
+    windows
+        .push(
             "speed_index",
             "1",
             tw.iter().map(|x| x.speed_index as u64).collect::<Vec<_>>(),
@@ -255,28 +290,26 @@ pub fn write_weighted(path: &Path, f: &WeightedFile) -> Result<String, IoError> 
             "1",
             tw.iter().map(|x| x.v_star.len() as u64).collect::<Vec<_>>(),
         );
-        w.table("/time_windows", &t);
-        let (mut row, mut vs, mut vzs, mut ws) = (vec![], vec![], vec![], vec![]);
-        for (r, x) in tw.iter().enumerate() {
-            if x.vz_star.len() != x.v_star.len() || x.weights.len() != x.v_star.len() {
-                return Err(IoError::Write {
-                    path: path.display().to_string(),
-                    detail: format!("time window {r}: samples of unequal lengths"),
-                });
-            }
-            row.extend(std::iter::repeat_n(r as u64, x.v_star.len()));
-            vs.extend_from_slice(&x.v_star);
-            vzs.extend_from_slice(&x.vz_star);
-            ws.extend_from_slice(&x.weights);
+    let (mut row, mut vs, mut vzs, mut ws) = (vec![], vec![], vec![], vec![]);
+    for (r, x) in tw.iter().enumerate() {
+        if x.vz_star.len() != x.v_star.len() || x.weights.len() != x.v_star.len() {
+            return Err(IoError::Write {
+                path: path.display().to_string(),
+                detail: format!("time window {r}: samples of unequal lengths"),
+            });
         }
-        let mut t = Table::new();
-        t.push("row", "1", row)
-            .push("v_star", "1", vs)
-            .push("vz_star", "1", vzs)
-            .push("weight", "1", ws);
-        w.table("/time_window_samples", &t);
+        row.extend(std::iter::repeat_n(r as u64, x.v_star.len()));
+        vs.extend_from_slice(&x.v_star);
+        vzs.extend_from_slice(&x.vz_star);
+        ws.extend_from_slice(&x.weights);
     }
-    w.write(path)
+    let mut samples = Table::new();
+    samples
+        .push("row", "1", row)
+        .push("v_star", "1", vs)
+        .push("vz_star", "1", vzs)
+        .push("weight", "1", ws);
+    Ok((windows, samples))
 }
 
 fn read_hist(f: &H5File, g: &str, name: &str) -> Result<StoredHist, IoError> {
@@ -292,7 +325,39 @@ fn read_hist(f: &H5File, g: &str, name: &str) -> Result<StoredHist, IoError> {
 pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
     let hint = Some("regenerate it with `splash weight`");
     let (f, prov) = H5File::open_checked(path, FileKind::Weighted, WEIGHTED_FORMAT_VERSION, hint)?;
-    let need = |g: &str, n: &str| f.invalid(format!("{g}/{n} missing or of the wrong type"));
+    let mut speeds = read_impacts(&f)?;
+    for (k, s) in speeds.iter_mut().enumerate() {
+        s.populations = read_populations(&f, k)?;
+    }
+    let time_windows = if f.has_group("/time_windows") {
+        read_time_windows(&f)?
+    } else {
+        Vec::new()
+    };
+    Ok(WeightedFile {
+        config_toml: prov.config,
+        inputs: prov.inputs,
+        weight_kind: f.attr_str("/", "weight_kind")?,
+        per_injection: f.attr_bool("/", "per_injection")?,
+        speeds,
+        time_windows,
+    })
+}
+
+/// The error of a weighted file's dataset `g/n` that is missing or of the wrong type.
+fn missing(f: &H5File, g: &str, n: &str) -> IoError {
+    f.invalid(format!("{g}/{n} missing or of the wrong type"))
+}
+
+/// The f64 column `n` of table `t` (the group `g` of file `f`), or the error naming it.
+fn f64_column<'t>(f: &H5File, t: &'t Table, g: &str, n: &str) -> Result<&'t [f64], IoError> {
+    t.f64(n).ok_or_else(|| missing(f, g, n))
+}
+
+/// The speeds of a weighted file from `/cells`, `/injections` and `/samples`: angles, cell
+/// weights, impacts with their ejecta, ejecta rows, sample weights and v* (no populations).
+fn read_impacts(f: &H5File) -> Result<Vec<WeightedSpeed>, IoError> {
+    let need = |g: &str, n: &str| missing(f, g, n);
     let cells = f.read_table("/cells")?;
     let inj = f.read_table("/injections")?;
     let smp = f.read_table("/samples")?;
@@ -378,88 +443,79 @@ pub fn read_weighted(path: &Path) -> Result<WeightedFile, IoError> {
         speeds[k].sample_weights.push(s_w[r]);
         speeds[k].sample_v_star.push(s_vs[r]);
     }
-    for (k, s) in speeds.iter_mut().enumerate() {
-        let g = format!("/speed_{k}");
-        for pop in f.group_names(&g)? {
-            let pg = format!("{g}/{pop}");
-            s.populations.push(PopulationHists {
-                angle: read_hist(&f, &pg, "angle")?,
-                vstar: read_hist(&f, &pg, "vstar")?,
-                mean_speed: f
-                    .read::<f64>(&format!("{pg}/mean_speed"))?
-                    .first()
-                    .copied()
-                    .unwrap_or(f64::NAN),
-                n_ejecta: f.attr_u64(&pg, "n_ejecta")?,
-                effective_entries: f.attr_f64(&pg, "effective_entries")?,
-                population: pop,
-            });
-        }
+    Ok(speeds)
+}
+
+/// The populations stored under `/speed_K/` for speed `k`.
+fn read_populations(f: &H5File, k: usize) -> Result<Vec<PopulationHists>, IoError> {
+    let g = format!("/speed_{k}");
+    let mut populations = Vec::new();
+    for pop in f.group_names(&g)? {
+        let pg = format!("{g}/{pop}");
+        populations.push(PopulationHists {
+            angle: read_hist(f, &pg, "angle")?,
+            vstar: read_hist(f, &pg, "vstar")?,
+            mean_speed: f
+                .read::<f64>(&format!("{pg}/mean_speed"))?
+                .first()
+                .copied()
+                .unwrap_or(f64::NAN),
+            n_ejecta: f.attr_u64(&pg, "n_ejecta")?,
+            effective_entries: f.attr_f64(&pg, "effective_entries")?,
+            population: pop,
+        });
     }
-    let mut time_windows = Vec::new();
-    if f.has_group("/time_windows") {
-        let tw = f.read_table("/time_windows")?;
-        let ts = f.read_table("/time_window_samples")?;
-        fn col<'t>(
-            t: &'t super::table::Table,
-            g: &str,
-            n: &str,
-            need: &dyn Fn(&str, &str) -> IoError,
-        ) -> Result<&'t [f64], IoError> {
-            t.f64(n).ok_or_else(|| need(g, n))
-        }
-        let col = |t, g, n| col(t, g, n, &need);
-        let si = tw
-            .u64("speed_index")
-            .ok_or_else(|| need("/time_windows", "speed_index"))?;
-        let wi = tw
-            .u64("window")
-            .ok_or_else(|| need("/time_windows", "window"))?;
-        let (lo, hi) = (
-            col(&tw, "/time_windows", "t_lo")?,
-            col(&tw, "/time_windows", "t_hi")?,
-        );
-        let (ms, mz) = (
-            col(&tw, "/time_windows", "mean_speed")?,
-            col(&tw, "/time_windows", "mean_vz")?,
-        );
-        for r in 0..tw.rows() {
-            time_windows.push(TimeWindowSample {
-                speed_index: si[r] as usize,
-                window: wi[r] as usize,
-                t_lo: lo[r],
-                t_hi: hi[r],
-                mean_speed: ms[r],
-                mean_vz: mz[r],
-                v_star: vec![],
-                vz_star: vec![],
-                weights: vec![],
-            });
-        }
-        let g = "/time_window_samples";
-        let row = ts.u64("row").ok_or_else(|| need(g, "row"))?;
-        let (vs, vz, w) = (
-            col(&ts, g, "v_star")?,
-            col(&ts, g, "vz_star")?,
-            col(&ts, g, "weight")?,
-        );
-        for r in 0..ts.rows() {
-            let x = time_windows
-                .get_mut(row[r] as usize)
-                .ok_or_else(|| f.invalid(format!("{g}/row[{r}] out of range")))?;
-            x.v_star.push(vs[r]);
-            x.vz_star.push(vz[r]);
-            x.weights.push(w[r]);
-        }
+    Ok(populations)
+}
+
+/// `/time_windows` and `/time_window_samples` back as the windows' samples.
+fn read_time_windows(f: &H5File) -> Result<Vec<TimeWindowSample>, IoError> {
+    let tw = f.read_table("/time_windows")?;
+    let ts = f.read_table("/time_window_samples")?;
+    let si = tw
+        .u64("speed_index")
+        .ok_or_else(|| missing(f, "/time_windows", "speed_index"))?;
+    let wi = tw
+        .u64("window")
+        .ok_or_else(|| missing(f, "/time_windows", "window"))?;
+    let (lo, hi) = (
+        f64_column(f, &tw, "/time_windows", "t_lo")?,
+        f64_column(f, &tw, "/time_windows", "t_hi")?,
+    );
+    let (ms, mz) = (
+        f64_column(f, &tw, "/time_windows", "mean_speed")?,
+        f64_column(f, &tw, "/time_windows", "mean_vz")?,
+    );
+    let mut time_windows = Vec::with_capacity(tw.rows());
+    for r in 0..tw.rows() {
+        time_windows.push(TimeWindowSample {
+            speed_index: si[r] as usize,
+            window: wi[r] as usize,
+            t_lo: lo[r],
+            t_hi: hi[r],
+            mean_speed: ms[r],
+            mean_vz: mz[r],
+            v_star: vec![],
+            vz_star: vec![],
+            weights: vec![],
+        });
     }
-    Ok(WeightedFile {
-        config_toml: prov.config,
-        inputs: prov.inputs,
-        weight_kind: f.attr_str("/", "weight_kind")?,
-        per_injection: f.attr_bool("/", "per_injection")?,
-        speeds,
-        time_windows,
-    })
+    let g = "/time_window_samples";
+    let row = ts.u64("row").ok_or_else(|| missing(f, g, "row"))?;
+    let (vs, vz, w) = (
+        f64_column(f, &ts, g, "v_star")?,
+        f64_column(f, &ts, g, "vz_star")?,
+        f64_column(f, &ts, g, "weight")?,
+    );
+    for r in 0..ts.rows() {
+        let x = time_windows
+            .get_mut(row[r] as usize)
+            .ok_or_else(|| f.invalid(format!("{g}/row[{r}] out of range")))?;
+        x.v_star.push(vs[r]);
+        x.vz_star.push(vz[r]);
+        x.weights.push(w[r]);
+    }
+    Ok(time_windows)
 }
 
 /// One fitted parameter as stored.

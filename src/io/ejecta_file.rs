@@ -75,8 +75,36 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
     if e.records.windows(2).any(|p| p[0].index >= p[1].index) {
         w.refuse("injection records are not sorted by index without repeats");
     }
-    let r = &e.records;
     let n_beds = e.bed_hash.split(',').count() as u64;
+    w.table("/injections", &injections_table(&e.records, n_beds));
+    w.table("/cells", &cells_table(&e.cells));
+    w.dataset_attr("/injections/stop_reason", "codes", "0 settled, 1 time cap");
+    // Every record with its injection's row: the primary height's first, then the others'.
+    let rows: Vec<(u64, &Ejectum)> = e
+        .records
+        .iter()
+        .enumerate()
+        .flat_map(|(row, x)| {
+            x.result
+                .ejecta
+                .iter()
+                .chain(&x.result.other_heights)
+                .map(move |e| (row as u64, e))
+        })
+        .collect();
+    if rows
+        .iter()
+        .any(|(_, x)| x.height_index as usize >= e.heights.len())
+    {
+        w.refuse("a record names a height the sweep does not list");
+    }
+    w.table("/ejecta", &ejecta_table(&rows));
+    w.dataset("/heights", "mean diameters above z_b", e.heights.clone());
+    w.write(path)
+}
+
+/// `/injections`: one row per injection record (`n_beds`: the sweep's number of beds).
+fn injections_table(r: &[InjectionRecord], n_beds: u64) -> Table {
     let f = |g: &dyn Fn(&InjectionRecord) -> f64| -> Vec<f64> { r.iter().map(g).collect() };
     let u = |g: &dyn Fn(&InjectionRecord) -> u64| -> Vec<u64> { r.iter().map(g).collect() };
     let rebound: Vec<bool> = r.iter().map(|x| x.result.rebound().is_some()).collect();
@@ -110,9 +138,11 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         )
         .push("ejecta_energy", "J", f(&|x| x.result.ejecta_energy()))
         .push("first_contact", "s", f(&|x| x.result.first_contact));
-    w.table("/injections", &inj);
-    // The splash function per cell, each figure with its standard error.
-    let cells = &e.cells;
+    inj
+}
+
+/// `/cells`: the splash function per cell, each figure with its standard error.
+fn cells_table(cells: &[CellSummary]) -> Table {
     let cf = |g: &dyn Fn(&CellSummary) -> f64| -> Vec<f64> { cells.iter().map(g).collect() };
     let mut ct = Table::new();
     ct.push("speed", "m/s", cf(&|c| c.speed))
@@ -140,25 +170,11 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
         .push("ejecta_speed_se", "m/s", cf(&|c| c.ejecta_speed.se))
         .push("ejected_mass", "kg", cf(&|c| c.ejected_mass.mean))
         .push("ejected_mass_se", "kg", cf(&|c| c.ejected_mass.se));
-    w.table("/cells", &ct);
-    w.dataset_attr("/injections/stop_reason", "codes", "0 settled, 1 time cap");
-    let rows: Vec<(u64, &Ejectum)> = r
-        .iter()
-        .enumerate()
-        .flat_map(|(row, x)| {
-            x.result
-                .ejecta
-                .iter()
-                .chain(&x.result.other_heights)
-                .map(move |e| (row as u64, e))
-        })
-        .collect();
-    if rows
-        .iter()
-        .any(|(_, x)| x.height_index as usize >= e.heights.len())
-    {
-        w.refuse("a record names a height the sweep does not list");
-    }
+    ct
+}
+
+/// `/ejecta`: one row per record, given with its injection's row in `/injections`.
+fn ejecta_table(rows: &[(u64, &Ejectum)]) -> Table {
     let ef = |g: &dyn Fn(&Ejectum) -> f64| -> Vec<f64> { rows.iter().map(|(_, e)| g(e)).collect() };
     let eb = |g: &dyn Fn(&Ejectum) -> bool| -> Column {
         Column::from_bools(&rows.iter().map(|(_, e)| g(e)).collect::<Vec<_>>())
@@ -193,9 +209,20 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
     .push("lift_vx", "m/s", ef(&|e| e.lift_vx))
     .push("lift_vz", "m/s", ef(&|e| e.lift_vz))
     .push("t_contact", "s", ef(&|e| e.t_contact));
-    w.table("/ejecta", &ej);
-    w.dataset("/heights", "mean diameters above z_b", e.heights.clone());
-    w.write(path)
+    ej
+}
+
+/// The error of a dataset `/g/name` that is missing or not of type `ty`.
+fn missing(f: &H5File, g: &str, name: &str, ty: &str) -> IoError {
+    f.invalid(format!("/{g}/{name} missing or not of type {ty}"))
+}
+
+/// Column `name` of table `t` (the group `g` of file `f`) by the typed getter `get`, or return
+/// the error naming it.
+macro_rules! column {
+    ($f:expr, $t:expr, $g:expr, $name:expr, $get:ident, $ty:expr) => {
+        $t.$get($name).ok_or_else(|| missing(&$f, $g, $name, $ty))?
+    };
 }
 
 /// Read and check an ejecta file: kind, format version, content hash, table shapes, row order,
@@ -206,7 +233,45 @@ pub fn read_ejecta(path: &Path) -> Result<EjectaFile, IoError> {
 
 fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
     let (f, prov) = H5File::open_checked(path, FileKind::Ejecta, EJECTA_FORMAT_VERSION, None)?;
-    let shard = match f.attr_opt("/", "shard")? {
+    let shard = read_shard(&f)?;
+    let inj = f.read_table("/injections")?;
+    let ej = f.read_table("/ejecta")?;
+    let heights = f.read::<f64>("/heights")?;
+    let mut records = read_records(&f, &inj)?;
+    attach_ejecta(&f, &ej, heights.len(), &mut records)?;
+    let n_bed = column!(f, inj, "injections", "n_bed_ejecta", u64, "u64");
+    for (i, r) in records.iter().enumerate() {
+        if r.result.n_bed_ejecta() != n_bed[i] {
+            return Err(f.invalid(format!(
+                "/injections/n_bed_ejecta[{i}] = {} but /ejecta holds {} bed ejecta for it",
+                n_bed[i],
+                r.result.n_bed_ejecta()
+            )));
+        }
+    }
+    let ct = f.read_table("/cells")?;
+    let cells = read_cells(&f, &ct)?;
+    let bed_hash = prov
+        .inputs
+        .iter()
+        .find(|(n, _)| n == "bed")
+        .map(|(_, h)| h.clone())
+        .ok_or_else(|| f.invalid("root attribute inputs names no bed"))?;
+    Ok(EjectaFile {
+        config_toml: prov.config,
+        bed_hash,
+        mode: f.attr_str("/", "mode")?,
+        total: f.attr_u64("/", "total_injections")?,
+        shard,
+        heights,
+        records,
+        cells,
+    })
+}
+
+/// The root attribute `shard` = "I/N", if present.
+fn read_shard(f: &H5File) -> Result<Option<(u64, u64)>, IoError> {
+    Ok(match f.attr_opt("/", "shard")? {
         None => None,
         Some(_) => {
             let s = f.attr_str("/", "shard")?;
@@ -215,51 +280,22 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
                 .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)));
             Some(parsed.ok_or_else(|| f.invalid(format!("root attribute shard = {s:?}")))?)
         }
-    };
-    let inj = f.read_table("/injections")?;
-    let ej = f.read_table("/ejecta")?;
-    let need = |g: &str, name: &str, ty: &str| {
-        f.invalid(format!("/{g}/{name} missing or not of type {ty}"))
-    };
-    macro_rules! col {
-        ($t:expr, $g:expr, $name:expr, $get:ident, $ty:expr) => {
-            $t.$get($name).ok_or_else(|| need($g, $name, $ty))?
-        };
-    }
-    let index = col!(inj, "injections", "index", u64, "u64");
-    let speed = col!(inj, "injections", "speed", f64, "f64");
-    let angle = col!(inj, "injections", "angle", f64, "f64");
-    let cell = col!(inj, "injections", "cell", u64, "u64");
-    let k = col!(inj, "injections", "k", u64, "u64");
-    let x0 = col!(inj, "injections", "x0", f64, "f64");
-    let seed = col!(inj, "injections", "seed", u64, "u64");
-    let duration = col!(inj, "injections", "duration", f64, "f64");
-    let steps = col!(inj, "injections", "steps", u64, "u64");
-    let stop = col!(inj, "injections", "stop_reason", u8, "u8");
-    let n_bed = col!(inj, "injections", "n_bed_ejecta", u64, "u64");
-    let row = col!(ej, "ejecta", "injection", u64, "u64");
-    let grain = col!(ej, "ejecta", "grain", u32, "u32");
-    let d = col!(ej, "ejecta", "d", f64, "f64");
-    let m = col!(ej, "ejecta", "m", f64, "f64");
-    let vx = col!(ej, "ejecta", "vx", f64, "f64");
-    let vz = col!(ej, "ejecta", "vz", f64, "f64");
-    let sp = col!(ej, "ejecta", "speed", f64, "f64");
-    let an = col!(ej, "ejecta", "angle", f64, "f64");
-    let t = col!(ej, "ejecta", "t", f64, "f64");
-    let x = col!(ej, "ejecta", "x", f64, "f64");
-    let is_reb = ej
-        .bools("is_rebound")
-        .ok_or_else(|| need("ejecta", "is_rebound", "u8 0/1"))?;
-    let after = ej
-        .bools("after_rebound")
-        .ok_or_else(|| need("ejecta", "after_rebound", "u8 0/1"))?;
-    let hidx = col!(ej, "ejecta", "height_index", u32, "u32");
-    let lift_t = col!(ej, "ejecta", "lift_t", f64, "f64");
-    let lift_vx = col!(ej, "ejecta", "lift_vx", f64, "f64");
-    let lift_vz = col!(ej, "ejecta", "lift_vz", f64, "f64");
-    let t_contact = col!(ej, "ejecta", "t_contact", f64, "f64");
-    let first_contact = col!(inj, "injections", "first_contact", f64, "f64");
-    let heights = f.read::<f64>("/heights")?;
+    })
+}
+
+/// The records of `/injections`, without their ejecta; the indices must increase.
+fn read_records(f: &H5File, inj: &Table) -> Result<Vec<InjectionRecord>, IoError> {
+    let index = column!(f, inj, "injections", "index", u64, "u64");
+    let speed = column!(f, inj, "injections", "speed", f64, "f64");
+    let angle = column!(f, inj, "injections", "angle", f64, "f64");
+    let cell = column!(f, inj, "injections", "cell", u64, "u64");
+    let k = column!(f, inj, "injections", "k", u64, "u64");
+    let x0 = column!(f, inj, "injections", "x0", f64, "f64");
+    let seed = column!(f, inj, "injections", "seed", u64, "u64");
+    let duration = column!(f, inj, "injections", "duration", f64, "f64");
+    let steps = column!(f, inj, "injections", "steps", u64, "u64");
+    let stop = column!(f, inj, "injections", "stop_reason", u8, "u8");
+    let first_contact = column!(f, inj, "injections", "first_contact", f64, "f64");
     let mut records = Vec::with_capacity(inj.rows());
     for i in 0..inj.rows() {
         if i > 0 && index[i - 1] >= index[i] {
@@ -289,6 +325,38 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
             },
         });
     }
+    Ok(records)
+}
+
+/// The rows of `/ejecta` into their injections' records, each at its height (of `n_heights`);
+/// the rows must come in the order of their injections.
+fn attach_ejecta(
+    f: &H5File,
+    ej: &Table,
+    n_heights: usize,
+    records: &mut [InjectionRecord],
+) -> Result<(), IoError> {
+    let row = column!(f, ej, "ejecta", "injection", u64, "u64");
+    let grain = column!(f, ej, "ejecta", "grain", u32, "u32");
+    let d = column!(f, ej, "ejecta", "d", f64, "f64");
+    let m = column!(f, ej, "ejecta", "m", f64, "f64");
+    let vx = column!(f, ej, "ejecta", "vx", f64, "f64");
+    let vz = column!(f, ej, "ejecta", "vz", f64, "f64");
+    let sp = column!(f, ej, "ejecta", "speed", f64, "f64");
+    let an = column!(f, ej, "ejecta", "angle", f64, "f64");
+    let t = column!(f, ej, "ejecta", "t", f64, "f64");
+    let x = column!(f, ej, "ejecta", "x", f64, "f64");
+    let is_reb = ej
+        .bools("is_rebound")
+        .ok_or_else(|| missing(f, "ejecta", "is_rebound", "u8 0/1"))?;
+    let after = ej
+        .bools("after_rebound")
+        .ok_or_else(|| missing(f, "ejecta", "after_rebound", "u8 0/1"))?;
+    let hidx = column!(f, ej, "ejecta", "height_index", u32, "u32");
+    let lift_t = column!(f, ej, "ejecta", "lift_t", f64, "f64");
+    let lift_vx = column!(f, ej, "ejecta", "lift_vx", f64, "f64");
+    let lift_vz = column!(f, ej, "ejecta", "lift_vz", f64, "f64");
+    let t_contact = column!(f, ej, "ejecta", "t_contact", f64, "f64");
     for j in 0..ej.rows() {
         let r = row[j] as usize;
         if r >= records.len() || (j > 0 && row[j - 1] > row[j]) {
@@ -296,11 +364,10 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
                 "/ejecta/injection[{j}] = {r}: out of range or out of order"
             )));
         }
-        if hidx[j] as usize >= heights.len() {
+        if hidx[j] as usize >= n_heights {
             return Err(f.invalid(format!(
                 "/ejecta/height_index[{j}] = {}: /heights lists {} heights",
-                hidx[j],
-                heights.len()
+                hidx[j], n_heights
             )));
         }
         let res = &mut records[r].result;
@@ -328,33 +395,7 @@ fn read_inner(path: &Path) -> Result<EjectaFile, IoError> {
             t_contact: t_contact[j],
         });
     }
-    for (i, r) in records.iter().enumerate() {
-        if r.result.n_bed_ejecta() != n_bed[i] {
-            return Err(f.invalid(format!(
-                "/injections/n_bed_ejecta[{i}] = {} but /ejecta holds {} bed ejecta for it",
-                n_bed[i],
-                r.result.n_bed_ejecta()
-            )));
-        }
-    }
-    let ct = f.read_table("/cells")?;
-    let cells = read_cells(&f, &ct)?;
-    let bed_hash = prov
-        .inputs
-        .iter()
-        .find(|(n, _)| n == "bed")
-        .map(|(_, h)| h.clone())
-        .ok_or_else(|| f.invalid("root attribute inputs names no bed"))?;
-    Ok(EjectaFile {
-        config_toml: prov.config,
-        bed_hash,
-        mode: f.attr_str("/", "mode")?,
-        total: f.attr_u64("/", "total_injections")?,
-        shard,
-        heights,
-        records,
-        cells,
-    })
+    Ok(())
 }
 
 /// The `/cells` table back as the summaries it was written from.
