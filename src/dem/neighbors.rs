@@ -328,6 +328,66 @@ impl NeighborList {
             return;
         }
         self.kept = None;
+        let nrows = self.sort_into_cells(x, z, removed, ncols, cw, nrows_max);
+        // Grain pairs, in (i, j) order.
+        let mut new = std::mem::take(&mut self.spare);
+        new.clear();
+        // The full search (no grain is known not to have moved).
+        for i in 0..n {
+            let cell = self.grain_cell[i];
+            if cell == u32::MAX {
+                continue;
+            }
+            self.row_buf.clear();
+            let row = &mut self.row_buf;
+            around(
+                &self.cell_start,
+                &self.cell_items,
+                cell,
+                ncols,
+                nrows,
+                |j| {
+                    let ju = j as usize;
+                    if ju > i {
+                        let dx = min_image(x[ju] - x[i], box_l, hl);
+                        let dz = z[ju] - z[i];
+                        let cut = 0.5 * (d[i] + d[ju]) + self.skin;
+                        if dx * dx + dz * dz < cut * cut {
+                            row.push(j);
+                        }
+                    }
+                },
+            );
+            self.row_buf.sort_unstable();
+            self.row_buf.dedup();
+            for &j in &self.row_buf {
+                let ju = j as usize;
+                let dx = min_image(x[ju] - x[i], box_l, hl);
+                let dz = z[ju] - z[i];
+                let s = 0.5 * (d[i] + d[ju]);
+                new.push(i as u32, j, s, (dx * dx + dz * dz).sqrt() - s);
+            }
+        }
+        new.carry_from(&self.pairs);
+        self.spare = std::mem::replace(&mut self.pairs, new);
+        self.floor_pairs(x, z, d, removed, None, floor_x, floor_d, box_l);
+        self.builds += 1;
+    }
+
+    /// The counting sort of a full build: every grain not removed into its cell of a grid of
+    /// `ncols` columns of width `cw` (m) and rows from the lowest grain up, at most `nrows_max`
+    /// (the grains above share the top row), listed by `cell_start` / `cell_items` and
+    /// `grain_cell`; returns the number of rows.
+    fn sort_into_cells(
+        &mut self,
+        x: &[f64],
+        z: &[f64],
+        removed: &[bool],
+        ncols: usize,
+        cw: f64,
+        nrows_max: usize,
+    ) -> usize {
+        let n = x.len();
         let mut zmin = f64::INFINITY;
         let mut zmax = f64::NEG_INFINITY;
         for i in 0..n {
@@ -375,49 +435,7 @@ impl NeighborList {
                 fill[cell as usize] += 1;
             }
         }
-        // Grain pairs, in (i, j) order.
-        let mut new = std::mem::take(&mut self.spare);
-        new.clear();
-        // The full search (no grain is known not to have moved).
-        for i in 0..n {
-            let cell = self.grain_cell[i];
-            if cell == u32::MAX {
-                continue;
-            }
-            self.row_buf.clear();
-            let row = &mut self.row_buf;
-            around(
-                &self.cell_start,
-                &self.cell_items,
-                cell,
-                ncols,
-                nrows,
-                |j| {
-                    let ju = j as usize;
-                    if ju > i {
-                        let dx = min_image(x[ju] - x[i], box_l, hl);
-                        let dz = z[ju] - z[i];
-                        let cut = 0.5 * (d[i] + d[ju]) + self.skin;
-                        if dx * dx + dz * dz < cut * cut {
-                            row.push(j);
-                        }
-                    }
-                },
-            );
-            self.row_buf.sort_unstable();
-            self.row_buf.dedup();
-            for &j in &self.row_buf {
-                let ju = j as usize;
-                let dx = min_image(x[ju] - x[i], box_l, hl);
-                let dz = z[ju] - z[i];
-                let s = 0.5 * (d[i] + d[ju]);
-                new.push(i as u32, j, s, (dx * dx + dz * dz).sqrt() - s);
-            }
-        }
-        new.carry_from(&self.pairs);
-        self.spare = std::mem::replace(&mut self.pairs, new);
-        self.floor_pairs(x, z, d, removed, None, floor_x, floor_d, box_l);
-        self.builds += 1;
+        nrows
     }
 
     /// The grain pairs of a build with `fresh` grains (see `build`): the old pairs of two grains

@@ -243,11 +243,18 @@ impl Injection {
                 }
             }
         }
+        self.record_crossings();
+    }
+
+    /// The crossings of the step just taken (`crossed`): each grain's side of each height's z0
+    /// updated, and the upward crossings recorded (module doc); in single-impact mode a grain
+    /// recorded at the primary height leaves the simulation. Most steps have none.
+    fn record_crossings(&mut self) {
         let mut leaving = Vec::new();
         for &(h, i) in &self.crossed {
             let (h, i) = (h as usize, i as usize);
             let z0 = self.z0s[h];
-            let up = sim.grains.z[i] >= z0;
+            let up = self.sim.grains.z[i] >= z0;
             self.at_or_above[h][i] = up;
             if !up {
                 continue;
@@ -255,16 +262,16 @@ impl Injection {
             if z0 == self.z0 {
                 self.reached_z0[i] = true;
             }
-            if self.recorded[h][i] || sim.removed[i] || sim.grains.vz[i] <= 0.0 {
+            if self.recorded[h][i] || self.sim.removed[i] || self.sim.grains.vz[i] <= 0.0 {
                 continue;
             }
-            let is_rebound = i == incident;
+            let is_rebound = i == self.incident;
             if is_rebound && !self.touched {
                 continue;
             }
             self.recorded[h][i] = true;
-            let (vx, vz) = (sim.grains.vx[i], sim.grains.vz[i]);
-            let t = sim.t - self.t_start;
+            let (vx, vz) = (self.sim.grains.vx[i], self.sim.grains.vz[i]);
+            let t = self.sim.t - self.t_start;
             let LiftOff {
                 t: lift_t,
                 vx: lift_vx,
@@ -276,15 +283,15 @@ impl Injection {
             };
             let e = Ejectum {
                 grain: self.bed_index[i],
-                d: sim.grains.d[i],
-                m: sim.grains.m[i],
+                d: self.sim.grains.d[i],
+                m: self.sim.grains.m[i],
                 is_rebound,
                 vx,
                 vz,
                 speed: (vx * vx + vz * vz).sqrt(),
                 angle: libm::atan2(vz, vx).to_degrees(),
                 t,
-                x: sim.grains.x[i],
+                x: self.sim.grains.x[i],
                 after_rebound: self.rebound_done,
                 height_index: h as u32,
                 lift_t,
@@ -306,7 +313,7 @@ impl Injection {
         }
         self.n_removed += leaving.len();
         for i in leaving {
-            sim.remove(i);
+            self.sim.remove(i);
         }
     }
 
