@@ -562,4 +562,47 @@ mod tests {
             "the overview draws e = {got}, not the restitution at lift-off {want}"
         );
     }
+
+    /// The overview draws the splash function computed with the [fit] bootstrap the fits file
+    /// was made with (`splash run` gives fit and splash-function the same config), not with the
+    /// [fit] stored in the ejecta file.
+    #[test]
+    fn the_overview_uses_the_bootstrap_of_the_fits_file() {
+        let paper = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper");
+        let dir = tempfile::tempdir().unwrap();
+        let ej = read_ejecta(&paper.join("ejecta.h5")).unwrap();
+        let mut cfg = Config::from_toml(&ej.config_toml, "ejecta").unwrap();
+        cfg.fit.seed += 1;
+        cfg.fit.bootstrap_resamples = 20;
+        let other = dir.path().join("other_fit.toml");
+        std::fs::write(&other, cfg.to_toml()).unwrap();
+        let fits = dir.path().join("fits.h5");
+        crate::stages::fit::run(&crate::stages::fit::FitArgs {
+            weighted: paper.join("weighted.h5"),
+            out: fits.clone(),
+            table: None,
+            config: Some(other),
+            reference: None,
+        })
+        .unwrap();
+        let figs = dir.path().join("figures");
+        run(&PlotArgs {
+            fits,
+            weighted: paper.join("weighted.h5"),
+            ejecta: paper.join("ejecta.h5"),
+            out_dir: figs.clone(),
+            trajectory: None,
+            reference: None,
+        })
+        .unwrap();
+        let (e, r) = overview_lines(&ej.records, &cfg);
+        let want = crate::plot::render_svg(&figures::splash_function(&e, &r)).unwrap();
+        let got = std::fs::read_to_string(figs.join("splash_function.svg")).unwrap();
+        assert!(
+            got == want,
+            "the overview is not drawn with the fits file's bootstrap (seed {}, {} resamples)",
+            cfg.fit.seed,
+            cfg.fit.bootstrap_resamples
+        );
+    }
 }
