@@ -1,11 +1,14 @@
-//! Figures: plain data in, SVG and PNG files out.
+//! Figures: data in, SVG and PNG files out.
 //!
-//! This module owns the study's figures and nothing else: it knows no HDF5 file, no stage and no
-//! CLI. A caller builds a [`Figure`] — either by hand from [`Panel`]s and [`Series`], or with one of
-//! the study's builders in [`figures`] (collision snapshots, ejection-angle histograms, the v*
+//! This module owns the study's figures and nothing else: it reads no file and knows no stage
+//! and no CLI. A caller builds a [`Figure`] — by hand from [`Panel`]s and [`Series`], with one of
+//! the builders in [`figures`] (collision snapshots, ejection-angle histograms, the v*
 //! histogram with its fitted curves, the angle–speed scatter, splash-function lines with error
-//! bars) — and hands it to [`write_figure`], which writes `STEM.svg` and `STEM.png`, each
-//! atomically (a temporary file in the same folder, then a rename).
+//! bars), or from the results as `io` reads them: [`study`] (Fig 1–4, the time windows' tails,
+//! the splash-function overview, from the fits, the weighted distributions and the injections)
+//! and [`splash_function`] (the `sf_*` figures of a splash-function file) — and hands it to
+//! [`write_figure`], which writes `STEM.svg` and `STEM.png`, each atomically (a temporary file in
+//! the same folder, then a rename).
 //!
 //! How it draws: `plotters` writes the SVG; the PNG is that SVG rendered by `resvg` with the
 //! DejaVu Sans font compiled into the program (`DejaVuSans.ttf` beside this file, licence in
@@ -20,6 +23,8 @@
 pub mod figures;
 mod png;
 mod render;
+pub mod splash_function;
+pub mod study;
 #[cfg(test)]
 mod tests;
 

@@ -2,7 +2,7 @@
 //! `splash weight`) in the form saltation models take it — per-cell rebound and ejecta figures
 //! with bootstrap errors, the fitted laws, the ejection distributions per speed
 //! (`splash_function::*`) — written to an HDF5 file and, beside it, a CSV and a JSON of the
-//! same name (`io::splash_function_file`). The figures draw the measured laws of
+//! same name (`io::splash_function_file`). The figures (`plot::splash_function`) draw the measured laws of
 //! `data/reference.toml` (`[[literature.restitution]]`) beside the fitted ones; the file records
 //! the reference values' hash as its input "reference", so that `splash run` redraws them when
 //! the values change.
@@ -13,12 +13,11 @@ use crate::io::splash_function_file::{
     splash_function_csv, splash_function_json, write_splash_function, SplashFunctionFile,
 };
 use crate::params::{SplashFunctionParams, D_MEAN};
-use crate::plot::figures::{law_panel, Curve, LawGroup};
-use crate::plot::{write_figure, Axis, Figure};
+use crate::plot::splash_function::splash_function_figures;
+use crate::plot::write_figure;
 use crate::reference::Reference;
 use crate::splash_function::{
-    angle_weights, cell_figures, ejection_histograms, fit_laws, weighted_over_angles, CellFigures,
-    Group, LawRecord, DEFAULT_RESTITUTION,
+    angle_weights, cell_figures, ejection_histograms, fit_laws, weighted_over_angles,
 };
 use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
@@ -119,7 +118,7 @@ pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
     if let Some(dir) = &a.figures {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
-        for (stem, fig) in draw(&f, reference) {
+        for (stem, fig) in splash_function_figures(&f, reference) {
             let p = dir.join(stem);
             write_figure(&p, &fig).with_context(|| format!("writing {}", p.display()))?;
         }
@@ -134,228 +133,4 @@ pub fn run_with(a: &SplashFunctionArgs, reference: &Reference) -> Result<()> {
         json_path.display()
     );
     Ok(())
-}
-
-/// The fit of `law` (by name) on `group`, if it succeeded.
-fn law_of<'a>(laws: &'a [LawRecord], group: &Group, law: &str) -> Option<&'a LawRecord> {
-    laws.iter()
-        .find(|l| &l.group == group && l.law.name() == law && l.fit.is_ok())
-}
-
-/// The fitted curve of a law record over [lo, hi] (aux = 0: laws of one covariate), with its
-/// formula and coefficients as label if `labelled` (else no legend entry).
-fn curve_of(l: &LawRecord, lo: f64, hi: f64, labelled: bool) -> Option<Curve> {
-    let fit = l.fit.as_ref().ok()?;
-    let coef: Vec<String> = fit
-        .params
-        .iter()
-        .map(|p| format!("{} = {:.3}", p.name, p.value))
-        .collect();
-    Some(Curve {
-        label: if labelled {
-            format!("{}: {}", l.law.formula(), coef.join(", "))
-        } else {
-            String::new()
-        },
-        points: (0..=60)
-            .map(|i| {
-                let x = lo + (hi - lo) * i as f64 / 60.0;
-                (x, fit.eval(x, 0.0))
-            })
-            .collect(),
-    })
-}
-
-/// Points (x, figure) with errors of `cells`, x the angle or the speed.
-fn group_points(cells: &[&CellFigures], fig: &str, of_angle: bool) -> (Vec<(f64, f64)>, Vec<f64>) {
-    cells
-        .iter()
-        .filter(|c| c.value(fig).is_finite())
-        .map(|c| {
-            let x = if of_angle { c.angle } else { c.speed };
-            ((x, c.value(fig)), c.se(fig).max(0.0))
-        })
-        .unzip()
-}
-
-/// The measured restitution laws of the reference values as dashed curves over θ = 3–90°.
-fn literature_restitution(reference: &Reference) -> Vec<Curve> {
-    reference
-        .literature
-        .restitution
-        .iter()
-        .map(|l| Curve {
-            label: format!("{}: e = {} − {} sin θ", l.label, l.a.value, l.b.value),
-            points: (0..=60)
-                .map(|i| {
-                    let t = 3.0 + 87.0 * i as f64 / 60.0;
-                    (t, l.eval(t))
-                })
-                .collect(),
-        })
-        .collect()
-}
-
-/// The splash function's figures: (file stem, figure).
-fn draw(f: &SplashFunctionFile, reference: &Reference) -> Vec<(&'static str, Figure)> {
-    let mut speeds: Vec<f64> = f.cells.iter().map(|c| c.speed).collect();
-    speeds.dedup();
-    let mut angles: Vec<f64> = f.cells.iter().map(|c| c.angle).collect();
-    angles.sort_by(f64::total_cmp);
-    angles.dedup();
-    // Every fourth impact angle, so that the lines stay readable.
-    let some_angles: Vec<f64> = angles.iter().copied().step_by(4).collect();
-    let angle_axis = || Axis::linear("impact angle θᵢ (deg)").range(0.0, 92.0);
-    let vmax = speeds.last().copied().unwrap_or(4.0) * 1.05;
-    let speed_axis = || Axis::linear("impact speed vᵢ (m/s)").range(0.0, vmax);
-    let by_speed = |fig: &str, law: Option<&str>| -> Vec<LawGroup> {
-        speeds
-            .iter()
-            .map(|&v| {
-                let cs: Vec<&CellFigures> = f.cells.iter().filter(|c| c.speed == v).collect();
-                let (points, err) = group_points(&cs, fig, true);
-                LawGroup {
-                    label: Group::Speed(v).label().replace("v_i", "vᵢ"),
-                    points,
-                    err,
-                    fit: law
-                        .and_then(|l| law_of(&f.laws, &Group::Speed(v), l))
-                        .and_then(|l| curve_of(l, 3.0, 90.0, false)),
-                }
-            })
-            .collect()
-    };
-    let by_angle = |fig: &str, law: &str| -> Vec<LawGroup> {
-        let mut g: Vec<LawGroup> = some_angles
-            .iter()
-            .map(|&a| {
-                let cs: Vec<&CellFigures> = f.cells.iter().filter(|c| c.angle == a).collect();
-                let (points, err) = group_points(&cs, fig, false);
-                LawGroup {
-                    label: Group::Angle(a).label().replace("theta_i", "θᵢ"),
-                    points,
-                    err,
-                    fit: law_of(&f.laws, &Group::Angle(a), law)
-                        .and_then(|l| curve_of(l, 0.5, vmax, false)),
-                }
-            })
-            .collect();
-        let ws: Vec<&CellFigures> = f.weighted.iter().collect();
-        let (points, err) = group_points(&ws, fig, false);
-        g.push(LawGroup {
-            label: "weighted over θᵢ".into(),
-            points,
-            err,
-            fit: law_of(&f.laws, &Group::WeightedOverAngles, law)
-                .and_then(|l| curve_of(l, 0.5, vmax, true)),
-        });
-        g
-    };
-    let mut out = Vec::new();
-    out.push((
-        "sf_restitution",
-        Figure::panels(
-            None,
-            2,
-            vec![
-                law_panel(
-                    "(a) restitution at lift-off e = |v_out| / |v_in|",
-                    angle_axis(),
-                    Axis::linear("e at lift-off (dimensionless)").range(0.0, 1.4),
-                    &by_speed(DEFAULT_RESTITUTION, Some("restitution_sine")),
-                    &literature_restitution(reference),
-                ),
-                law_panel(
-                    "(b) vertical restitution at lift-off e_z = v_z,out / |v_z,in|",
-                    angle_axis(),
-                    Axis::log("e_z at lift-off (dimensionless)"),
-                    &by_speed("restitution_z_liftoff", Some("vertical_restitution")),
-                    &[],
-                ),
-            ],
-        ),
-    ));
-    out.push((
-        "sf_rebound_angle",
-        Figure::panels(
-            None,
-            1,
-            vec![law_panel(
-                "Rebound angle at lift-off",
-                angle_axis(),
-                Axis::linear("rebound angle (deg)"),
-                &by_speed("rebound_angle_liftoff", None),
-                &[],
-            )],
-        ),
-    ));
-    // The energy form is drawn at the weighted cells (its restitution is theirs).
-    let energy: Vec<Curve> = law_of(&f.laws, &Group::WeightedOverAngles, "ejecta_energy")
-        .and_then(|l| l.fit.as_ref().ok())
-        .map(|fit| Curve {
-            label: format!(
-                "weighted, N = a (1 − e²)(v/√(g d̄) − c), e at lift-off: a = {:.4}, c = {:.1}",
-                fit.value("a"),
-                fit.value("c")
-            ),
-            points: f
-                .weighted
-                .iter()
-                .map(|c| (c.speed, fit.eval(c.speed, c.value(DEFAULT_RESTITUTION))))
-                .collect(),
-        })
-        .into_iter()
-        .collect();
-    for (stem, title, fig, law, y, extra) in [
-        (
-            "sf_bed_ejecta",
-            "Bed ejecta per impact",
-            "bed_ejecta",
-            "ejecta_threshold",
-            "bed ejecta per impact (grains)",
-            energy,
-        ),
-        (
-            "sf_rebound_probability",
-            "Rebound probability",
-            "rebound_probability",
-            "rebound_probability",
-            "P(rebound) (dimensionless)",
-            vec![],
-        ),
-        (
-            "sf_ejection_speed",
-            "Mean ejection speed of bed ejecta (power law solid)",
-            "ejection_speed",
-            "speed_power",
-            "mean ejection speed (m/s)",
-            law_of(&f.laws, &Group::WeightedOverAngles, "speed_constant")
-                .and_then(|l| curve_of(l, 0.5, vmax, true))
-                .map(|mut c| {
-                    c.label = format!("weighted, {}", c.label);
-                    c
-                })
-                .into_iter()
-                .collect(),
-        ),
-    ] {
-        out.push((
-            stem,
-            Figure {
-                panel_size: (820, 560),
-                ..Figure::panels(
-                    None,
-                    1,
-                    vec![law_panel(
-                        title,
-                        speed_axis(),
-                        Axis::linear(y),
-                        &by_angle(fig, law),
-                        &extra,
-                    )],
-                )
-            },
-        ));
-    }
-    out
 }
