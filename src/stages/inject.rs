@@ -371,3 +371,38 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     summary("merge", &file, 0, start.elapsed().as_secs_f64(), out);
     Ok(())
 }
+
+/// [`run`] for `splash run`: under the lock of `--out`, a journal there that belongs to another
+/// sweep or bed (its key is not this sweep's) is removed first, so that the sweep starts
+/// afresh instead of being refused; a journal of this sweep is resumed.
+pub fn run_restarting_another_sweep(opt: &InjectArgs) -> Result<()> {
+    let lock = OutputLock::acquire(&opt.out)?;
+    let jpath = journal_path(&opt.out);
+    if jpath.exists() {
+        let Some(first) = opt.bed.first() else {
+            bail!("inject: give a prepared bed with --bed");
+        };
+        let hashes = opt
+            .bed
+            .iter()
+            .map(|b| Ok(H5File::open(b)?.attr_str("/", "content_sha256")?))
+            .collect::<Result<Vec<_>>>()?;
+        let cfg = match &opt.config {
+            Some(p) => Config::load(p)?,
+            None => Config::from_toml(
+                &H5File::open(first)?.attr_str("/", "config")?,
+                &format!("{} (stored config)", first.display()),
+            )?,
+        };
+        let key = journal_key(&InjectParams::of(&cfg), &beds_key(&hashes), opt.shard);
+        if Journal::open(&jpath, &key).is_err() {
+            eprintln!(
+                "run: inject: removing {}, the journal of another sweep or bed",
+                jpath.display()
+            );
+            std::fs::remove_file(&jpath)
+                .with_context(|| format!("removing {}", jpath.display()))?;
+        }
+    }
+    run_locked(&lock, opt)
+}

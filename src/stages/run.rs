@@ -16,13 +16,21 @@
 //! and plot also depend on the reference values (`data/reference.toml`, the built-in copy or
 //! `--reference`): fits.h5 and splash_function.h5 record their hash as an input, the figures'
 //! stamp too.
+//!
+//! The stages are the rows of [`STAGES`]: each names its output, how that output records what
+//! it was made from, its inputs, its parameter struct and the stage's entry point; [`run`]
+//! walks the table.
 
 use crate::config::Config;
 use crate::io::h5::{FileKind, H5File};
-use crate::io::journal::Journal;
+use crate::io::splash_function_file::SPLASH_FUNCTION_FORMAT_VERSION;
 use crate::io::{BED_FORMAT_VERSION, EJECTA_FORMAT_VERSION};
+use crate::params::{
+    GenerateParams, InjectParams, RelaxParams, SplashFunctionParams, WeightParams,
+};
 use crate::reference::Reference;
 use anyhow::{bail, Context, Result};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -50,23 +58,247 @@ impl Stage {
             Stage::Plot => "plot",
         }
     }
+
+    /// The stage's row of [`STAGES`].
+    fn def(self) -> &'static StageDef {
+        STAGES
+            .iter()
+            .find(|d| d.stage == self)
+            .expect("every stage has a row")
+    }
+}
+
+/// Whether a stage's output is current.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Freshness {
+    /// The output exists and was made from what the stage would read now.
+    UpToDate,
+    /// The stage must run, for this reason ("no output yet", "an input changed", ...).
+    Stale(String),
+}
+
+/// What a stage's output is made from.
+#[derive(Clone, Copy, Debug)]
+enum Input {
+    /// The output of an earlier stage.
+    Output(Stage),
+    /// The beds of the sweep: the prepared ones `[run]` names, or the relaxed bed.
+    Beds,
+    /// The reference values (`--reference`, else the built-in copy).
+    Reference,
+}
+
+impl Input {
+    /// How the input is named in the figures' stamp: an output by its file stem.
+    fn name(self) -> String {
+        match self {
+            Input::Output(stage) => {
+                let out = Path::new(stage.def().output);
+                out.file_stem().unwrap_or_default().to_string_lossy().into()
+            }
+            Input::Beds => "beds".into(),
+            Input::Reference => "reference".into(),
+        }
+    }
+}
+
+/// How an output records what it was made from.
+enum Record {
+    /// A splash file whose provenance holds its kind, format version (checked when given),
+    /// config and inputs' hashes; `companions` are written beside it by the same stage, and
+    /// `missing` says why the stage runs when one of them is not there.
+    Provenance {
+        kind: FileKind,
+        version: Option<u64>,
+        companions: &'static [&'static str],
+        missing: &'static str,
+    },
+    /// A folder (the figures carry no provenance) with a stamp file listing its inputs'
+    /// hashes; `missing` says why the stage runs when there is no stamp.
+    Stamp {
+        file: &'static str,
+        missing: &'static str,
+    },
+}
+
+/// An entry of the list of outputs printed at the end.
+enum Listed {
+    /// A file (or folder) of the output folder, under a label.
+    File(&'static str, &'static str),
+    /// Every bed of the sweep, labelled "bed".
+    Beds,
+}
+
+/// One stage of `splash run`.
+struct StageDef {
+    stage: Stage,
+    /// The output's name inside the output folder.
+    output: &'static str,
+    record: Record,
+    inputs: &'static [Input],
+    /// The stage's parameter struct (`crate::params`), serialised, of a config; `None` for a
+    /// stage whose output records no config.
+    params: Option<fn(&Config) -> toml::Value>,
+    /// The stage's entry point, writing the output (the path given).
+    run: fn(&Ctx, &Path) -> Result<()>,
+    /// A stage that makes the bed: skipped when `[run]` names prepared beds.
+    makes_bed: bool,
+    /// What the list of outputs shows of this stage.
+    listed: &'static [Listed],
+    /// A text output printed after the stage (Table 1 ends the run's output).
+    shows: Option<&'static str>,
+    /// What `run` says when `--until` stops it after this stage.
+    stop_note: Option<&'static str>,
+}
+
+/// Table 1 as written by fit (CSV; the Markdown beside it).
+const TABLE1: &str = "table1.csv";
+
+/// The stages, in order.
+static STAGES: [StageDef; 7] = [
+    StageDef {
+        stage: Stage::Generate,
+        output: "bed_raw.h5",
+        record: bed_record(),
+        inputs: &[],
+        params: Some(|c| params_value(&GenerateParams::of(c))),
+        run: |c, out| super::generate::write_generated(&c.cfg, out),
+        makes_bed: true,
+        listed: &[Listed::File("unrelaxed bed", "bed_raw.h5")],
+        shows: None,
+        stop_note: Some("stopped after generate"),
+    },
+    StageDef {
+        stage: Stage::Relax,
+        output: "bed.h5",
+        record: bed_record(),
+        inputs: &[Input::Output(Stage::Generate)],
+        params: Some(|c| params_value(&RelaxParams::of(c))),
+        run: run_relax,
+        makes_bed: true,
+        listed: &[Listed::Beds],
+        shows: None,
+        stop_note: Some("stopped after relax"),
+    },
+    StageDef {
+        stage: Stage::Inject,
+        output: "ejecta.h5",
+        record: Record::Provenance {
+            kind: FileKind::Ejecta,
+            version: Some(EJECTA_FORMAT_VERSION),
+            companions: &[],
+            missing: "",
+        },
+        inputs: &[Input::Beds],
+        params: Some(|c| params_value(&InjectParams::of(c))),
+        run: run_inject,
+        makes_bed: false,
+        listed: &[Listed::File("ejecta", "ejecta.h5")],
+        shows: None,
+        stop_note: Some("stopped after inject (--until inject)"),
+    },
+    StageDef {
+        stage: Stage::Weight,
+        output: "weighted.h5",
+        record: Record::Provenance {
+            kind: FileKind::Weighted,
+            version: None,
+            companions: &[],
+            missing: "",
+        },
+        inputs: &[Input::Output(Stage::Inject)],
+        params: Some(|c| params_value(&WeightParams::of(c))),
+        run: run_weight,
+        makes_bed: false,
+        listed: &[Listed::File("weighted", "weighted.h5")],
+        shows: None,
+        stop_note: None,
+    },
+    StageDef {
+        stage: Stage::Fit,
+        output: "fits.h5",
+        record: Record::Provenance {
+            kind: FileKind::Fits,
+            version: None,
+            companions: &[TABLE1],
+            missing: "no table yet",
+        },
+        inputs: &[Input::Output(Stage::Weight), Input::Reference],
+        params: Some(|c| params_value(&c.fit)),
+        run: run_fit,
+        makes_bed: false,
+        listed: &[
+            Listed::File("fits", "fits.h5"),
+            Listed::File("table 1", TABLE1),
+            Listed::File("table 1 (md)", "table1.md"),
+        ],
+        shows: None,
+        stop_note: None,
+    },
+    StageDef {
+        stage: Stage::SplashFunction,
+        output: "splash_function.h5",
+        record: Record::Provenance {
+            kind: FileKind::SplashFunction,
+            version: Some(SPLASH_FUNCTION_FORMAT_VERSION),
+            companions: &["splash_function.csv", "splash_function.json"],
+            missing: "no CSV or JSON yet",
+        },
+        inputs: &[Input::Output(Stage::Inject), Input::Reference],
+        params: Some(|c| params_value(&SplashFunctionParams::of(c))),
+        run: run_splash_function,
+        makes_bed: false,
+        listed: &[
+            Listed::File("splash function", "splash_function.h5"),
+            Listed::File("  its CSV", "splash_function.csv"),
+            Listed::File("  its JSON", "splash_function.json"),
+        ],
+        shows: None,
+        stop_note: None,
+    },
+    StageDef {
+        stage: Stage::Plot,
+        output: "figures",
+        record: Record::Stamp {
+            file: ".splash-run-stamp",
+            missing: "no figures yet",
+        },
+        inputs: &[
+            Input::Output(Stage::Fit),
+            Input::Output(Stage::Weight),
+            Input::Output(Stage::Inject),
+            Input::Reference,
+        ],
+        params: None,
+        run: run_plot,
+        makes_bed: false,
+        listed: &[Listed::File("figures", "figures")],
+        shows: Some("table1.md"),
+        stop_note: None,
+    },
+];
+
+/// How a bed file records its making.
+const fn bed_record() -> Record {
+    Record::Provenance {
+        kind: FileKind::Bed,
+        version: Some(BED_FORMAT_VERSION),
+        companions: &[],
+        missing: "",
+    }
+}
+
+/// A parameter struct as the value its fields are compared through.
+fn params_value<P: Serialize>(p: &P) -> toml::Value {
+    toml::Value::try_from(p).expect("parameters serialise")
 }
 
 /// The fields of a stage's parameter struct that differ between the config an output stored
 /// and the current one (`crate::params`), for each stage; empty when none does.
 pub fn changed_params(stage: Stage, stored: &Config, now: &Config) -> Vec<String> {
-    use crate::params::*;
-    match stage {
-        Stage::Generate => changed_fields(&GenerateParams::of(stored), &GenerateParams::of(now)),
-        Stage::Relax => changed_fields(&RelaxParams::of(stored), &RelaxParams::of(now)),
-        Stage::Inject => changed_fields(&InjectParams::of(stored), &InjectParams::of(now)),
-        Stage::Weight => changed_fields(&WeightParams::of(stored), &WeightParams::of(now)),
-        Stage::Fit => changed_fields(&stored.fit, &now.fit),
-        Stage::SplashFunction => changed_fields(
-            &SplashFunctionParams::of(stored),
-            &SplashFunctionParams::of(now),
-        ),
-        Stage::Plot => Vec::new(),
+    match stage.def().params {
+        Some(of) => crate::params::changed_fields(&of(stored), &of(now)),
+        None => Vec::new(),
     }
 }
 
@@ -98,35 +330,82 @@ pub struct RunArgs {
     pub reference: Option<PathBuf>,
 }
 
-/// Where `splash run` puts each output inside the output folder.
-pub struct Outputs {
-    pub bed_raw: PathBuf,
-    pub bed: PathBuf,
-    pub ejecta: PathBuf,
-    pub weighted: PathBuf,
-    pub fits: PathBuf,
-    pub table: PathBuf,
-    pub splash_function: PathBuf,
-    pub figures: PathBuf,
+/// What the stages of one `splash run` share.
+struct Ctx<'a> {
+    opt: &'a RunArgs,
+    config_path: &'a Path,
+    cfg: Config,
+    reference: Reference,
+    out_dir: PathBuf,
+    /// The prepared beds `[run]` names, if any (checked against the config).
+    prepared: Option<Vec<PathBuf>>,
 }
 
-impl Outputs {
-    pub fn new(dir: &Path) -> Outputs {
-        Outputs {
-            bed_raw: dir.join("bed_raw.h5"),
-            bed: dir.join("bed.h5"),
-            ejecta: dir.join("ejecta.h5"),
-            weighted: dir.join("weighted.h5"),
-            fits: dir.join("fits.h5"),
-            table: dir.join("table1.csv"),
-            splash_function: dir.join("splash_function.h5"),
-            figures: dir.join("figures"),
+impl Ctx<'_> {
+    /// The output of `stage`.
+    fn output(&self, stage: Stage) -> PathBuf {
+        self.out_dir.join(stage.def().output)
+    }
+
+    /// The beds of the sweep: the prepared ones, or the relaxed bed.
+    fn beds(&self) -> Vec<PathBuf> {
+        match &self.prepared {
+            Some(beds) => beds.clone(),
+            None => vec![self.output(Stage::Relax)],
+        }
+    }
+
+    /// The config, as the stages that take a config file are given it.
+    fn config(&self) -> Option<PathBuf> {
+        Some(self.config_path.to_path_buf())
+    }
+
+    /// The name and current content hash of an input (the name is the stamp's).
+    fn input(&self, input: Input) -> Result<(String, String)> {
+        let hash = match input {
+            Input::Output(stage) => content_hash(&self.output(stage))?,
+            Input::Beds => {
+                let beds = self.beds();
+                let hashes = beds.iter().map(|b| content_hash(b));
+                super::inject::beds_key(&hashes.collect::<Result<Vec<_>>>()?)
+            }
+            Input::Reference => self.reference.sha256().into(),
+        };
+        Ok((input.name(), hash))
+    }
+
+    /// Whether the output of `def`, made from `inputs`, is current.
+    fn freshness(&self, def: &StageDef, inputs: &[(String, String)]) -> Freshness {
+        let out = self.out_dir.join(def.output);
+        match def.record {
+            Record::Provenance {
+                kind,
+                version,
+                companions,
+                missing,
+            } => {
+                let hashes: Vec<&str> = inputs.iter().map(|(_, h)| h.as_str()).collect();
+                let f = provenance(&out, kind, version, &self.cfg, def.params, &hashes);
+                let all_there = companions.iter().all(|c| self.out_dir.join(c).exists());
+                if f == Freshness::UpToDate && !all_there {
+                    Freshness::Stale(missing.into())
+                } else {
+                    f
+                }
+            }
+            Record::Stamp { file, missing } => match std::fs::read_to_string(out.join(file)) {
+                Ok(s) if s == stamp(inputs) => Freshness::UpToDate,
+                Ok(_) => Freshness::Stale("an input changed".into()),
+                Err(_) => Freshness::Stale(missing.into()),
+            },
         }
     }
 }
 
-/// Why a stage must run, or `None` when its output is up to date.
-type Stale = Option<String>;
+/// The text of a stamp file: one `name=hash` line per input.
+fn stamp(inputs: &[(String, String)]) -> String {
+    inputs.iter().map(|(n, h)| format!("{n}={h}\n")).collect()
+}
 
 /// The stored content hash of a splash file.
 fn content_hash(path: &Path) -> Result<String> {
@@ -134,27 +413,28 @@ fn content_hash(path: &Path) -> Result<String> {
 }
 
 /// Compare an output's provenance with what it would be now.
-fn stale(
+fn provenance(
     path: &Path,
     kind: FileKind,
     format_version: Option<u64>,
     cfg: &Config,
-    stage: Stage,
+    params: Option<fn(&Config) -> toml::Value>,
     inputs: &[&str],
-) -> Stale {
+) -> Freshness {
+    use Freshness::Stale;
     if !path.exists() {
-        return Some("no output yet".into());
+        return Stale("no output yet".into());
     }
     let f = match H5File::open(path) {
         Ok(f) => f,
-        Err(e) => return Some(format!("output unreadable ({e})")),
+        Err(e) => return Stale(format!("output unreadable ({e})")),
     };
     let p = match f.provenance() {
         Ok(p) => p,
-        Err(e) => return Some(format!("output has no provenance ({e})")),
+        Err(e) => return Stale(format!("output has no provenance ({e})")),
     };
     if p.kind != kind.as_str() {
-        return Some(format!(
+        return Stale(format!(
             "output is a {} file, not {}",
             p.kind,
             kind.as_str()
@@ -162,35 +442,37 @@ fn stale(
     }
     if let Some(v) = format_version {
         if p.format_version != v {
-            return Some(format!("format version {} -> {v}", p.format_version));
+            return Stale(format!("format version {} -> {v}", p.format_version));
         }
     }
     let stored = match Config::from_toml(&p.config, "stored config") {
         Ok(c) => c,
-        Err(e) => return Some(format!("stored config unusable ({e})")),
+        Err(e) => return Stale(format!("stored config unusable ({e})")),
     };
-    let changed = changed_params(stage, &stored, cfg);
-    if !changed.is_empty() {
-        return Some(format!("its parameters changed: {}", changed.join(", ")));
+    if let Some(of) = params {
+        let changed = crate::params::changed_fields(&of(&stored), &of(cfg));
+        if !changed.is_empty() {
+            return Stale(format!("its parameters changed: {}", changed.join(", ")));
+        }
     }
     let mut have: Vec<&str> = p.inputs.iter().map(|(_, h)| h.as_str()).collect();
     let mut want: Vec<&str> = inputs.to_vec();
     have.sort_unstable();
     want.sort_unstable();
     if have != want {
-        return Some("an input changed".into());
+        return Stale("an input changed".into());
     }
-    None
+    Freshness::UpToDate
 }
 
 /// Print the stage's verdict; true when it must run.
-fn announce(stage: Stage, why: &Stale) -> bool {
+fn announce(stage: Stage, why: &Freshness) -> bool {
     match why {
-        None => {
+        Freshness::UpToDate => {
             eprintln!("run: {:<8} up to date", stage.name());
             false
         }
-        Some(w) => {
+        Freshness::Stale(w) => {
             eprintln!("run: {:<8} running ({w})", stage.name());
             true
         }
@@ -200,36 +482,108 @@ fn announce(stage: Stage, why: &Stale) -> bool {
 /// `splash run`.
 pub fn run(opt: &RunArgs) -> Result<()> {
     let start = Instant::now();
-    let default_config = Path::new("data/paper.toml");
-    let config_path = opt.config.as_deref().unwrap_or(default_config);
-    if opt.config.is_none() && !config_path.exists() {
-        bail!(
-            "no --config given and data/paper.toml is not in this folder; run from the \
-             repository's folder or pass --config"
-        );
-    }
-    let cfg = Config::load(config_path)?;
-    let reference = Reference::load(opt.reference.as_deref())?;
-    let out_dir = match &opt.out_dir {
-        Some(d) => d.clone(),
-        None => Path::new("results").join(config_path.file_stem().unwrap_or("run".as_ref())),
-    };
-    std::fs::create_dir_all(&out_dir)
-        .with_context(|| format!("creating the output folder {}", out_dir.display()))?;
-    let out = Outputs::new(&out_dir);
+    let ctx = Ctx::new(opt)?;
     let mut timings: Vec<(Stage, f64)> = Vec::new();
-    let timed = |stage: Stage, t: Instant, timings: &mut Vec<(Stage, f64)>| {
-        timings.push((stage, t.elapsed().as_secs_f64()));
-    };
+    let mut listed: Vec<(&str, PathBuf)> = Vec::new();
+    for def in STAGES.iter().take_while(|d| d.stage <= opt.until) {
+        let skipped = def.makes_bed && ctx.prepared.is_some();
+        if !skipped {
+            let out = ctx.output(def.stage);
+            let inputs = def
+                .inputs
+                .iter()
+                .map(|&i| ctx.input(i))
+                .collect::<Result<Vec<_>>>()?;
+            if announce(def.stage, &ctx.freshness(def, &inputs)) {
+                let t = Instant::now();
+                (def.run)(&ctx, &out)?;
+                if let Record::Stamp { file, .. } = def.record {
+                    crate::io::h5::write_atomic(&out.join(file), stamp(&inputs).as_bytes())?;
+                }
+                timings.push((def.stage, t.elapsed().as_secs_f64()));
+            }
+        }
+        for l in def.listed {
+            match *l {
+                Listed::File(label, name) if !skipped => {
+                    listed.push((label, ctx.out_dir.join(name)))
+                }
+                Listed::File(..) => {}
+                Listed::Beds => listed.extend(ctx.beds().into_iter().map(|b| ("bed", b))),
+            }
+        }
+        if let Some(t) = def
+            .shows
+            .and_then(|f| std::fs::read_to_string(ctx.out_dir.join(f)).ok())
+        {
+            println!("{t}");
+        }
+    }
+    if let Some(n) = opt.until.def().stop_note {
+        eprintln!("run: {n}");
+    }
+    println!("outputs:");
+    for (what, p) in &listed {
+        println!("  {what:<14} {}", p.display());
+    }
+    let ran: Vec<String> = timings
+        .iter()
+        .map(|(s, t)| format!("{} {t:.1} s", s.name()))
+        .collect();
+    eprintln!(
+        "run: done in {:.1} s ({})",
+        start.elapsed().as_secs_f64(),
+        if ran.is_empty() {
+            "everything was up to date".to_string()
+        } else {
+            ran.join(", ")
+        }
+    );
+    Ok(())
+}
 
-    // The beds: the prepared ones the config names, or generate + relax one.
+impl<'a> Ctx<'a> {
+    /// Load the config and the reference values, make the output folder and check the
+    /// prepared beds `[run]` names, if any, before any stage runs.
+    fn new(opt: &'a RunArgs) -> Result<Ctx<'a>> {
+        let default_config = Path::new("data/paper.toml");
+        let config_path = opt.config.as_deref().unwrap_or(default_config);
+        if opt.config.is_none() && !config_path.exists() {
+            bail!(
+                "no --config given and data/paper.toml is not in this folder; run from the \
+                 repository's folder or pass --config"
+            );
+        }
+        let cfg = Config::load(config_path)?;
+        let reference = Reference::load(opt.reference.as_deref())?;
+        let out_dir = match &opt.out_dir {
+            Some(d) => d.clone(),
+            None => Path::new("results").join(config_path.file_stem().unwrap_or("run".as_ref())),
+        };
+        std::fs::create_dir_all(&out_dir)
+            .with_context(|| format!("creating the output folder {}", out_dir.display()))?;
+        let prepared = prepared_beds(config_path, &cfg)?;
+        Ok(Ctx {
+            opt,
+            config_path,
+            cfg,
+            reference,
+            out_dir,
+            prepared,
+        })
+    }
+}
+
+/// The prepared beds the config's `[run]` names (relative to the config's folder), each
+/// checked to be a bed made with the config's physics; `None` when it names none.
+fn prepared_beds(config_path: &Path, cfg: &Config) -> Result<Option<Vec<PathBuf>>> {
     if cfg.run.bed.is_some() && !cfg.run.beds.is_empty() {
         bail!(
             "{}: [run] names both `bed` and `beds`; keep one of them",
             config_path.display()
         );
     }
-    let named: Vec<PathBuf> = cfg
+    let beds: Vec<PathBuf> = cfg
         .run
         .bed
         .iter()
@@ -243,290 +597,136 @@ pub fn run(opt: &RunArgs) -> Result<()> {
             }
         })
         .collect();
-    let shipped = (!named.is_empty()).then_some(named);
-    let bed_paths: Vec<PathBuf> = match &shipped {
-        Some(beds) => {
-            // Check every bed before saying anything.
-            let mut ok = Vec::with_capacity(beds.len());
-            for b in beds {
-                let f = H5File::open(b).map_err(|e| {
-                    anyhow::anyhow!("{e} (a bed named by [run] in {})", config_path.display())
-                })?;
-                f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
-                let stored =
-                    Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
-                for s in super::inject::BED_PHYSICS {
-                    if stored.section_toml(s) != cfg.section_toml(s) {
-                        bail!(
-                            "the prepared bed {} was made with another [{s}] section than {}; \
-                             remove it from the [run] section to generate and relax a bed",
-                            b.display(),
-                            config_path.display()
-                        );
-                    }
-                }
-                ok.push(f.attr_str("/", "content_sha256")?);
-            }
-            for (b, hash) in beds.iter().zip(&ok) {
-                eprintln!(
-                    "run: generate, relax: skipped, using the prepared bed {} (content {})",
-                    b.display(),
-                    &hash[..12.min(hash.len())]
-                );
-            }
-            beds.clone()
-        }
-        None => {
-            let why = stale(
-                &out.bed_raw,
-                FileKind::Bed,
-                Some(BED_FORMAT_VERSION),
-                &cfg,
-                Stage::Generate,
-                &[],
-            );
-            if announce(Stage::Generate, &why) {
-                let t = Instant::now();
-                super::generate::write_generated(&cfg, &out.bed_raw)?;
-                timed(Stage::Generate, t, &mut timings);
-            }
-            if opt.until >= Stage::Relax {
-                let raw_hash = content_hash(&out.bed_raw)?;
-                let why = stale(
-                    &out.bed,
-                    FileKind::Bed,
-                    Some(BED_FORMAT_VERSION),
-                    &cfg,
-                    Stage::Relax,
-                    &[&raw_hash],
-                );
-                if announce(Stage::Relax, &why) {
-                    let t = Instant::now();
-                    super::relax::run(&super::relax::RelaxArgs {
-                        bed: out.bed_raw.clone(),
-                        out: out.bed.clone(),
-                        config: Some(config_path.to_path_buf()),
-                        checkpoint: None,
-                        checkpoint_every: u64::MAX,
-                        max_steps: None,
-                    })?;
-                    timed(Stage::Relax, t, &mut timings);
-                }
-            }
-            vec![out.bed.clone()]
-        }
-    };
-
-    let mut produced: Vec<(&str, PathBuf)> = Vec::new();
-    if shipped.is_none() {
-        produced.push(("unrelaxed bed", out.bed_raw.clone()));
+    if beds.is_empty() {
+        return Ok(None);
     }
-    let finish = |produced: &[(&str, PathBuf)], timings: &[(Stage, f64)], note: Option<&str>| {
-        if let Some(n) = note {
-            eprintln!("run: {n}");
-        }
-        println!("outputs:");
-        for (what, p) in produced {
-            println!("  {what:<14} {}", p.display());
-        }
-        let ran: Vec<String> = timings
-            .iter()
-            .map(|(s, t)| format!("{} {t:.1} s", s.name()))
-            .collect();
-        eprintln!(
-            "run: done in {:.1} s ({})",
-            start.elapsed().as_secs_f64(),
-            if ran.is_empty() {
-                "everything was up to date".to_string()
-            } else {
-                ran.join(", ")
-            }
-        );
-    };
-    let beds_produced = |produced: &mut Vec<(&str, PathBuf)>| {
-        for b in &bed_paths {
-            produced.push(("bed", b.clone()));
-        }
-    };
-    if opt.until < Stage::Inject {
-        if opt.until >= Stage::Relax {
-            beds_produced(&mut produced);
-        }
-        finish(
-            &produced,
-            &timings,
-            Some(&format!("stopped after {}", opt.until.name())),
-        );
-        return Ok(());
-    }
-    beds_produced(&mut produced);
-
-    // Inject, resuming from its journal.
-    let hashes = bed_paths
-        .iter()
-        .map(|b| content_hash(b))
-        .collect::<Result<Vec<_>>>()?;
-    let bed_hash = super::inject::beds_key(&hashes);
-    let why = stale(
-        &out.ejecta,
-        FileKind::Ejecta,
-        Some(EJECTA_FORMAT_VERSION),
-        &cfg,
-        Stage::Inject,
-        &[&bed_hash],
-    );
-    if announce(Stage::Inject, &why) {
-        let t = Instant::now();
-        let lock = crate::io::lock::OutputLock::acquire(&out.ejecta)?;
-        let jpath = super::inject::journal_path(&out.ejecta);
-        if jpath.exists() {
-            let params = crate::params::InjectParams::of(&cfg);
-            let key = super::inject::journal_key(&params, &bed_hash, None);
-            if Journal::open(&jpath, &key).is_err() {
-                eprintln!(
-                    "run: inject: removing {}, the journal of another sweep or bed",
-                    jpath.display()
-                );
-                std::fs::remove_file(&jpath)
-                    .with_context(|| format!("removing {}", jpath.display()))?;
-            }
-        }
-        super::inject::run_locked(
-            &lock,
-            &super::inject::InjectArgs {
-                bed: bed_paths.clone(),
-                config: Some(config_path.to_path_buf()),
-                out: out.ejecta.clone(),
-                shard: None,
-                threads: opt.threads,
-                keep_journal: false,
-                allow_bed_mismatch: false,
-            },
-        )?;
-        timed(Stage::Inject, t, &mut timings);
-    }
-    produced.push(("ejecta", out.ejecta.clone()));
-    if opt.until < Stage::Weight {
-        finish(
-            &produced,
-            &timings,
-            Some("stopped after inject (--until inject)"),
-        );
-        return Ok(());
-    }
-
-    // The analysis stages.
-    let ejecta_hash = content_hash(&out.ejecta)?;
-    let why = stale(
-        &out.weighted,
-        FileKind::Weighted,
-        None,
-        &cfg,
-        Stage::Weight,
-        &[&ejecta_hash],
-    );
-    if announce(Stage::Weight, &why) {
-        let t = Instant::now();
-        super::weight::run(&super::weight::WeightArgs {
-            ejecta: vec![out.ejecta.clone()],
-            config: Some(config_path.to_path_buf()),
-            out: out.weighted.clone(),
+    // Check every bed before saying anything.
+    let mut hashes = Vec::with_capacity(beds.len());
+    for b in &beds {
+        let f = H5File::open(b).map_err(|e| {
+            anyhow::anyhow!("{e} (a bed named by [run] in {})", config_path.display())
         })?;
-        timed(Stage::Weight, t, &mut timings);
+        f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
+        let stored = Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
+        for s in super::inject::BED_PHYSICS {
+            if stored.section_toml(s) != cfg.section_toml(s) {
+                bail!(
+                    "the prepared bed {} was made with another [{s}] section than {}; \
+                     remove it from the [run] section to generate and relax a bed",
+                    b.display(),
+                    config_path.display()
+                );
+            }
+        }
+        hashes.push(f.attr_str("/", "content_sha256")?);
     }
-    produced.push(("weighted", out.weighted.clone()));
-    if opt.until >= Stage::Fit {
-        let weighted_hash = content_hash(&out.weighted)?;
-        let mut why = stale(
-            &out.fits,
-            FileKind::Fits,
-            None,
-            &cfg,
-            Stage::Fit,
-            &[&weighted_hash, reference.sha256()],
+    for (b, hash) in beds.iter().zip(&hashes) {
+        eprintln!(
+            "run: generate, relax: skipped, using the prepared bed {} (content {})",
+            b.display(),
+            &hash[..12.min(hash.len())]
         );
-        if why.is_none() && !out.table.exists() {
-            why = Some("no table yet".into());
-        }
-        if announce(Stage::Fit, &why) {
-            let t = Instant::now();
-            let args = super::fit::FitArgs {
-                weighted: out.weighted.clone(),
-                out: out.fits.clone(),
-                table: Some(out.table.clone()),
-                config: Some(config_path.to_path_buf()),
-                reference: opt.reference.clone(),
-            };
-            super::fit::run_with(&args, &reference)?;
-            timed(Stage::Fit, t, &mut timings);
-        }
-        produced.push(("fits", out.fits.clone()));
-        produced.push(("table 1", out.table.clone()));
-        produced.push(("table 1 (md)", out.table.with_extension("md")));
     }
-    if opt.until >= Stage::SplashFunction {
-        let (csv, json) = super::splash_function::companions(&out.splash_function);
-        let mut why = stale(
-            &out.splash_function,
-            FileKind::SplashFunction,
-            Some(crate::io::splash_function_file::SPLASH_FUNCTION_FORMAT_VERSION),
-            &cfg,
-            Stage::SplashFunction,
-            &[&ejecta_hash, reference.sha256()],
-        );
-        if why.is_none() && !(csv.exists() && json.exists()) {
-            why = Some("no CSV or JSON yet".into());
-        }
-        if announce(Stage::SplashFunction, &why) {
-            let t = Instant::now();
-            let args = super::splash_function::SplashFunctionArgs {
-                ejecta: vec![out.ejecta.clone()],
-                config: Some(config_path.to_path_buf()),
-                out: out.splash_function.clone(),
-                figures: Some(out.figures.clone()),
-                reference: opt.reference.clone(),
-            };
-            super::splash_function::run_with(&args, &reference)?;
-            timed(Stage::SplashFunction, t, &mut timings);
-        }
-        produced.push(("splash function", out.splash_function.clone()));
-        produced.push(("  its CSV", csv));
-        produced.push(("  its JSON", json));
+    Ok(Some(beds))
+}
+
+fn run_relax(c: &Ctx, out: &Path) -> Result<()> {
+    super::relax::run(&super::relax::RelaxArgs {
+        bed: c.output(Stage::Generate),
+        out: out.to_path_buf(),
+        config: c.config(),
+        checkpoint: None,
+        checkpoint_every: u64::MAX,
+        max_steps: None,
+    })
+}
+
+fn run_inject(c: &Ctx, out: &Path) -> Result<()> {
+    super::inject::run_restarting_another_sweep(&super::inject::InjectArgs {
+        bed: c.beds(),
+        config: c.config(),
+        out: out.to_path_buf(),
+        shard: None,
+        threads: c.opt.threads,
+        keep_journal: false,
+        allow_bed_mismatch: false,
+    })
+}
+
+fn run_weight(c: &Ctx, out: &Path) -> Result<()> {
+    super::weight::run(&super::weight::WeightArgs {
+        ejecta: vec![c.output(Stage::Inject)],
+        config: c.config(),
+        out: out.to_path_buf(),
+    })
+}
+
+fn run_fit(c: &Ctx, out: &Path) -> Result<()> {
+    let args = super::fit::FitArgs {
+        weighted: c.output(Stage::Weight),
+        out: out.to_path_buf(),
+        table: Some(c.out_dir.join(TABLE1)),
+        config: c.config(),
+        reference: c.opt.reference.clone(),
+    };
+    super::fit::run_with(&args, &c.reference)
+}
+
+fn run_splash_function(c: &Ctx, out: &Path) -> Result<()> {
+    let args = super::splash_function::SplashFunctionArgs {
+        ejecta: vec![c.output(Stage::Inject)],
+        config: c.config(),
+        out: out.to_path_buf(),
+        figures: Some(c.output(Stage::Plot)),
+        reference: c.opt.reference.clone(),
+    };
+    super::splash_function::run_with(&args, &c.reference)
+}
+
+fn run_plot(c: &Ctx, out: &Path) -> Result<()> {
+    let args = super::plot::PlotArgs {
+        fits: c.output(Stage::Fit),
+        weighted: c.output(Stage::Weight),
+        ejecta: c.output(Stage::Inject),
+        out_dir: out.to_path_buf(),
+        trajectory: None,
+        reference: c.opt.reference.clone(),
+    };
+    super::plot::run_with(&args, &c.reference)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_lists_every_stage_once_in_order() {
+        let stages: Vec<Stage> = STAGES.iter().map(|d| d.stage).collect();
+        let all = <Stage as clap::ValueEnum>::value_variants();
+        assert_eq!(stages, all);
     }
-    if opt.until >= Stage::Plot {
-        // Figures carry no provenance: a stamp file records the hashes they were drawn from.
-        let stamp = out.figures.join(".splash-run-stamp");
-        let want = format!(
-            "fits={}\nweighted={}\nejecta={}\nreference={}\n",
-            content_hash(&out.fits)?,
-            content_hash(&out.weighted)?,
-            ejecta_hash,
-            reference.sha256()
-        );
-        let why = match std::fs::read_to_string(&stamp) {
-            Ok(s) if s == want => None,
-            Ok(_) => Some("an input changed".to_string()),
-            Err(_) => Some("no figures yet".to_string()),
-        };
-        if announce(Stage::Plot, &why) {
-            let t = Instant::now();
-            let args = super::plot::PlotArgs {
-                fits: out.fits.clone(),
-                weighted: out.weighted.clone(),
-                ejecta: out.ejecta.clone(),
-                out_dir: out.figures.clone(),
-                trajectory: None,
-                reference: opt.reference.clone(),
-            };
-            super::plot::run_with(&args, &reference)?;
-            crate::io::h5::write_atomic(&stamp, want.as_bytes())?;
-            timed(Stage::Plot, t, &mut timings);
-        }
-        produced.push(("figures", out.figures.clone()));
-        if let Ok(t) = std::fs::read_to_string(out.table.with_extension("md")) {
-            println!("{t}");
+
+    /// An input is the output of a stage before the one that reads it.
+    #[test]
+    fn every_stage_reads_only_earlier_outputs() {
+        for d in &STAGES {
+            for i in d.inputs {
+                if let Input::Output(s) = i {
+                    assert!(
+                        *s < d.stage,
+                        "{} reads the output of {}",
+                        d.stage.name(),
+                        s.name()
+                    );
+                }
+            }
         }
     }
-    finish(&produced, &timings, None);
-    Ok(())
+
+    /// The figures' stamp keeps the lines and order of the stamps already written.
+    #[test]
+    fn the_figures_stamp_names_its_inputs_in_order() {
+        let names: Vec<String> = Stage::Plot.def().inputs.iter().map(|i| i.name()).collect();
+        assert_eq!(names, ["fits", "weighted", "ejecta", "reference"]);
+    }
 }
