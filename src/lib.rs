@@ -31,9 +31,9 @@ pub mod stages;
 pub mod stats;
 pub mod weighting;
 
-/// The tests' shared rule for a test that cannot test here (`tests/common/skip.rs`): say so, and
+/// The tests' shared rule for a test that cannot test here (`tests/it/util/skip.rs`): say so, and
 /// fail under `CI=true` where the capability is expected.
 #[cfg(test)]
-#[path = "../tests/common/skip.rs"]
+#[path = "../tests/it/util/skip.rs"]
 #[allow(dead_code)]
 pub(crate) mod test_skip;

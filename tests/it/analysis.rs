@@ -5,7 +5,7 @@
 //! figure exists as PNG and SVG (Fig 1 from a synthetic trajectory), h5py reads the weighted
 //! and fits files, and `splash inspect` summarises them.
 
-mod common;
+use crate::util;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -355,7 +355,7 @@ fn weight_fit_plot_on_synthetic_ejecta() {
 /// h5py reads the weighted and fits files (tests/py/check_analysis.py). Uses `$SPLASH_PYTHON`
 /// or `python3`; skipped with a message without Python or h5py, except when `CI=true`.
 fn h5py_check(w: &Path, f: &Path, n: usize) {
-    let Some(python) = common::h5py_python("weight_fit_plot_on_synthetic_ejecta (its h5py part)")
+    let Some(python) = util::h5py_python("weight_fit_plot_on_synthetic_ejecta (its h5py part)")
     else {
         return;
     };

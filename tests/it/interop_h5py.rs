@@ -4,7 +4,7 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the test is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-mod common;
+use crate::util;
 
 use splash::dem::{BedState, Contact, Floor, Grains};
 use splash::io::{write_bed, BedFile, BedInfo};
@@ -13,7 +13,7 @@ use std::process::Command;
 
 #[test]
 fn h5py_reads_bed_file() {
-    let Some(python) = common::h5py_python("h5py_reads_bed_file") else {
+    let Some(python) = util::h5py_python("h5py_reads_bed_file") else {
         return;
     };
 
@@ -74,7 +74,7 @@ fn h5py_reads_bed_file() {
 /// The shipped prepared bed opens in h5py with every dataset, shape and unit.
 #[test]
 fn h5py_reads_shipped_bed() {
-    let Some(python) = common::h5py_python("h5py_reads_shipped_bed") else {
+    let Some(python) = util::h5py_python("h5py_reads_shipped_bed") else {
         return;
     };
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
@@ -100,7 +100,7 @@ fn h5py_reads_shipped_bed() {
 #[test]
 fn h5py_reads_long_table() {
     use splash::io::{FileKind, H5Writer, Table};
-    let Some(python) = common::h5py_python("h5py_reads_long_table") else {
+    let Some(python) = util::h5py_python("h5py_reads_long_table") else {
         return;
     };
     let n = 70_000usize;

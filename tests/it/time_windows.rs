@@ -8,7 +8,7 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the Python part is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-mod common;
+use crate::util;
 
 use std::path::Path;
 use std::process::Command;
@@ -84,7 +84,7 @@ fn time_windows_are_weighted_fitted_and_drawn() {
     assert!(figs.join("vstar_time_windows.png").is_file());
     assert!(figs.join("vstar_time_windows.svg").is_file());
     let Some(python) =
-        common::h5py_python("time_windows_are_weighted_fitted_and_drawn (its h5py part)")
+        util::h5py_python("time_windows_are_weighted_fitted_and_drawn (its h5py part)")
     else {
         return;
     };

@@ -2,7 +2,7 @@
 //! shards, kills and torn or corrupt journals must not change the output; merge refuses shards
 //! of another bed; and one injection's records obey the crossing rule.
 
-mod common;
+use crate::util;
 
 use splash::config::{Config, SweepMode};
 use splash::dem::Simulation;
@@ -988,7 +988,7 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
 #[test]
 fn h5py_reads_ejecta_file() {
     let f = fixture();
-    let Some(python) = common::h5py_python("h5py_reads_ejecta_file") else {
+    let Some(python) = util::h5py_python("h5py_reads_ejecta_file") else {
         return;
     };
     let both = f.dir.join("h5py_two_beds.h5");

@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests (each test file that needs them has `mod common;`).
+//! Helpers shared by the integration tests (the modules of this crate, `tests/it/main.rs`).
 
 mod skip;
 

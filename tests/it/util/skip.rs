@@ -1,6 +1,6 @@
 //! What a test does when it cannot test on this machine (no AVX2, no h5py, no `make`): it says
 //! so, naming itself and the reason, and under `CI=true`, where the capability is expected, it
-//! fails instead. Shared by the integration tests (`tests/common/mod.rs`) and the library's
+//! fails instead. Shared by the integration tests (`tests/it/util.rs`) and the library's
 //! unit tests (`src/lib.rs` includes this file), so that no test passes silently untested.
 
 /// Whether this run is under CI (`CI=true`), where every capability a test skips for is

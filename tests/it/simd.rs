@@ -10,7 +10,7 @@
 //! with itself: the test says it SKIPS, and fails under CI=true on x86-64, where AVX2 is
 //! expected.
 
-mod common;
+use crate::util;
 
 use splash::config::Config;
 use splash::dem::{BedState, SimParams, Simd, SimdRuns, Simulation};
@@ -182,9 +182,9 @@ fn impact_both_ways(who: &str, active: bool) {
         assert!(a == p, "no AVX2, yet Auto ran {a:?} and Portable {p:?}");
         let why = "this CPU has no AVX2: both runs took the portable path, compared with itself";
         if cfg!(target_arch = "x86_64") {
-            common::skip_or_fail(who, why);
+            util::skip_or_fail(who, why);
         } else {
-            common::skipped(who, why);
+            util::skipped(who, why);
         }
     }
 }

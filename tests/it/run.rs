@@ -5,7 +5,7 @@
 //! gives the same ejecta as `splash run`; each config section changed alone reruns exactly the
 //! stages after it.
 
-mod common;
+use crate::util;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -171,7 +171,7 @@ fn run_killed_during_inject_resumes_to_identical_outputs() {
 #[test]
 fn makefile_with_two_shards_equals_splash_run() {
     if let Err(e) = Command::new("make").arg("--version").output() {
-        common::skip_or_fail(
+        util::skip_or_fail(
             "makefile_with_two_shards_equals_splash_run",
             &format!("cannot run `make`: {e}"),
         );

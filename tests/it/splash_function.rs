@@ -5,7 +5,7 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the Python part is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-mod common;
+use crate::util;
 
 use std::path::Path;
 use std::process::Command;
@@ -64,7 +64,7 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
         std::fs::read(&csv).unwrap(),
         std::fs::read(again.with_extension("csv")).unwrap()
     );
-    let Some(python) = common::h5py_python(
+    let Some(python) = util::h5py_python(
         "splash_function_of_the_shipped_study_reads_back_without_splash (its h5py part)",
     ) else {
         return;
@@ -107,7 +107,7 @@ fn the_shipped_single_impact_splash_function_reads_back_without_splash() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&mode.stdout).contains("single-impact"));
-    let Some(python) = common::h5py_python(
+    let Some(python) = util::h5py_python(
         "the_shipped_single_impact_splash_function_reads_back_without_splash (its h5py part)",
     ) else {
         return;

@@ -6,7 +6,7 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the h5py part is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-mod common;
+use crate::util;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -115,7 +115,7 @@ fn every_shipped_file_verifies() {
 #[test]
 fn every_shipped_table1_matches_its_fits_file_through_h5py() {
     let Some(python) =
-        common::h5py_python("every_shipped_table1_matches_its_fits_file_through_h5py")
+        util::h5py_python("every_shipped_table1_matches_its_fits_file_through_h5py")
     else {
         return;
     };
@@ -151,7 +151,7 @@ fn every_shipped_table1_matches_its_fits_file_through_h5py() {
 /// default restitution at lift-off, no AIC rank 0, the coefficients' units, the weights).
 #[test]
 fn every_shipped_splash_function_reads_back_through_h5py() {
-    let Some(python) = common::h5py_python("shipped_results (splash function)") else {
+    let Some(python) = util::h5py_python("shipped_results (splash function)") else {
         return;
     };
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/check_splash_function.py");

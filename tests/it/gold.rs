@@ -50,7 +50,7 @@ const GOLD: [(&str, &str); 8] = [
     ),
 ];
 
-const CONFIG: &str = include_str!("gold/gold.toml");
+const CONFIG: &str = include_str!("../gold/gold.toml");
 
 fn splash(args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_splash"))
