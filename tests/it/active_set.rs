@@ -4,21 +4,12 @@
 //! exact computation; and a frozen bed struck by a grain ends up frozen again. The statistical comparison with the exact
 //! computation over a whole sweep is in docs/validation.md.
 
+use crate::util::shipped_bed;
 use splash::config::Config;
 use splash::dem::active::SLEEP_EVERY;
 use splash::dem::{ActiveSetParams, BedState, SimParams, Simulation};
-use splash::io::read_bed;
-use std::path::Path;
 
 const D: f64 = 240e-6;
-
-fn shipped() -> (Config, SimParams, BedState) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
-    let bed = read_bed(&path).unwrap();
-    let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
-    let p = cfg.sim_params();
-    (cfg, p, bed.state)
-}
 
 /// The shipped bed with a 240 um grain released `h` above the bed top at `x`, `vz`.
 fn with_grain(cfg: &Config, state: &BedState, x: f64, h: f64, vz: f64, p: &SimParams) -> BedState {
@@ -30,7 +21,7 @@ fn with_grain(cfg: &Config, state: &BedState, x: f64, h: f64, vz: f64, p: &SimPa
 
 #[test]
 fn a_bed_at_rest_freezes_and_then_does_not_move() {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     let mut sim = Simulation::new(p, state).unwrap();
     sim.enable_active_set(cfg.active_set_params());
     sim.run(500);
@@ -60,7 +51,7 @@ fn a_bed_at_rest_freezes_and_then_does_not_move() {
 
 #[test]
 fn each_quiet_check_asked_makes_a_resting_bed_wait_one_check_longer_to_freeze() {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     let steps_to_first_freeze = |q: u8| {
         let mut sim = Simulation::new(p, state.clone()).unwrap();
         sim.enable_active_set(ActiveSetParams {
@@ -85,7 +76,7 @@ fn each_quiet_check_asked_makes_a_resting_bed_wait_one_check_longer_to_freeze() 
 
 #[test]
 fn a_grain_in_flight_never_freezes() {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     // A grain far above the bed, launched upward so that it passes its apex (where it is
     // slower than the sleep speed) during the run.
     let mut s = state.clone();
@@ -110,7 +101,7 @@ fn a_grain_in_flight_never_freezes() {
 /// exact and with the active set; and the fewest frozen grains seen with the active set once
 /// the bed had frozen (after 500 steps).
 fn drop_and_rebound(vz: f64, steps: u64) -> (f64, f64, usize, usize) {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     let s = with_grain(&cfg, &state, 0.0123, 2e-3, vz, &p);
     let i = s.grains.len() - 1;
     let mut exact = Simulation::new(p, s.clone()).unwrap();
@@ -153,7 +144,7 @@ fn an_impact_wakes_the_bed_it_disturbs_and_rebounds_as_in_the_exact_computation(
 
 #[test]
 fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -0.2, &p);
     let mut sim = Simulation::new(p, s).unwrap();
     sim.enable_active_set(cfg.active_set_params());
@@ -191,7 +182,7 @@ fn a_struck_frozen_bed_comes_back_to_rest_frozen() {
 /// grains (packed), depending on how many are awake: the two give bit-identical runs.
 #[test]
 fn the_packed_and_listed_loops_give_identical_runs() {
-    let (cfg, p, state) = shipped();
+    let (cfg, p, state) = shipped_bed();
     let s = with_grain(&cfg, &state, 0.0071, 0.6 * D, -2.0, &p);
     let run = |k: usize| {
         let mut sim = Simulation::new(p, s.clone()).unwrap();

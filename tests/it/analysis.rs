@@ -5,35 +5,18 @@
 //! figure exists as PNG and SVG (Fig 1 from a synthetic trajectory), h5py reads the weighted
 //! and fits files, and `splash inspect` summarises them.
 
-use crate::util;
+use crate::util::{self, ejectum, s, splash, stdout};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use splash::config::Config;
-use splash::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+use splash::inject::{InjectionRecord, InjectionResult, StopReason};
 use splash::io::analysis_file::{read_fits, read_weighted};
 use splash::io::trajectory_file::{write_trajectory, Trajectory};
 use splash::io::{write_ejecta, EjectaFile};
 use splash::stats::{ContinuousDistribution, LogNormal};
 use std::path::Path;
 use std::process::Command;
-
-fn splash(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "splash {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -54,25 +37,7 @@ fn synthetic(speeds: &[f64], angles: &[f64], per_cell: u64) -> EjectaFile {
                         // Exponential angle, B = 30 deg, folded into [0, 180).
                         let th = (-30.0 * (1.0 - rng.random::<f64>()).ln()) % 180.0;
                         let sp = 0.1 * v * ln.sample(&mut rng);
-                        let r = th.to_radians();
-                        Ejectum {
-                            grain: j as u32,
-                            d: 2.4e-4,
-                            m: 1.8e-8,
-                            is_rebound: j == 0,
-                            vx: sp * r.cos(),
-                            vz: sp * r.sin(),
-                            speed: sp,
-                            angle: th,
-                            t: 1e-3,
-                            x: 0.0,
-                            after_rebound: false,
-                            height_index: 0,
-                            lift_t: 0.0,
-                            lift_vx: 0.0,
-                            lift_vz: 0.0,
-                            t_contact: 0.0,
-                        }
+                        ejectum(j as u32, j == 0, sp, th)
                     })
                     .collect();
                 records.push(InjectionRecord {
@@ -346,9 +311,9 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         !o.status.success() && err.contains("weighting.table") && err.lines().count() == 1,
         "{err}"
     );
-    let out = splash(&["inspect", s(&w)]);
+    let out = stdout(&splash(&["inspect", s(&w)]));
     assert!(out.contains("weighted"), "{out}");
-    let out = splash(&["inspect", s(&f)]);
+    let out = stdout(&splash(&["inspect", s(&f)]));
     assert!(out.contains("fits"), "{out}");
 }
 

@@ -2,36 +2,19 @@
 //! inspect and verify; and bad input giving one clear line, a non-zero exit, no panic, and no
 //! damage to an existing output.
 
+use crate::util::{s, splash_output, splash_text};
 use splash::io::{read_bed, FileKind, H5Writer};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 const TINY: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 26]\nseed = 3\n";
-
-fn splash(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = splash(args);
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "splash {args:?} failed: {err}");
-    String::from_utf8_lossy(&out.stdout).to_string() + &err
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn tiny_raw(dir: &Path) -> PathBuf {
     let cfg = dir.join("tiny.toml");
     fs::write(&cfg, TINY).unwrap();
     let raw = dir.join("raw.h5");
-    ok(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
+    splash_text(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
     raw
 }
 
@@ -43,7 +26,7 @@ fn relax_stopped_mid_fall_and_resumed_equals_one_run() {
     let (a, b, c) = (d.join("a.h5"), d.join("b.h5"), d.join("c.h5"));
     // 300,000 + 30,000 steps in two runs (the first stops 27 ms into the fall, as grains land
     // and pile up), against 330,000 in one.
-    let msg = ok(&[
+    let msg = splash_text(&[
         "relax",
         "--bed",
         s(&raw),
@@ -53,7 +36,7 @@ fn relax_stopped_mid_fall_and_resumed_equals_one_run() {
         "300000",
     ]);
     assert!(msg.contains("not at rest"), "{msg}");
-    ok(&[
+    splash_text(&[
         "relax",
         "--bed",
         s(&a),
@@ -62,7 +45,7 @@ fn relax_stopped_mid_fall_and_resumed_equals_one_run() {
         "--max-steps",
         "30000",
     ]);
-    ok(&[
+    splash_text(&[
         "relax",
         "--bed",
         s(&raw),
@@ -102,7 +85,7 @@ fn full_tiny_pipeline_relaxes_and_inspects() {
     let raw = tiny_raw(d);
     let bed = d.join("bed.h5");
     let cp = d.join("checkpoint.h5");
-    let msg = ok(&[
+    let msg = splash_text(&[
         "relax",
         "--bed",
         s(&raw),
@@ -118,7 +101,7 @@ fn full_tiny_pipeline_relaxes_and_inspects() {
     let b = read_bed(&bed).unwrap();
     assert!(b.info.at_rest);
     assert!((b.info.floor_force_over_weight.unwrap() - 1.0).abs() < 1e-3);
-    let text = ok(&["inspect", s(&bed)]);
+    let text = splash_text(&["inspect", s(&bed)]);
     for needle in [
         "splash bed file",
         "at rest         yes",
@@ -129,7 +112,7 @@ fn full_tiny_pipeline_relaxes_and_inspects() {
     ] {
         assert!(text.contains(needle), "inspect lacks {needle:?}:\n{text}");
     }
-    assert!(ok(&["verify", s(&bed)]).contains("OK"));
+    assert!(splash_text(&["verify", s(&bed)]).contains("OK"));
     // The provenance names inputs by file name, never by folder.
     let provenance: Vec<&str> = text.lines().skip(1).collect();
     assert!(
@@ -142,7 +125,7 @@ fn full_tiny_pipeline_relaxes_and_inspects() {
 /// existing output file untouched.
 fn refused(args: &[&str], needle: &str, existing: &Path) {
     let before = fs::read(existing).unwrap();
-    let out = splash(args);
+    let out = splash_output(args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "splash {args:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
@@ -284,7 +267,7 @@ fn inject_refuses_a_bed_of_another_model_unless_told() {
         &existing,
     );
     let out = d.join("forced.h5");
-    ok(&[
+    splash_text(&[
         "inject",
         "--bed",
         s(&shipped),
@@ -299,7 +282,7 @@ fn inject_refuses_a_bed_of_another_model_unless_told() {
     let same = d.join("same.toml");
     fs::write(&same, sweep).unwrap();
     let out2 = d.join("same.h5");
-    ok(&[
+    splash_text(&[
         "inject",
         "--bed",
         s(&shipped),
@@ -367,7 +350,7 @@ fn batch_logs_get_progress_lines_at_the_set_interval() {
     let dir = tempfile::tempdir().unwrap();
     let raw = tiny_raw(dir.path());
     let bed = dir.path().join("bed.h5");
-    let out = splash(&[
+    let out = splash_output(&[
         "--progress-every",
         "0.05",
         "relax",
@@ -393,7 +376,7 @@ fn batch_logs_get_progress_lines_at_the_set_interval() {
         ),
     )
     .unwrap();
-    let out = splash(&[
+    let out = splash_output(&[
         "inject",
         "--progress-every",
         "0.01",
@@ -414,7 +397,7 @@ fn batch_logs_get_progress_lines_at_the_set_interval() {
         "{err}"
     );
     // A bad interval is refused with one line.
-    let out = splash(&[
+    let out = splash_output(&[
         "--progress-every",
         "0",
         "relax",

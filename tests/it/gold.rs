@@ -10,8 +10,8 @@
 //! first contact, ejection heights: new datasets only; every dataset and attribute of format 1
 //! compared bit-identical with 908fda4's files of the same six sweeps, through h5py).
 
+use crate::util::{content, relaxed_bed, s, splash};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 /// The recorded content hashes: (file, sha256).
@@ -52,29 +52,6 @@ const GOLD: [(&str, &str); 8] = [
 
 const CONFIG: &str = include_str!("../gold/gold.toml");
 
-fn splash(args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash");
-    assert!(
-        o.status.success(),
-        "splash {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn content(p: &Path) -> String {
-    splash::io::H5File::open(p)
-        .unwrap()
-        .attr_str("/", "content_sha256")
-        .unwrap()
-}
-
 fn gold(name: &str) -> &'static str {
     GOLD.iter().find(|(n, _)| *n == name).unwrap().1
 }
@@ -96,12 +73,7 @@ fn bed() -> &'static (tempfile::TempDir, PathBuf) {
     static B: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     B.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let cfg = dir.path().join("gold.toml");
-        std::fs::write(&cfg, CONFIG).unwrap();
-        let raw = dir.path().join("bed_raw.h5");
-        let bed = dir.path().join("bed.h5");
-        splash(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
-        splash(&["relax", "--bed", s(&raw), "--out", s(&bed)]);
+        let (_, bed) = relaxed_bed(dir.path(), "gold.toml", CONFIG);
         (dir, bed)
     })
 }

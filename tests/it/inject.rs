@@ -2,7 +2,7 @@
 //! shards, kills and torn or corrupt journals must not change the output; merge refuses shards
 //! of another bed; and one injection's records obey the crossing rule.
 
-use crate::util;
+use crate::util::{self, content, splash};
 
 use splash::config::{Config, SweepMode};
 use splash::dem::Simulation;
@@ -96,19 +96,6 @@ fn sweep_variant(name: &str, from: &str, to: &str) -> PathBuf {
     path
 }
 
-fn splash(args: &[&str]) -> Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "splash {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
 fn run_inject(bed: &Path, out: &Path, extra: &[&str]) -> Output {
     run_inject_with(&fixture().config, bed, out, extra)
 }
@@ -125,13 +112,6 @@ fn run_inject_with(config: &Path, bed: &Path, out: &Path, extra: &[&str]) -> Out
     ];
     a.extend_from_slice(extra);
     splash(&a)
-}
-
-fn content(p: &Path) -> String {
-    H5File::open(p)
-        .unwrap()
-        .attr_str("/", "content_sha256")
-        .unwrap()
 }
 
 /// The uninterrupted single-thread run every other run is compared with.

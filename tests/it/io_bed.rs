@@ -1,6 +1,7 @@
 //! Bed files: bit-exact round trip, a content hash that ignores the time of writing, and clear
 //! errors (never a panic) for damaged, foreign or inconsistent files.
 
+use crate::util::bits;
 use rand::{RngCore, SeedableRng};
 use splash::dem::{BedState, Contact, Floor, FloorContact, Grains};
 use splash::io::{read_bed, verify, write_bed, BedFile, BedInfo, FileKind, H5Writer, IoError};
@@ -80,10 +81,6 @@ fn sample_bed() -> BedFile {
         inputs: vec![("config.bed".into(), "ab".repeat(32))],
         info,
     }
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
 }
 
 /// Every field of the state, bit for bit: every grain array, the floor, every contact's

@@ -4,9 +4,10 @@
 //! blocked by it and resumes from the journal. On a tiny bed (257 grains, from `splash generate`
 //! and `splash relax`) with 8 single-impact injections.
 
+use crate::util::{content, relaxed_bed, s, splash};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -16,30 +17,6 @@ mode = \"single-impact\"\n";
 
 /// The "did not hang" bound of every wait.
 const PATIENCE: Duration = Duration::from_secs(300);
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn splash(args: &[&str]) -> Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "splash {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn content(p: &Path) -> String {
-    splash::io::H5File::open(p)
-        .unwrap()
-        .attr_str("/", "content_sha256")
-        .unwrap()
-}
 
 struct Fixture {
     dir: tempfile::TempDir,
@@ -53,12 +30,7 @@ fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let config = dir.path().join("tiny.toml");
-        fs::write(&config, TINY).unwrap();
-        let raw = dir.path().join("bed_raw.h5");
-        let bed = dir.path().join("bed.h5");
-        splash(&["generate", "--config", s(&config), "--out", s(&raw)]);
-        splash(&["relax", "--bed", s(&raw), "--out", s(&bed)]);
+        let (config, bed) = relaxed_bed(dir.path(), "tiny.toml", TINY);
         let r = dir.path().join("reference.h5");
         splash(&["inject", "--bed", s(&bed), "--out", s(&r), "--threads", "2"]);
         let reference = content(&r);

@@ -8,10 +8,10 @@
 //! field added to the config fails here until it has a row in [`CHANGES`]: the value it is
 //! changed to and the stages that read it (read off the code, not off the provenance check).
 
+use crate::util::{content, s, splash_output, text};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 /// What a change of one field does in `splash run`.
@@ -121,17 +121,10 @@ active_set = true\nfree_flight = true\nheights = [1.0, 2.0]\n\
 [weighting.table]\nspeeds = [3.0]\nangles = [20.0, 40.0]\nweights = [[1.0, 1.0]]\n\
 [fit]\nbootstrap_resamples = 20\n[run]\nbed = \"BED\"\n";
 
+/// `splash ARGS`: whether it succeeded, and what it printed (stdout then stderr).
 fn splash(args: &[&str]) -> (bool, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash");
-    let text = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
-    (o.status.success(), text)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    let o = splash_output(args);
+    (o.status.success(), text(&o))
 }
 
 /// Content hash of an HDF5 output, or the figures' stamp.
@@ -139,10 +132,7 @@ fn hash(p: &Path) -> String {
     if p.is_dir() {
         return fs::read_to_string(p.join(".splash-run-stamp")).unwrap();
     }
-    splash::io::H5File::open(p)
-        .unwrap()
-        .attr_str("/", "content_sha256")
-        .unwrap()
+    content(p)
 }
 
 fn output(stage: &str) -> &'static str {

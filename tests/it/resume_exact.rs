@@ -1,6 +1,7 @@
 //! A bed saved in mid-fall (contacts forming and sliding) and restarted must continue
 //! bit-identically to an uninterrupted run.
 
+use crate::util::bits;
 use splash::config::Config;
 use splash::dem::{BedState, Simulation};
 use splash::prep;
@@ -11,10 +12,6 @@ pub fn small_config() -> Config {
     cfg.box_.length = 0.006;
     cfg.bed.counts = vec![26, 51, 103, 51, 26];
     cfg
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
 }
 
 pub fn assert_same_state(a: &BedState, b: &BedState) {

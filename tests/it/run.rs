@@ -5,7 +5,7 @@
 //! gives the same ejecta as `splash run`; each config section changed alone reruns exactly the
 //! stages after it.
 
-use crate::util;
+use crate::util::{self, content, s, splash_output};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -17,16 +17,9 @@ const TINY: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 26]
 [sweep]\nspeeds = [2.0, 3.0]\nangles = [10.0, 30.0]\ninjections_per_cell = 1\n\
 mode = \"single-impact\"\n";
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn run(cfg: &Path, out: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(["run", "--config", s(cfg), "--out-dir", s(out)])
-        .args(["--until", "inject", "--threads", "1"])
-        .output()
-        .expect("run splash")
+    let args = ["run", "--config", s(cfg), "--out-dir", s(out)];
+    splash_output(&[&args[..], &["--until", "inject", "--threads", "1"]].concat())
 }
 
 fn ok_run(cfg: &Path, out: &Path) -> String {
@@ -34,13 +27,6 @@ fn ok_run(cfg: &Path, out: &Path) -> String {
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(o.status.success(), "splash run failed: {err}");
     String::from_utf8_lossy(&o.stdout).to_string() + &err
-}
-
-fn content(p: &Path) -> String {
-    splash::io::H5File::open(p)
-        .unwrap()
-        .attr_str("/", "content_sha256")
-        .unwrap()
 }
 
 fn mtime(p: &Path) -> SystemTime {

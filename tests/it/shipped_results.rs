@@ -114,8 +114,7 @@ fn every_shipped_file_verifies() {
 
 #[test]
 fn every_shipped_table1_matches_its_fits_file_through_h5py() {
-    let Some(python) =
-        util::h5py_python("every_shipped_table1_matches_its_fits_file_through_h5py")
+    let Some(python) = util::h5py_python("every_shipped_table1_matches_its_fits_file_through_h5py")
     else {
         return;
     };

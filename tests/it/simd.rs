@@ -10,27 +10,12 @@
 //! with itself: the test says it SKIPS, and fails under CI=true on x86-64, where AVX2 is
 //! expected.
 
-use crate::util;
+use crate::util::{self, bits, shipped_bed};
 
-use splash::config::Config;
-use splash::dem::{BedState, SimParams, Simd, SimdRuns, Simulation};
-use splash::io::read_bed;
-use std::path::Path;
+use splash::dem::{BedState, Simd, SimdRuns, Simulation};
 
 const D: f64 = 240e-6;
 const STEPS: u64 = 4000;
-
-fn shipped() -> (Config, SimParams, BedState) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
-    let bed = read_bed(&path).unwrap();
-    let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
-    let p = cfg.sim_params();
-    (cfg, p, bed.state)
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
 
 /// The pairs in contact, sorted.
 fn touching(sim: &Simulation) -> Vec<(u32, u32)> {
@@ -114,7 +99,7 @@ fn cpu_has_avx2() -> bool {
 }
 
 fn impact_both_ways(who: &str, active: bool) {
-    let (cfg, p, mut s) = shipped();
+    let (cfg, p, mut s) = shipped_bed();
     let z = s.z_top() + 0.6 * D;
     s.grains
         .push(0.0071, z, 2.0, -2.0, p.gravity, D, cfg.mass(D));

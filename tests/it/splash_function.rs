@@ -5,20 +5,10 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the Python part is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-use crate::util;
+use crate::util::{self, splash_text, verified_hash};
 
 use std::path::Path;
 use std::process::Command;
-
-fn splash(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash");
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(o.status.success(), "splash {args:?} failed: {err}");
-    String::from_utf8_lossy(&o.stdout).to_string() + &err
-}
 
 #[test]
 fn splash_function_of_the_shipped_study_reads_back_without_splash() {
@@ -26,7 +16,7 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
     let ejecta = root.join("results/paper/ejecta.h5");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("splash_function.h5");
-    let msg = splash(&[
+    let msg = splash_text(&[
         "splash-function",
         "--ejecta",
         ejecta.to_str().unwrap(),
@@ -36,8 +26,8 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
     assert!(msg.contains("72 cells"), "{msg}");
     let (csv, json) = (out.with_extension("csv"), out.with_extension("json"));
     assert!(csv.is_file() && json.is_file());
-    splash(&["verify", out.to_str().unwrap()]);
-    let shown = splash(&["inspect", out.to_str().unwrap()]);
+    splash_text(&["verify", out.to_str().unwrap()]);
+    let shown = splash_text(&["inspect", out.to_str().unwrap()]);
     for law in [
         "restitution_sine",
         "ejecta_threshold",
@@ -48,18 +38,14 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
     }
     // The same inputs give the same file, bit for bit (the bootstrap is seeded).
     let again = dir.path().join("again.h5");
-    splash(&[
+    splash_text(&[
         "splash-function",
         "--ejecta",
         ejecta.to_str().unwrap(),
         "--out",
         again.to_str().unwrap(),
     ]);
-    let hash = |p: &Path| {
-        let v = splash(&["verify", p.to_str().unwrap()]);
-        v.split("sha256 ").nth(1).unwrap().trim().to_string()
-    };
-    assert_eq!(hash(&out), hash(&again));
+    assert_eq!(verified_hash(&out), verified_hash(&again));
     assert_eq!(
         std::fs::read(&csv).unwrap(),
         std::fs::read(again.with_extension("csv")).unwrap()
@@ -91,8 +77,8 @@ fn the_shipped_single_impact_splash_function_reads_back_without_splash() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = root.join("results/paper/sweeps/single-impact");
     let h5 = dir.join("splash_function.h5");
-    splash(&["verify", h5.to_str().unwrap()]);
-    let shown = splash(&["inspect", h5.to_str().unwrap()]);
+    splash_text(&["verify", h5.to_str().unwrap()]);
+    let shown = splash_text(&["inspect", h5.to_str().unwrap()]);
     assert!(
         shown.contains("single.h5 (content 4f4ccb4e"),
         "not made from the shipped single-impact sweep: {shown}"
@@ -141,7 +127,7 @@ fn the_files_name_their_definitions_units_and_weights() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("splash_function.h5");
-    splash(&[
+    splash_text(&[
         "splash-function",
         "--ejecta",
         root.join("results/paper/ejecta.h5").to_str().unwrap(),

@@ -8,25 +8,10 @@
 //! Uses `$SPLASH_PYTHON` or `python3`. Without Python or h5py the Python part is skipped with a
 //! message, except when `CI=true`, where it fails.
 
-use crate::util;
+use crate::util::{self, splash_text, verified_hash};
 
 use std::path::Path;
 use std::process::Command;
-
-fn splash(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash");
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(o.status.success(), "splash {args:?} failed: {err}");
-    String::from_utf8_lossy(&o.stdout).to_string() + &err
-}
-
-fn content_hash(p: &Path) -> String {
-    let v = splash(&["verify", p.to_str().unwrap()]);
-    v.split("sha256 ").nth(1).unwrap().trim().to_string()
-}
 
 #[test]
 fn time_windows_are_weighted_fitted_and_drawn() {
@@ -37,10 +22,10 @@ fn time_windows_are_weighted_fitted_and_drawn() {
 
     // Without windows: the shipped weighted file, bit for bit.
     let plain = d.path().join("plain.h5");
-    splash(&["weight", "--ejecta", &s(&ejecta), "--out", &s(&plain)]);
+    splash_text(&["weight", "--ejecta", &s(&ejecta), "--out", &s(&plain)]);
     assert_eq!(
-        content_hash(&plain),
-        content_hash(&root.join("results/paper/weighted.h5"))
+        verified_hash(&plain),
+        verified_hash(&root.join("results/paper/weighted.h5"))
     );
 
     let cfg = d.path().join("tw.toml");
@@ -60,7 +45,7 @@ fn time_windows_are_weighted_fitted_and_drawn() {
         d.path().join("fits.h5"),
         d.path().join("figures"),
     );
-    splash(&[
+    splash_text(&[
         "weight",
         "--ejecta",
         &s(&ejecta),
@@ -69,8 +54,8 @@ fn time_windows_are_weighted_fitted_and_drawn() {
         "--out",
         &s(&w),
     ]);
-    splash(&["fit", "--weighted", &s(&w), "--out", &s(&f)]);
-    splash(&[
+    splash_text(&["fit", "--weighted", &s(&w), "--out", &s(&f)]);
+    splash_text(&[
         "plot",
         "--fits",
         &s(&f),

@@ -6,14 +6,14 @@
 //! (`inject_observed`): a frame every step shows each record's grain where the record says, at
 //! its crossing, and the free-flight skips are filled with frames.
 
+use crate::util::{relaxed_bed, s, splash};
 use splash::config::Config;
 use splash::inject::{
     inject, inject_observed, injection_seed, launch_x, Ejectum, Frame, InjectParams, Launch,
     Observer, D_MEAN,
 };
 use splash::io::{read_bed, read_ejecta, H5File};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
 /// The gold bed's recipe, one cell, study mode with the active set and the free-flight skip.
@@ -21,33 +21,12 @@ const CONFIG: &str = "[box]\nlength = 0.006\n[bed]\ncounts = [26, 51, 103, 51, 2
 [sweep]\nspeeds = [3.0]\nangles = [30.0]\ninjections_per_cell = 1\nseed = 3\n\
 mode = \"study\"\nactive_set = true\nfree_flight = true\n";
 
-fn splash(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(args)
-        .output()
-        .expect("run splash");
-    assert!(
-        o.status.success(),
-        "splash {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// The bed, generated and relaxed once for the tests: (folder, config, bed).
 fn bed() -> &'static (tempfile::TempDir, PathBuf, PathBuf) {
     static B: OnceLock<(tempfile::TempDir, PathBuf, PathBuf)> = OnceLock::new();
     B.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let cfg = dir.path().join("one_cell.toml");
-        std::fs::write(&cfg, CONFIG).unwrap();
-        let (raw, bed) = (dir.path().join("bed_raw.h5"), dir.path().join("bed.h5"));
-        splash(&["generate", "--config", s(&cfg), "--out", s(&raw)]);
-        splash(&["relax", "--bed", s(&raw), "--out", s(&bed)]);
+        let (cfg, bed) = relaxed_bed(dir.path(), "one_cell.toml", CONFIG);
         (dir, cfg, bed)
     })
 }
