@@ -13,6 +13,9 @@
 //! - [`tail`]: a power law above a fitted cut-off, and the other families on the same tail.
 //! - [`estimate`]: a value with its standard error; the per-cell splash-function summary.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
+//!
+//! Tests on synthetic samples with known parameters: `tests_fits.rs` (recovery and coverage of
+//! every fit), `tests_rank_bootstrap.rs` (the AIC ranking and the group bootstrap).
 
 // `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -27,6 +30,10 @@ pub mod laws;
 pub mod lsq;
 pub mod mle;
 pub mod tail;
+#[cfg(test)]
+mod tests_fits;
+#[cfg(test)]
+mod tests_rank_bootstrap;
 
 pub use bootstrap::{bootstrap_groups, BootstrapResult};
 pub use distributions::{

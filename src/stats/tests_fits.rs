@@ -1,18 +1,18 @@
 //! Fits on synthetic samples with known parameters: recovery within 3 reported standard errors,
 //! and coverage of the nominal 95% interval (±1.96 SE) over repeated seeded trials.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use splash::stats::distributions::{
+use crate::stats::distributions::{
     ContinuousDistribution, Exponential, Gamma, Levy, LogNormal, Maxwell, TruncatedExponential,
 };
-use splash::stats::lsq::{
+use crate::stats::lsq::{
     fit_loglin_exponential, fit_ls_exponential, fit_ls_gamma, fit_ls_lognormal, fit_ls_maxwell,
 };
-use splash::stats::mle::{
+use crate::stats::mle::{
     fit_gamma, fit_levy, fit_lognormal, fit_maxwell, fit_truncated_exponential,
 };
-use splash::stats::{FitMethod, FitResult, Histogram, LsOptions, LsWeighting, Normalisation};
+use crate::stats::{FitMethod, FitResult, Histogram, LsOptions, LsWeighting, Normalisation};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
@@ -275,7 +275,7 @@ fn coverage_ls_exponential_b_and_lognormal_sigma() {
 fn ls_levy_and_weighted_pooled_histogram() {
     let v = Levy::new(0.0, 0.5).unwrap();
     let h = hist_of(&v.sample_n(&mut rng(50), 20000), 0.0, 10.0, 100);
-    let r = splash::stats::lsq::fit_ls_levy(&h, &LsOptions::default(), 0.0)
+    let r = crate::stats::lsq::fit_ls_levy(&h, &LsOptions::default(), 0.0)
         .unwrap()
         .result;
     within(&r, "c", 0.5, 3.0);

@@ -1,11 +1,11 @@
 //! Ranking of speed families by AIC on data drawn from each family, and the group bootstrap.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use splash::stats::distributions::{
+use crate::stats::distributions::{
     standard_normal, ContinuousDistribution, Gamma, Levy, LogNormal, Maxwell,
 };
-use splash::stats::{bootstrap_groups, rank_speed_fits};
+use crate::stats::{bootstrap_groups, rank_speed_fits};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 fn top(xs: &[f64]) -> Vec<String> {
     let ranked = rank_speed_fits(xs, None).unwrap();
