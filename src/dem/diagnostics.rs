@@ -1,5 +1,5 @@
 //! What a run reads off the simulation between steps, none of it used by the step itself: the
-//! energy bookkeeping (`tests/energy.rs` checks its balance), the kinetic energy and largest
+//! energy bookkeeping (`tests/it/energy.rs` checks its balance), the kinetic energy and largest
 //! speed the stopping rule watches, the contacts with their history (saved with a bed), and
 //! each grain's coordination number (the active set's quiet rule).
 

@@ -5,7 +5,7 @@
 //! chunk of pairs.
 //!
 //! Both forms do the same IEEE operations in the same order (no fused multiply–add), so a run is
-//! the same bit for bit either way (`tests/simd.rs`); the AVX2 form only uses wider registers.
+//! the same bit for bit either way (`tests/it/simd.rs`); the AVX2 form only uses wider registers.
 //! The loops themselves (drift, kick, pair forces) are written once, generic over an [`Isa`],
 //! and know nothing of `unsafe`: code outside this module cannot reach an AVX2 instruction
 //! without an [`Avx2`] value, and only [`dispatch`] makes one, after `is_x86_feature_detected!`.

@@ -192,7 +192,7 @@ fn makefile_with_two_shards_equals_splash_run() {
 /// and, downstream, those whose inputs changed, through plot; the reference values changed alone
 /// rerun fit, the splash function and plot. The sections are `splash::config::sections()`, read
 /// off the `Config` struct: a new section fails this test until it is given a case here. (Every
-/// field of every section: tests/provenance.rs.)
+/// field of every section: tests/it/provenance.rs.)
 #[test]
 fn each_section_changed_alone_reruns_exactly_the_stages_after_it() {
     const STAGES: [&str; 7] = [
