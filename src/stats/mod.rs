@@ -16,6 +16,9 @@
 //! - [`correlation`]: Pearson's r and its critical value; the spread between groups against the
 //!   error within one.
 //! - [`bootstrap`]: resampling whole groups (one injection's ejecta) with a seeded generator.
+//!
+//! Tests on synthetic samples with known parameters: `tests_fits.rs` (recovery and coverage of
+//! every fit), `tests_rank_bootstrap.rs` (the AIC ranking and the group bootstrap).
 
 // `!(x > 0.0)` is used on purpose throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -32,6 +35,10 @@ pub mod lsq;
 pub mod mle;
 pub mod paired;
 pub mod tail;
+#[cfg(test)]
+mod tests_fits;
+#[cfg(test)]
+mod tests_rank_bootstrap;
 
 pub use bootstrap::{bootstrap_groups, BootstrapResult};
 pub use distributions::{
