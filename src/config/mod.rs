@@ -139,10 +139,6 @@ pub fn fields() -> &'static [&'static str] {
     })
 }
 
-/// A serde `Deserializer` that walks a struct's fields, nested structs included, records the
-/// path of every leaf it is asked for and hands back a neutral value (0, false, "", an empty
-/// list, none, the first variant): how [`fields`] reads the field list off [`Config`].
-
 impl Config {
     /// Parse and validate TOML text; `origin` names it in messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Config, ConfigError> {
