@@ -229,14 +229,18 @@ impl Config {
         crate::params::mass(self.material.density, d)
     }
 
-    /// The shortest grain–grain contact time of the recipe (s): two grains of the smallest size.
-    pub fn shortest_contact_time(&self) -> f64 {
-        let dmin = self
-            .bed
+    /// The smallest bed grain diameter of the recipe (m).
+    pub fn smallest_diameter(&self) -> f64 {
+        self.bed
             .diameters
             .iter()
             .cloned()
-            .fold(f64::INFINITY, f64::min);
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The shortest grain–grain contact time of the recipe (s): two grains of the smallest size.
+    pub fn shortest_contact_time(&self) -> f64 {
+        let dmin = self.smallest_diameter();
         let m = self.mass(dmin);
         let c = &self.contact;
         crate::dem::contact_time(0.5 * m, c.kn, c.eta_n)
@@ -246,12 +250,7 @@ impl Config {
 
     /// The engine parameters: time step t_c,min / steps_per_contact, skin from the smallest grain.
     pub fn sim_params(&self) -> crate::dem::SimParams {
-        let dmin = self
-            .bed
-            .diameters
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let dmin = self.smallest_diameter();
         crate::dem::SimParams {
             law: self.contact,
             gravity: self.material.gravity,
