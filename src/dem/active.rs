@@ -7,7 +7,9 @@
 //! at [`ActiveSetParams::quiet_checks`] consecutive checks [`SLEEP_EVERY`] steps apart, with
 //! every listed neighbour quiet or frozen, freezes; before every step, a frozen grain listed
 //! with an awake one at least as fast as `wake_speed` or accelerated by at least `wake_accel`
-//! wakes, from rest. The rules in full, their reasons and their validation: docs/model.md §5.7.
+//! wakes, from rest. With the rotation option a grain's surface speed |w| d/2 and its rate
+//! |dw/dt| d/2 count as a speed and an acceleration in both rules, and a frozen grain does not
+//! spin. The rules in full, their reasons and their validation: docs/model.md §5.7.
 //!
 //! [`ActiveSet`] holds the lists (frozen grains, the pairs evaluated, the awake grains) and
 //! decides who freezes and wakes; the `impl Simulation` below applies its decisions to the
@@ -331,20 +333,33 @@ impl Simulation {
             g.az_prev[i],
         ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         self.motion[i] = Motion::default();
+        if let Some(sp) = &mut self.spin {
+            sp.inv_i[i] = 0.0;
+            sp.motion[i] = [0.0; 2];
+            (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
+        }
     }
 
     /// The active set's wake rule, before the drift of a step.
     pub(super) fn wake_moving_neighbours(&mut self) {
         let Some(act) = &mut self.active else { return };
         let g = &self.grains;
+        let spin = self.spin.is_some();
         let wake = act.to_wake(
             &self.neighbors.pairs.first,
             &self.neighbors.pairs.second,
             |m| {
-                (
+                let (v2, a2) = (
                     g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
                     g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
-                )
+                );
+                if spin {
+                    // The surface speed |w| d/2 and its rate, as the speed and acceleration.
+                    let (s, sa) = (0.5 * g.d[m] * g.w[m], 0.5 * g.d[m] * g.aw[m]);
+                    (v2.max(s * s), a2.max(sa * sa))
+                } else {
+                    (v2, a2)
+                }
             },
         );
         if wake.is_empty() {
@@ -357,6 +372,10 @@ impl Simulation {
             self.grav[i] = self.params.gravity;
             // Forces from awake neighbours were summed into it while frozen.
             (self.fx[i], self.fz[i]) = (0.0, 0.0);
+            if let Some(sp) = &mut self.spin {
+                sp.inv_i[i] = 1.0 / self.grains.inertia(i);
+                sp.torque[i] = 0.0;
+            }
         }
         act.woken(&wake, &self.neighbors.pairs, &self.neighbors.floor);
         #[cfg(debug_assertions)]
@@ -382,6 +401,7 @@ impl Simulation {
             act.params.accel * act.params.accel,
         );
         let g = &self.grains;
+        let spin = self.spin.is_some();
         let freeze = act.to_freeze(
             &self.neighbors.pairs.first,
             &self.neighbors.pairs.second,
@@ -389,6 +409,11 @@ impl Simulation {
                 coord[i] > 0
                     && g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i] < s2
                     && g.ax[i] * g.ax[i] + g.az[i] * g.az[i] < a2
+                    && (!spin || {
+                        // The surface speed |w| d/2 and its rate, as the speed and acceleration.
+                        let (s, sa) = (0.5 * g.d[i] * g.w[i], 0.5 * g.d[i] * g.aw[i]);
+                        s * s < s2 && sa * sa < a2
+                    })
             },
         );
         if freeze.is_empty() {

@@ -3,9 +3,19 @@
 //! contact (normal force only, its own damping). Swapping the law (a Hertz law, say) means
 //! replacing this file; nothing else computes a contact force.
 //!
+//! With the rotation option (not in the published model) the same law acts at the contact point
+//! of spinning grains, and an optional rolling-resistance torque (the elastic–plastic
+//! spring–dashpot of Ai, Chen, Rotter and Ooi, Powder Technol. 206, 269 (2011)) resists their
+//! relative rotation; [`ContactLaw::rolling`].
+//!
 //! Sign conventions: n points from grain i to grain j, t = (-n_z, n_x); overlap
 //! delta_n = (d_i + d_j)/2 - |r_j - r_i| > 0; rates delta_n' = (v_i - v_j).n and
-//! delta_t' = (v_i - v_j).t. The returned forces act on i along n and t; j receives the opposite.
+//! delta_t' = (v_i - v_j).t + b_i w_i + b_j w_j, with the spins w counter-clockwise positive (x to
+//! the right, z up) and the branch lengths b = d/2 - delta_n/2 (so b_i + b_j = |r_j - r_i|). The
+//! returned forces act on i along n and t; j receives the opposite. The tangential force F_t
+//! exerts the torque b_i F_t on i and b_j F_t on j (the same sign: a force along t at +b_i n on i
+//! and along -t at -b_j n on j), which with the orbital torque -|r_j - r_i| F_t of the force pair
+//! conserves angular momentum.
 
 /// Parameters of the contact law (SI units). Serde reads them as they are named here, each
 /// missing one at its default.
@@ -27,6 +37,43 @@ pub struct ContactLaw {
     /// If true, the normal force is clamped so that it never pulls (F_n <= 0 on i along n).
     /// The published law, and the default, does not clamp.
     pub clamp_normal: bool,
+    /// Grains spin (not in the published model, the default false): each has an angular
+    /// velocity, the tangential force acts at the contact point and exerts a torque.
+    #[serde(skip_serializing_if = "is_false")]
+    pub rotation: bool,
+    /// Rolling friction mu_r (dimensionless; 0, the default, for none; with rotation only): the
+    /// rolling torque is limited to mu_r R_r |F_n|, R_r = r_i r_j / (r_i + r_j).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub rolling_friction: f64,
+    /// Prefactor c of the rolling stiffness k_r = c k_n mu_r^2 R_r^2 (N m / rad; default 2.25,
+    /// Ai et al.'s value).
+    #[serde(skip_serializing_if = "is_default_rolling_stiffness")]
+    pub rolling_stiffness: f64,
+    /// Rolling damping ratio eta_r: the rolling dashpot is eta_r times its critical value
+    /// 2 sqrt(I_r k_r) (default 0.3, Ai et al.'s), switched off while the rolling spring is at
+    /// its limit.
+    #[serde(skip_serializing_if = "is_default_rolling_damping")]
+    pub rolling_damping: f64,
+}
+
+/// The defaults of the rolling-resistance parameters (Ai et al. 2011).
+pub const DEFAULT_ROLLING_STIFFNESS: f64 = 2.25;
+pub const DEFAULT_ROLLING_DAMPING: f64 = 0.3;
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn is_default_rolling_stiffness(x: &f64) -> bool {
+    *x == DEFAULT_ROLLING_STIFFNESS
+}
+
+fn is_default_rolling_damping(x: &f64) -> bool {
+    *x == DEFAULT_ROLLING_DAMPING
 }
 
 impl Default for ContactLaw {
@@ -40,6 +87,10 @@ impl Default for ContactLaw {
             mu: 0.3,
             eta_floor: 1.0e-2,
             clamp_normal: false,
+            rotation: false,
+            rolling_friction: 0.0,
+            rolling_stiffness: DEFAULT_ROLLING_STIFFNESS,
+            rolling_damping: DEFAULT_ROLLING_DAMPING,
         }
     }
 }
@@ -173,6 +224,68 @@ impl ContactLaw {
     #[inline]
     pub fn tangential_energy(&self, delta_t: f64) -> f64 {
         0.5 * self.kt * delta_t * delta_t
+    }
+
+    /// The rolling stiffness k_r = c k_n mu_r^2 R_r^2 (N m / rad) and dashpot
+    /// C_r = eta_r 2 sqrt(I_r k_r) (N m s / rad) of a pair of radii `ri`, `rj` (m) and masses
+    /// `mi`, `mj` (kg), with R_r = r_i r_j / (r_i + r_j) and the rolling inertia
+    /// I_r = (1 / (I_i + m_i r_i^2) + 1 / (I_j + m_j r_j^2))^-1, I = (2/5) m r^2 (Ai et al. 2011,
+    /// their model C). Zero without rolling friction.
+    #[inline(always)]
+    pub fn rolling_coefficients(&self, ri: f64, rj: f64, mi: f64, mj: f64) -> (f64, f64) {
+        let rr = ri * rj / (ri + rj);
+        let k_r = self.rolling_stiffness
+            * self.kn
+            * self.rolling_friction
+            * self.rolling_friction
+            * rr
+            * rr;
+        let i_r = 1.0 / (1.0 / (1.4 * mi * ri * ri) + 1.0 / (1.4 * mj * rj * rj));
+        (k_r, self.rolling_damping * 2.0 * (i_r * k_r).sqrt())
+    }
+
+    /// The rolling-resistance torque on i (N m; j receives the opposite) and the new spring
+    /// torque to store, for the relative rotation rate `rate_r` = w_i - w_j (rad/s, for the
+    /// dashpot), the relative rotation of this step `shift_r` (rad; the half-step spins times
+    /// dt, as the tangential spring's `shift_t`), the stored spring torque `m_old`, the normal
+    /// force `f_n`, the pair's radii (m), the coefficients of [`ContactLaw::rolling_coefficients`]
+    /// and the onset fraction (see [`ContactLaw::pair`]). The spring integrates the rotation and
+    /// is truncated at the full mobilisation torque mu_r R_r |F_n|, where the dashpot is off.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn rolling(
+        &self,
+        m_old: f64,
+        f_n: f64,
+        rate_r: f64,
+        shift_r: f64,
+        ri: f64,
+        rj: f64,
+        (k_r, c_r): (f64, f64),
+        onset: Option<f64>,
+    ) -> (f64, f64) {
+        let (w, span) = match onset {
+            None => (1.0, 1.0),
+            Some(a) => (a + 0.5, a),
+        };
+        let limit = self.rolling_friction * (ri * rj / (ri + rj)) * f_n.abs();
+        let spring = m_old - k_r * shift_r * span;
+        if spring.abs() > limit {
+            let m = limit.copysign(spring);
+            (m, m)
+        } else {
+            (spring - w * c_r * rate_r, spring)
+        }
+    }
+
+    /// Elastic energy of a rolling spring carrying the torque `m` (J), m^2 / (2 k_r).
+    #[inline]
+    pub fn rolling_energy(&self, m: f64, k_r: f64) -> f64 {
+        if k_r > 0.0 {
+            0.5 * m * m / k_r
+        } else {
+            0.0
+        }
     }
 }
 

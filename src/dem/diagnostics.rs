@@ -10,7 +10,10 @@ use super::neighbors::min_image;
 /// Energy bookkeeping of the current state (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
+    /// Translational and, with rotation, rotational kinetic energy.
     pub kinetic: f64,
+    /// The rotational part of `kinetic`, (1/2) I w^2 summed (0 without rotation).
+    pub rotational: f64,
     /// m g z summed over grains.
     pub potential: f64,
     /// Elastic energy of normal overlaps (grain–grain and floor).
@@ -19,12 +22,20 @@ pub struct Energy {
     pub tangential_spring: f64,
     /// Tangential spring energy that was dropped when contacts opened (cumulative).
     pub dropped_tangential: f64,
+    /// Elastic energy of the rolling-resistance springs of open contacts (rotation only).
+    pub rolling_spring: f64,
+    /// Rolling spring energy dropped when contacts opened (cumulative).
+    pub dropped_rolling: f64,
 }
 
 impl Energy {
     /// Kinetic + potential + elastic (without the dropped part).
     pub fn mechanical(&self) -> f64 {
-        self.kinetic + self.potential + self.normal_spring + self.tangential_spring
+        self.kinetic
+            + self.potential
+            + self.normal_spring
+            + self.tangential_spring
+            + self.rolling_spring
     }
 }
 
@@ -68,6 +79,7 @@ impl Simulation {
                 delta_t: pl.hist[k],
                 f_damp: pl.dashpot_force[k],
                 f_t: pl.tangential_force[k],
+                m_roll: pl.roll[k],
             })
             .collect()
     }
@@ -91,6 +103,7 @@ impl Simulation {
         let law = self.params.law;
         let mut e = Energy {
             dropped_tangential: self.dropped_tangential,
+            dropped_rolling: self.dropped_rolling,
             ..Energy::default()
         };
         for i in 0..g.len() {
@@ -99,13 +112,23 @@ impl Simulation {
             }
             e.kinetic += 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]);
             e.potential += g.m[i] * self.params.gravity * g.z[i];
+            if self.spin.is_some() {
+                e.rotational += 0.5 * g.inertia(i) * g.w[i] * g.w[i];
+            }
         }
+        e.kinetic += e.rotational;
         let pl = &self.neighbors.pairs;
         for k in 0..pl.len() {
-            let ov = self.pair_overlap(pl.first[k] as usize, pl.second[k] as usize, pl.rsum[k]);
+            let (i, j) = (pl.first[k] as usize, pl.second[k] as usize);
+            let ov = self.pair_overlap(i, j, pl.rsum[k]);
             if ov >= 0.0 {
                 e.normal_spring += law.normal_energy(ov);
                 e.tangential_spring += law.tangential_energy(pl.hist[k]);
+                if self.spin.is_some() && law.rolling_friction > 0.0 {
+                    let (k_r, _) =
+                        law.rolling_coefficients(0.5 * g.d[i], 0.5 * g.d[j], g.m[i], g.m[j]);
+                    e.rolling_spring += law.rolling_energy(pl.roll[k], k_r);
+                }
             }
         }
         let fl = &self.neighbors.floor;
@@ -118,7 +141,9 @@ impl Simulation {
         e
     }
 
-    /// Kinetic energy (J) and largest speed (m/s) of the grains still in the simulation.
+    /// Kinetic energy (J) and largest speed (m/s) of the grains still in the simulation; with
+    /// rotation the rotational energy is included, and the speed is the larger of |v| and the
+    /// surface speed |w| d/2.
     pub fn kinetic_and_max_speed(&self) -> (f64, f64) {
         let g = &self.grains;
         let mut ke = 0.0;
@@ -130,6 +155,16 @@ impl Simulation {
             let v2 = g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i];
             ke += 0.5 * g.m[i] * v2;
             v2max = v2max.max(v2);
+        }
+        if self.spin.is_some() {
+            for i in 0..g.len() {
+                if self.removed[i] {
+                    continue;
+                }
+                ke += 0.5 * g.inertia(i) * g.w[i] * g.w[i];
+                let s = 0.5 * g.d[i] * g.w[i];
+                v2max = v2max.max(s * s);
+            }
         }
         (ke, v2max.sqrt())
     }

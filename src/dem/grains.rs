@@ -23,6 +23,13 @@ pub struct Grains {
     pub d: Vec<f64>,
     /// Mass (kg).
     pub m: Vec<f64>,
+    /// Angular velocity about the axis normal to the plane, counter-clockwise positive with x
+    /// to the right and z up (rad/s). Zero, and never touched, without the rotation option.
+    pub w: Vec<f64>,
+    /// Angular acceleration now and one step earlier (rad/s^2), the rotational counterparts of
+    /// `ax` and `ax_prev`.
+    pub aw: Vec<f64>,
+    pub aw_prev: Vec<f64>,
 }
 
 impl Grains {
@@ -47,6 +54,16 @@ impl Grains {
         self.az_prev.push(-g);
         self.d.push(d);
         self.m.push(m);
+        self.w.push(0.0);
+        self.aw.push(0.0);
+        self.aw_prev.push(0.0);
+    }
+
+    /// Moment of inertia of grain `i` about its centre, I = (2/5) m r^2 (a uniform sphere,
+    /// as the masses are) (kg m^2).
+    #[inline]
+    pub fn inertia(&self, i: usize) -> f64 {
+        0.1 * self.m[i] * self.d[i] * self.d[i]
     }
 }
 
@@ -81,6 +98,9 @@ pub struct Contact {
     pub f_damp: f64,
     /// Tangential force of the last evaluation (N), for the same reason.
     pub f_t: f64,
+    /// The rolling-resistance spring torque on i (N m), with rotation and rolling friction only
+    /// (zero otherwise); j receives the opposite.
+    pub m_roll: f64,
 }
 
 /// One contact of grain i with floor grain k: the normal dashpot force of the last evaluation (N).
@@ -116,12 +136,19 @@ impl BedState {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// Total kinetic energy of the moving grains (J).
+    /// Total kinetic energy of the moving grains (J), translation and rotation.
     pub fn kinetic_energy(&self) -> f64 {
         let g = &self.grains;
-        (0..g.len())
+        let translation: f64 = (0..g.len())
             .map(|i| 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]))
-            .sum()
+            .sum();
+        if g.w.iter().all(|&w| w == 0.0) {
+            return translation;
+        }
+        translation
+            + (0..g.len())
+                .map(|i| 0.5 * g.inertia(i) * g.w[i] * g.w[i])
+                .sum::<f64>()
     }
 
     /// The grains in spatial order: by column of width `width` (m) across x, and by z within a
@@ -163,6 +190,9 @@ impl BedState {
             az_prev: pick(&g.az_prev),
             d: pick(&g.d),
             m: pick(&g.m),
+            w: pick(&g.w),
+            aw: pick(&g.aw),
+            aw_prev: pick(&g.aw_prev),
         };
         let mut contacts: Vec<Contact> = self
             .contacts
@@ -240,6 +270,7 @@ mod tests {
             delta_t: h,
             f_damp: 2.0 * h,
             f_t: 3.0 * h,
+            m_roll: 4.0 * h,
         };
         BedState {
             grains,

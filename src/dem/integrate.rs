@@ -105,6 +105,22 @@ fn max_square(mo: &[Motion]) -> f64 {
     best
 }
 
+/// The rotational working arrays of a simulation with the rotation option (see
+/// [`ContactLaw::rotation`]); the state itself (spin and angular accelerations) is in
+/// [`Grains`].
+#[derive(Clone, Debug, Default)]
+pub(super) struct Spin {
+    /// Inverse moment of inertia of each grain (1/(kg m^2)); 0 for a removed or frozen grain.
+    pub(super) inv_i: Vec<f64>,
+    /// Radius d/2 of each grain (m).
+    pub(super) radius: Vec<f64>,
+    /// Each grain's predicted spin w* = w + (3 aw - aw_prev) dt / 2 (rad/s) and rotation of the
+    /// step w dt + aw dt^2 / 2 (rad), the counterparts of [`Motion`].
+    pub(super) motion: Vec<[f64; 2]>,
+    /// Torque sum on each grain in the current step (N m), cleared after the kick.
+    pub(super) torque: Vec<f64>,
+}
+
 /// With an active set, the drift and kick loops run over the list of awake grains while fewer
 /// than 1 / PACKED_ABOVE of the grains are awake, and over all grains (packed) otherwise (the
 /// default of [`Simulation::set_packed_above`]).
@@ -164,6 +180,10 @@ pub struct Simulation {
     pub(super) simd: Simd,
     /// The forms the step's loops ran in, counted.
     pub(super) simd_runs: SimdRuns,
+    /// The rotational working arrays, with the rotation option only.
+    pub(super) spin: Option<Spin>,
+    /// Rolling-spring energy dropped when contacts opened, summed since the start (J).
+    pub dropped_rolling: f64,
 }
 
 impl Simulation {
@@ -194,7 +214,26 @@ impl Simulation {
             packed_above: PACKED_ABOVE,
             simd: Simd::Auto,
             simd_runs: SimdRuns::default(),
+            spin: None,
+            dropped_rolling: 0.0,
         };
+        if params.law.rotation {
+            let g = &sim.grains;
+            sim.spin = Some(Spin {
+                inv_i: (0..n).map(|i| 1.0 / g.inertia(i)).collect(),
+                radius: g.d.iter().map(|d| 0.5 * d).collect(),
+                motion: vec![[0.0; 2]; n],
+                torque: vec![0.0; n],
+            });
+        } else if let Some(i) = (0..n).find(|&i| {
+            sim.grains.w[i] != 0.0 || sim.grains.aw[i] != 0.0 || sim.grains.aw_prev[i] != 0.0
+        }) {
+            return Err(format!(
+                "grain {i} spins (w = {} rad/s) but the contact law has no rotation; relax the \
+                 bed with rotation = false",
+                sim.grains.w[i]
+            ));
+        }
         sim.rebuild();
         // The overlaps of the last evaluation are those at the current positions.
         for k in 0..sim.neighbors.pairs.len() {
@@ -217,6 +256,7 @@ impl Simulation {
                     sim.neighbors.pairs.hist[k] = c.delta_t;
                     sim.neighbors.pairs.dashpot_force[k] = c.f_damp;
                     sim.neighbors.pairs.tangential_force[k] = c.f_t;
+                    sim.neighbors.pairs.roll[k] = c.m_roll;
                 }
                 _ => {
                     return Err(format!(
@@ -318,8 +358,36 @@ impl Simulation {
         self.grains.vz[i] = 0.0;
         self.grains.ax[i] = 0.0;
         self.grains.az[i] = 0.0;
+        if let Some(sp) = &mut self.spin {
+            sp.inv_i[i] = 0.0;
+            let g = &mut self.grains;
+            (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
+        }
         // Rebuild at once so that no pair slot refers to it.
         self.rebuild();
+    }
+
+    /// Hold grain `i` fixed where it is: it keeps its position, takes part in its contacts
+    /// with the full law (friction and, with rotation, torques included) and is never moved
+    /// (inverse mass, inverse moment of inertia and gravity zero, velocity and spin zero), as
+    /// an immovable grain of infinite mass would. Not for use with an active set, whose wake
+    /// rule would release it.
+    pub fn hold(&mut self, i: usize) {
+        self.inv_m[i] = 0.0;
+        self.grav[i] = 0.0;
+        let g = &mut self.grains;
+        (
+            g.vx[i],
+            g.vz[i],
+            g.ax[i],
+            g.az[i],
+            g.ax_prev[i],
+            g.az_prev[i],
+        ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
+        if let Some(sp) = &mut self.spin {
+            sp.inv_i[i] = 0.0;
+        }
     }
 
     /// Advance the grains `flying`, which touch nothing, along their free-flight parabolas by
@@ -338,6 +406,9 @@ impl Simulation {
             gr.az[i] = -g;
             gr.ax_prev[i] = 0.0;
             gr.az_prev[i] = -g;
+            // A free grain keeps its spin: no torque acts on it.
+            gr.aw[i] = 0.0;
+            gr.aw_prev[i] = 0.0;
         }
         self.t += tau;
         self.rebuild();
@@ -380,6 +451,9 @@ impl Simulation {
             .filter(|l| self.packed_above * l.len() < self.grains.x.len());
         // 1–2: drift and predicted velocity.
         let s2max = self.drift(list);
+        if self.spin.is_some() {
+            self.drift_spin(list);
+        }
         // Every grain has moved at most `moved` since the last build; listed pairs are
         // complete while that is under half the skin. (A bound from the two largest
         // displacements would rebuild less often, but the active set's wake rule acts on
@@ -393,6 +467,9 @@ impl Simulation {
         self.floor_forces();
         // 4: accelerations and velocities; forces cleared for the next step.
         self.kick(list);
+        if self.spin.is_some() {
+            self.kick_spin(list);
+        }
         if let (Some(act), Some(list)) = (&mut self.active, awake) {
             act.awake = list;
         }
@@ -516,6 +593,46 @@ impl Simulation {
                     kick!(i as usize);
                 }
             }
+        }
+    }
+}
+
+impl Simulation {
+    /// Steps 1–2 for the spins (rotation option): each grain's predicted spin and rotation of
+    /// the step, by the same scheme as the translation (no orientation is tracked: nothing
+    /// depends on it).
+    fn drift_spin(&mut self, list: Option<&[u32]>) {
+        let dt = self.params.dt;
+        let half_dt2 = 0.5 * dt * dt;
+        let Some(sp) = &mut self.spin else { return };
+        let g = &self.grains;
+        let one = |i: usize, mo: &mut [[f64; 2]]| {
+            mo[i] = [
+                g.w[i] + (1.5 * g.aw[i] - 0.5 * g.aw_prev[i]) * dt,
+                g.w[i] * dt + g.aw[i] * half_dt2,
+            ];
+        };
+        match list {
+            None => (0..g.len()).for_each(|i| one(i, &mut sp.motion)),
+            Some(list) => list.iter().for_each(|&i| one(i as usize, &mut sp.motion)),
+        }
+    }
+
+    /// Step 4 for the spins: the new angular accelerations and spins; torques cleared.
+    fn kick_spin(&mut self, list: Option<&[u32]>) {
+        let half_dt = 0.5 * self.params.dt;
+        let Some(sp) = &mut self.spin else { return };
+        let g = &mut self.grains;
+        let mut one = |i: usize| {
+            let awi = sp.torque[i] * sp.inv_i[i];
+            g.w[i] += (g.aw[i] + awi) * half_dt;
+            g.aw_prev[i] = g.aw[i];
+            g.aw[i] = awi;
+            sp.torque[i] = 0.0;
+        };
+        match list {
+            None => (0..self.fx.len()).for_each(&mut one),
+            Some(list) => list.iter().for_each(|&i| one(i as usize)),
         }
     }
 }

@@ -37,6 +37,9 @@ pub struct PairList {
     pub dashpot_force: Vec<f64>,
     /// Tangential force at the last evaluation (N); zero when not in contact.
     pub tangential_force: Vec<f64>,
+    /// Rolling-resistance spring torque on the first grain (N m); zero when not in contact or
+    /// without rolling friction.
+    pub roll: Vec<f64>,
     /// Separation minus contact distance when the list was built (m): a pair cannot touch
     /// before its grains have moved this much closer.
     pub gap: Vec<f64>,
@@ -64,6 +67,7 @@ impl PairList {
         self.overlap.clear();
         self.dashpot_force.clear();
         self.tangential_force.clear();
+        self.roll.clear();
         self.gap.clear();
     }
 
@@ -75,6 +79,7 @@ impl PairList {
         self.overlap.push(-1.0);
         self.dashpot_force.push(0.0);
         self.tangential_force.push(0.0);
+        self.roll.push(0.0);
         self.gap.push(gap);
     }
 
@@ -89,6 +94,7 @@ impl PairList {
             .extend_from_slice(&old.dashpot_force[range.clone()]);
         self.tangential_force
             .extend_from_slice(&old.tangential_force[range.clone()]);
+        self.roll.extend_from_slice(&old.roll[range.clone()]);
         self.gap.extend_from_slice(&old.gap[range]);
     }
 
@@ -100,6 +106,7 @@ impl PairList {
         self.overlap[last] = old.overlap[k];
         self.dashpot_force[last] = old.dashpot_force[k];
         self.tangential_force[last] = old.tangential_force[k];
+        self.roll[last] = old.roll[k];
     }
 
     /// Copy the history of the pairs that `old` also lists.
@@ -115,6 +122,7 @@ impl PairList {
                 self.overlap[k] = old.overlap[k_old];
                 self.dashpot_force[k] = old.dashpot_force[k_old];
                 self.tangential_force[k] = old.tangential_force[k_old];
+                self.roll[k] = old.roll[k_old];
             }
         }
     }

@@ -14,7 +14,11 @@
 //! 5. [`PairScratch::edit_lists`]: the lists of pairs in contact and apart carried to the next
 //!    step, edited in place when few contacts changed.
 //!
-//! With an active set only the pairs with an awake grain are evaluated.
+//! With an active set only the pairs with an awake grain are evaluated. With the rotation option
+//! the loops are compiled a second time (`ROT = true`): the grains' spins enter the tangential
+//! rate and displacement, and each pair's torques on its two grains (the tangential force's and
+//! the rolling resistance's) are summed beside the forces. Without it the loops are those of the
+//! published model, instruction for instruction.
 
 use super::active::merge_sorted;
 use super::contact::{end_correction, onset_fraction, ContactLaw};
@@ -42,6 +46,9 @@ pub(super) struct PairScratch {
     /// Force of each pair on its first grain (N).
     fx: Vec<f64>,
     fz: Vec<f64>,
+    /// With rotation: torque of each pair on its first and second grain (N m).
+    ti: Vec<f64>,
+    tj: Vec<f64>,
     /// Kept from step to step until the next list build (or, with an active set, until grains
     /// freeze or wake): the pairs evaluated (all, or those with an awake grain) that were in
     /// contact (`in_contact[..n_in_contact]`) and apart (`apart`) at the last evaluation, in
@@ -69,6 +76,8 @@ struct ContactInput {
 /// An established contact's new history and its force on the first grain.
 #[derive(Clone, Copy, Debug, Default)]
 struct ContactOutput {
+    /// Normal force on i along n (N), for the rolling resistance.
+    f_n: f64,
     hist: f64,
     dashpot_force: f64,
     tangential_force: f64,
@@ -80,20 +89,65 @@ struct ContactOutput {
     touch: bool,
 }
 
-/// The force of a contact that was already closed at the last evaluation and still is.
+/// With rotation, the spins' part of a contact's tangential rate and displacement, before the
+/// branch lengths b = r - delta/2 are known: rate (r_i w*_i + r_j w*_j) - delta (w*_i + w*_j)/2
+/// and displacement (r_i p_i + r_j p_j) - delta (p_i + p_j)/2, with the predicted spins w* and
+/// the step's rotations p.
+#[derive(Clone, Copy, Debug, Default)]
+struct SpinTerms {
+    rate: f64,
+    rate_half: f64,
+    shift: f64,
+    shift_half: f64,
+}
+
+impl SpinTerms {
+    /// The terms of pair (i, j).
+    #[inline(always)]
+    fn of(sv: &SpinView, i: usize, j: usize) -> SpinTerms {
+        let (ri, rj) = (sv.radius[i], sv.radius[j]);
+        let ([wi, pi], [wj, pj]) = (sv.motion[i], sv.motion[j]);
+        SpinTerms {
+            rate: ri * wi + rj * wj,
+            rate_half: 0.5 * (wi + wj),
+            shift: ri * pi + rj * pj,
+            shift_half: 0.5 * (pi + pj),
+        }
+    }
+
+    /// The tangential rate and displacement with the spins' part added, at overlap `delta`.
+    #[inline(always)]
+    fn add(&self, rate_t: f64, shift_t: f64, delta: f64) -> (f64, f64) {
+        (
+            rate_t + (self.rate - delta * self.rate_half),
+            shift_t + (self.shift - delta * self.shift_half),
+        )
+    }
+}
+
+/// The force of a contact that was already closed at the last evaluation and still is; with
+/// `ROT`, the spins' `spin` terms in its tangential motion.
 #[inline(always)]
-fn established_contact(law: &ContactLaw, c: &ContactInput) -> ContactOutput {
+fn established_contact<const ROT: bool>(
+    law: &ContactLaw,
+    c: &ContactInput,
+    spin: &SpinTerms,
+) -> ContactOutput {
     let r2 = c.dx * c.dx + c.dz * c.dz;
     let r = r2.sqrt();
     let inv_r = 1.0 / r;
     let nx = c.dx * inv_r;
     let nz = c.dz * inv_r;
     let rate_n = c.dvx * nx + c.dvz * nz;
-    let rate_t = c.dvz * nx - c.dvx * nz;
-    let shift_t = c.dsz * nx - c.dsx * nz;
+    let mut rate_t = c.dvz * nx - c.dvx * nz;
+    let mut shift_t = c.dsz * nx - c.dsx * nz;
     let delta = c.s - r;
+    if ROT {
+        (rate_t, shift_t) = spin.add(rate_t, shift_t, delta);
+    }
     let pf = law.pair(delta, rate_n, c.hist, rate_t, shift_t, None);
     ContactOutput {
+        f_n: pf.f_n,
         hist: pf.delta_t,
         dashpot_force: pf.f_damp,
         tangential_force: pf.f_t,
@@ -119,6 +173,7 @@ struct ChunkGeometry {
 /// row is packed arithmetic.
 #[derive(Clone, Copy, Debug, Default)]
 struct ChunkForces {
+    f_n: [f64; LANES],
     hist: [f64; LANES],
     dashpot_force: [f64; LANES],
     tangential_force: [f64; LANES],
@@ -129,12 +184,52 @@ struct ChunkForces {
     touching: [f64; LANES],
 }
 
+/// With rotation, the grains' spins as the pair loops read them (empty slices without).
+struct SpinView<'a> {
+    /// Radius (m) and mass (kg) of each grain.
+    radius: &'a [f64],
+    mass: &'a [f64],
+    /// Each grain's predicted spin (rad/s) and rotation of the step (rad).
+    motion: &'a [[f64; 2]],
+}
+
+impl SpinView<'_> {
+    /// The torques of pair (i, j) on its grains (N m) and its new rolling-spring torque: the
+    /// tangential force `f_t` (N) at the branch lengths b = r - `delta`/2, and the rolling
+    /// resistance of the normal force `f_n` with the stored spring torque `m_old`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn torques(
+        &self,
+        law: &ContactLaw,
+        i: usize,
+        j: usize,
+        delta: f64,
+        f_n: f64,
+        f_t: f64,
+        m_old: f64,
+        onset: Option<f64>,
+    ) -> (f64, f64, f64) {
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        let (bi, bj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+        if law.rolling_friction == 0.0 {
+            return (bi * f_t, bj * f_t, 0.0);
+        }
+        let ([wi, pi], [wj, pj]) = (self.motion[i], self.motion[j]);
+        let coef = law.rolling_coefficients(ri, rj, self.mass[i], self.mass[j]);
+        let (m, spring) = law.rolling(m_old, f_n, wi - wj, pi - pj, ri, rj, coef, onset);
+        (bi * f_t + m, bj * f_t - m, spring)
+    }
+}
+
 /// The grains as the pair loops read them.
 struct GrainView<'a> {
     x: &'a [f64],
     z: &'a [f64],
     /// Each grain's predicted velocity and step displacement.
     motion: &'a [Motion],
+    /// With rotation, their spins.
+    spin: SpinView<'a>,
     /// The horizontal period and its half (m).
     l: f64,
     hl: f64,
@@ -161,6 +256,8 @@ struct PairView<'a> {
     overlap: &'a mut [f64],
     dashpot_force: &'a mut [f64],
     tangential_force: &'a mut [f64],
+    /// With rotation: the rolling-spring torque on the first grain (N m).
+    roll: &'a mut [f64],
 }
 
 impl PairView<'_> {
@@ -170,10 +267,13 @@ impl PairView<'_> {
     }
 }
 
-/// The per-pair forces on the pairs' first grains (N).
+/// The per-pair forces on the pairs' first grains (N), and with rotation the torques on both
+/// grains (N m; empty without).
 struct PairForceSlots<'a> {
     fx: &'a mut [f64],
     fz: &'a mut [f64],
+    ti: &'a mut [f64],
+    tj: &'a mut [f64],
 }
 
 /// The grain–grain force loop as a [`Kernel`] (compiled for AVX2 where the CPU has it: the same
@@ -186,7 +286,11 @@ impl Kernel for PairForces<'_> {
     type Output = ();
     #[inline(always)]
     fn run<I: Isa>(self, isa: I) {
-        self.sim.pair_forces_body(isa)
+        if self.sim.spin.is_some() {
+            self.sim.pair_forces_body::<I, true>(isa)
+        } else {
+            self.sim.pair_forces_body::<I, false>(isa)
+        }
     }
 }
 
@@ -199,7 +303,7 @@ impl Simulation {
     }
 
     #[inline(always)]
-    fn pair_forces_body<I: Isa>(&mut self, isa: I) {
+    fn pair_forces_body<I: Isa, const ROT: bool>(&mut self, isa: I) {
         let law = self.params.law;
         let dt = self.params.dt;
         // A pair apart at the last evaluation can touch only if its grains came closer by
@@ -207,10 +311,29 @@ impl Simulation {
         // above round-off).
         let reach = 2.0 * self.moved + 1e-6 * self.params.skin;
         let n = self.grains.x.len();
+        let (spin, torque) = match &mut self.spin {
+            Some(sp) if ROT => (
+                SpinView {
+                    radius: &sp.radius[..n],
+                    mass: &self.grains.m[..n],
+                    motion: &sp.motion[..n],
+                },
+                &mut sp.torque[..n],
+            ),
+            _ => (
+                SpinView {
+                    radius: &[],
+                    mass: &[],
+                    motion: &[],
+                },
+                &mut [][..],
+            ),
+        };
         let grains = GrainView {
             x: &self.grains.x[..n],
             z: &self.grains.z[..n],
             motion: &self.motion[..n],
+            spin,
             l: self.params.box_l,
             hl: 0.5 * self.params.box_l,
         };
@@ -226,12 +349,13 @@ impl Simulation {
             overlap: &mut pl.overlap[..np],
             dashpot_force: &mut pl.dashpot_force[..np],
             tangential_force: &mut pl.tangential_force[..np],
+            roll: &mut pl.roll[..np],
         };
         let sc = &mut self.scratch;
-        sc.prepare(np);
+        sc.prepare::<ROT>(np);
         let evaluated = self.active.as_ref().map(|a| &a.pairs[..]);
         let (n_in_contact, n_candidates) = sc.classify(pairs.overlap, gaps, reach, evaluated);
-        let (n_opened, n_edges, n_still_closed, onsets, sliding, dropped);
+        let (n_opened, n_edges, n_still_closed, onsets, sliding, dropped, dropped_rolling);
         {
             let PairScratch {
                 in_contact,
@@ -240,15 +364,20 @@ impl Simulation {
                 live,
                 fx: fxp,
                 fz: fzp,
+                ti,
+                tj,
                 ..
             } = &mut *sc;
+            let nt = if ROT { np } else { 0 };
             let mut slots = PairForceSlots {
                 fx: &mut fxp[..np],
                 fz: &mut fzp[..np],
+                ti: &mut ti[..nt],
+                tj: &mut tj[..nt],
             };
             let edges = &mut edges[..np];
             let in_contact = &in_contact[..n_in_contact];
-            let kept = established(
+            let kept = established::<I, ROT>(
                 isa, &law, &grains, &mut pairs, in_contact, &mut slots, edges,
             );
             n_opened = kept.opened;
@@ -260,12 +389,19 @@ impl Simulation {
                 edges,
                 n_opened,
             );
-            let changed =
-                closing_and_opening(&law, dt, &grains, &mut pairs, &edges[..n_edges], &mut slots);
-            (onsets, sliding, dropped) = (
+            let changed = closing_and_opening::<ROT>(
+                &law,
+                dt,
+                &grains,
+                &mut pairs,
+                &edges[..n_edges],
+                &mut slots,
+            );
+            (onsets, sliding, dropped, dropped_rolling) = (
                 changed.onsets,
                 kept.sliding + changed.sliding,
                 changed.dropped,
+                changed.dropped_rolling,
             );
             // The pairs in contact now or at the last evaluation: those of the last evaluation
             // merged with the onsets.
@@ -277,9 +413,15 @@ impl Simulation {
                 live
             };
             sum_forces(live, &pairs, &slots, fx, fz);
+            if ROT {
+                sum_torques(live, &pairs, &slots, torque);
+            }
         }
         sc.edit_lists(n_in_contact, n_opened, n_edges);
         self.dropped_tangential += dropped;
+        if ROT {
+            self.dropped_rolling += dropped_rolling;
+        }
         self.counts.contacts = n_still_closed + onsets;
         self.counts.sliding = sliding;
     }
@@ -288,12 +430,16 @@ impl Simulation {
 impl PairScratch {
     /// Room for `np` pairs in every per-pair array.
     #[inline(always)]
-    fn prepare(&mut self, np: usize) {
+    fn prepare<const ROT: bool>(&mut self, np: usize) {
         self.in_contact.resize(np, 0);
         self.candidates.resize(np, 0);
         self.edges.resize(np, 0);
         self.fx.resize(np, 0.0);
         self.fz.resize(np, 0.0);
+        if ROT {
+            self.ti.resize(np, 0.0);
+            self.tj.resize(np, 0.0);
+        }
     }
 
     /// Pass 1, branch-free and without touching the grains: the pairs in contact at the last
@@ -428,7 +574,7 @@ struct Established {
 /// opened keep their history for [`closing_and_opening`] and are listed at the front of
 /// `edges` (selects, not branches).
 #[inline(always)]
-fn established<I: Isa>(
+fn established<I: Isa, const ROT: bool>(
     isa: I,
     law: &ContactLaw,
     g: &GrainView,
@@ -444,6 +590,7 @@ fn established<I: Isa>(
         // Structure of arrays across the lanes, so the lane loop compiles to packed code.
         let mut geo = ChunkGeometry::default();
         let mut ij = [(0usize, 0usize); LANES];
+        let mut spin = [SpinTerms::default(); LANES];
         for (q, &k) in ks.iter().enumerate() {
             let k = k as usize;
             let (i, j) = pairs.grains(k);
@@ -451,12 +598,17 @@ fn established<I: Isa>(
             geo.s[q] = pairs.rsum[k];
             geo.hist[q] = pairs.hist[k];
             ij[q] = (i, j);
+            if ROT {
+                spin[q] = SpinTerms::of(&g.spin, i, j);
+            }
         }
         let mut diffs = LaneDiffs::default();
         isa.motion_differences(g.motion, &ij, &mut diffs);
         let mut out = ChunkForces::default();
+        // One lane index across every row (the packed form), not an iterator over one row.
+        #[allow(clippy::needless_range_loop)]
         for q in 0..LANES {
-            let c = established_contact(
+            let c = established_contact::<ROT>(
                 law,
                 &ContactInput {
                     dx: geo.dx[q],
@@ -468,7 +620,9 @@ fn established<I: Isa>(
                     dsx: diffs.dsx[q],
                     dsz: diffs.dsz[q],
                 },
+                &spin[q],
             );
+            out.f_n[q] = c.f_n;
             out.hist[q] = c.hist;
             out.dashpot_force[q] = c.dashpot_force;
             out.tangential_force[q] = c.tangential_force;
@@ -499,6 +653,20 @@ fn established<I: Isa>(
             };
             slots.fx[k] = out.fx[q];
             slots.fz[k] = out.fz[q];
+            if ROT && touch {
+                let (i, j) = ij[q];
+                let (ti, tj, roll) = g.spin.torques(
+                    law,
+                    i,
+                    j,
+                    out.overlap[q],
+                    out.f_n[q],
+                    out.tangential_force[q],
+                    pairs.roll[k],
+                    None,
+                );
+                (slots.ti[k], slots.tj[k], pairs.roll[k]) = (ti, tj, roll);
+            }
             sliding += (touch & (out.sliding[q] != 0.0)) as usize;
             edges[n_opened.min(k)] = k as u32;
             n_opened += !touch as usize;
@@ -509,7 +677,12 @@ fn established<I: Isa>(
         let (i, j) = pairs.grains(k);
         let [dvx, dvz, dsx, dsz] = g.motion[i].minus(&g.motion[j]);
         let (dx, dz) = g.separation(i, j);
-        let c = established_contact(
+        let spin = if ROT {
+            SpinTerms::of(&g.spin, i, j)
+        } else {
+            SpinTerms::default()
+        };
+        let c = established_contact::<ROT>(
             law,
             &ContactInput {
                 dx,
@@ -521,6 +694,7 @@ fn established<I: Isa>(
                 dsx,
                 dsz,
             },
+            &spin,
         );
         if c.touch {
             pairs.hist[k] = c.hist;
@@ -529,6 +703,19 @@ fn established<I: Isa>(
             pairs.overlap[k] = c.overlap;
             slots.fx[k] = c.fx;
             slots.fz[k] = c.fz;
+            if ROT {
+                let (ti, tj, roll) = g.spin.torques(
+                    law,
+                    i,
+                    j,
+                    c.overlap,
+                    c.f_n,
+                    c.tangential_force,
+                    pairs.roll[k],
+                    None,
+                );
+                (slots.ti[k], slots.tj[k], pairs.roll[k]) = (ti, tj, roll);
+            }
             sliding += c.sliding as usize;
         } else {
             edges[n_opened] = k as u32;
@@ -568,13 +755,15 @@ struct Changed {
     onsets: usize,
     sliding: usize,
     dropped: f64,
+    /// With rotation: the rolling-spring energy dropped by those that opened (J).
+    dropped_rolling: f64,
 }
 
 /// Pass 3b: the contacts that close or open in this step (`edges`). An opening one exerts its
 /// dashpot force for the part of the step it was still closed (the end correction) and drops
 /// its tangential spring; a closing one starts with the onset correction.
 #[inline(always)]
-fn closing_and_opening(
+fn closing_and_opening<const ROT: bool>(
     law: &ContactLaw,
     dt: f64,
     g: &GrainView,
@@ -582,7 +771,7 @@ fn closing_and_opening(
     edges: &[u32],
     slots: &mut PairForceSlots,
 ) -> Changed {
-    let (mut onsets, mut sliding, mut dropped) = (0, 0, 0.0);
+    let (mut onsets, mut sliding, mut dropped, mut dropped_rolling) = (0, 0, 0.0, 0.0);
     for &k in edges {
         let k = k as usize;
         let (i, j) = pairs.grains(k);
@@ -594,10 +783,15 @@ fn closing_and_opening(
         let nx = dx * inv_r;
         let nz = dz * inv_r;
         let [dvx, dvz, dsx, dsz] = g.motion[i].minus(&g.motion[j]);
-        let shift_t = dsz * nx - dsx * nz;
+        let mut shift_t = dsz * nx - dsx * nz;
+        let mut rate_t = dvz * nx - dvx * nz;
+        let delta = s - r;
+        if ROT {
+            (rate_t, shift_t) = SpinTerms::of(&g.spin, i, j).add(rate_t, shift_t, delta);
+        }
         if r2 >= s * s {
             // The contact opened during this step.
-            let late = end_correction(pairs.overlap[k], s - r);
+            let late = end_correction(pairs.overlap[k], delta);
             let f = pairs.dashpot_force[k] * late;
             let ft = pairs.tangential_force[k] * late;
             // The spring's elongation when the contact opened, a fraction late + 1/2 into
@@ -606,6 +800,18 @@ fn closing_and_opening(
             slots.fx[k] = f * nx - ft * nz;
             slots.fz[k] = f * nz + ft * nx;
             dropped += law.tangential_energy(at_open);
+            if ROT {
+                // The tangential force's torques over the same part of the step; the rolling
+                // spring is dropped as the contact opens (its energy tallied).
+                let (ri, rj) = (g.spin.radius[i], g.spin.radius[j]);
+                slots.ti[k] = (ri - 0.5 * delta) * ft;
+                slots.tj[k] = (rj - 0.5 * delta) * ft;
+                if law.rolling_friction > 0.0 {
+                    let (k_r, _) = law.rolling_coefficients(ri, rj, g.spin.mass[i], g.spin.mass[j]);
+                    dropped_rolling += law.rolling_energy(pairs.roll[k], k_r);
+                }
+                pairs.roll[k] = 0.0;
+            }
             pairs.hist[k] = 0.0;
             pairs.dashpot_force[k] = 0.0;
             pairs.tangential_force[k] = 0.0;
@@ -614,8 +820,6 @@ fn closing_and_opening(
         }
         // A new contact.
         let rate_n = dvx * nx + dvz * nz;
-        let rate_t = dvz * nx - dvx * nz;
-        let delta = s - r;
         let onset = Some(onset_fraction(delta, rate_n, dt));
         let pf = law.pair(delta, rate_n, pairs.hist[k], rate_t, shift_t, onset);
         pairs.hist[k] = pf.delta_t;
@@ -624,6 +828,12 @@ fn closing_and_opening(
         pairs.overlap[k] = delta;
         slots.fx[k] = pf.f_n * nx - pf.f_t * nz;
         slots.fz[k] = pf.f_n * nz + pf.f_t * nx;
+        if ROT {
+            let (ti, tj, roll) =
+                g.spin
+                    .torques(law, i, j, delta, pf.f_n, pf.f_t, pairs.roll[k], onset);
+            (slots.ti[k], slots.tj[k], pairs.roll[k]) = (ti, tj, roll);
+        }
         onsets += 1;
         sliding += pf.sliding as usize;
     }
@@ -631,6 +841,7 @@ fn closing_and_opening(
         onsets,
         sliding,
         dropped,
+        dropped_rolling,
     }
 }
 
@@ -668,5 +879,17 @@ fn sum_forces(
     if cur != usize::MAX {
         fx[cur] = sum_x;
         fz[cur] = sum_z;
+    }
+}
+
+/// Pass 4 with rotation: the per-pair torques summed into the grains' torque sums over the
+/// `live` pairs, in the canonical pair order.
+#[inline(always)]
+fn sum_torques(live: &[u32], pairs: &PairView, slots: &PairForceSlots, torque: &mut [f64]) {
+    for &k in live {
+        let k = k as usize;
+        let (i, j) = pairs.grains(k);
+        torque[i] += slots.ti[k];
+        torque[j] += slots.tj[k];
     }
 }

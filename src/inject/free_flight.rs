@@ -47,8 +47,14 @@ pub(super) fn free_flight_plan(
     }
     // The bed (the grains touching something) must be at rest. A grain frozen by the active
     // set is at rest by that set's rule, so with one only the awake grains are looked at.
+    // With rotation a grain's surface speed |w| d/2 counts as a speed; a flying grain keeps
+    // its spin through the skip.
+    let spin = sim.params.law.rotation;
     let moving = |i: usize| {
-        let speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
+        let mut speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
+        if spin {
+            speed = speed.max((0.5 * g.d[i] * g.w[i]).abs());
+        }
         coord[i] > 0 && !sim.is_frozen(i) && speed >= rest_speed
     };
     let bed_moves = match sim.awake() {
@@ -155,6 +161,13 @@ impl Injection {
                     let i = i as usize;
                     let v2 = g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i];
                     ke += 0.5 * g.m[i] * v2;
+                }
+                if sim.params.law.rotation {
+                    // In the order of `kinetic_and_max_speed`: translation, then rotation.
+                    for &i in awake {
+                        let i = i as usize;
+                        ke += 0.5 * g.inertia(i) * g.w[i] * g.w[i];
+                    }
                 }
                 ke < ke_max
             }

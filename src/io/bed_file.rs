@@ -9,6 +9,11 @@
 //!   tangential spring), `/contacts/f_damp` and `/contacts/f_t` (f64, N, last normal dashpot
 //!   and tangential forces)
 //! - `/floor_contacts/{i,k}` (u32: grain, floor grain) and `/floor_contacts/f_damp` (f64, N)
+//! - format 2 only, a bed whose grains spin (the rotation option): `/grains/{w,aw,aw_prev}`
+//!   (f64; rad/s, rad/s^2, rad/s^2: spin, angular acceleration now and one step earlier) and
+//!   `/contacts/m_roll` (f64, N m, the rolling-resistance spring torque on i). A bed without
+//!   spin is written in format 1, as before the option existed, and a format 1 file reads with
+//!   every spin zero.
 //! - `/state` attributes: `t` (s), `steps`, `dt` (s), `z_b` (m), `kinetic_energy` (J),
 //!   `max_speed` (m/s), `at_rest`, `n_grains`, `n_floor`, `n_contacts`, and when known
 //!   `packing_fraction`, `coordination_number`, `floor_force_over_weight`.
@@ -18,8 +23,23 @@ use super::IoError;
 use crate::dem::{BedState, Contact, Floor, FloorContact, Grains};
 use std::path::Path;
 
-/// Version of the bed layout; bump when it changes incompatibly.
+/// Version of the bed layout of a bed without spin; bump when it changes incompatibly.
 pub const BED_FORMAT_VERSION: u64 = 1;
+
+/// Version of the bed layout of a bed whose grains spin (the rotation option): format 1 plus
+/// the spin datasets.
+pub const BED_FORMAT_VERSION_SPIN: u64 = 2;
+
+/// Whether `s` holds any spin, angular acceleration or rolling torque (then it is written in
+/// [`BED_FORMAT_VERSION_SPIN`]).
+pub fn spins(s: &BedState) -> bool {
+    let g = &s.grains;
+    let nonzero = |v: &[f64]| v.iter().any(|&x| x != 0.0);
+    nonzero(&g.w)
+        || nonzero(&g.aw)
+        || nonzero(&g.aw_prev)
+        || s.contacts.iter().any(|c| c.m_roll != 0.0)
+}
 
 /// What to do with a bed file that cannot be used.
 const BED_HINT: &str = "regenerate it with `splash relax`";
@@ -92,6 +112,9 @@ fn check_state(s: &BedState) -> Result<(), String> {
         ("az_prev", g.az_prev.len()),
         ("d", g.d.len()),
         ("m", g.m.len()),
+        ("w", g.w.len()),
+        ("aw", g.aw.len()),
+        ("aw_prev", g.aw_prev.len()),
     ] {
         if len != n {
             return Err(format!(
@@ -135,9 +158,14 @@ fn check_state(s: &BedState) -> Result<(), String> {
 pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
     let s = &bed.state;
     let info = &bed.info;
+    let spinning = spins(s);
     let mut w = H5Writer::new(
         FileKind::Bed,
-        BED_FORMAT_VERSION,
+        if spinning {
+            BED_FORMAT_VERSION_SPIN
+        } else {
+            BED_FORMAT_VERSION
+        },
         &bed.config_toml,
         &bed.inputs,
     );
@@ -161,6 +189,16 @@ pub fn write_bed(path: &Path, bed: &BedFile) -> Result<String, IoError> {
         .dataset("/grains/az_prev", "m/s^2", g.az_prev.clone())
         .dataset("/grains/d", "m", g.d.clone())
         .dataset("/grains/m", "kg", g.m.clone());
+    if spinning {
+        w.dataset("/grains/w", "rad/s", g.w.clone())
+            .dataset("/grains/aw", "rad/s^2", g.aw.clone())
+            .dataset("/grains/aw_prev", "rad/s^2", g.aw_prev.clone())
+            .dataset(
+                "/contacts/m_roll",
+                "N m",
+                s.contacts.iter().map(|c| c.m_roll).collect::<Vec<f64>>(),
+            );
+    }
     let nf = s.floor.x.len();
     w.dataset("/floor/x", "m", s.floor.x.clone())
         .dataset("/floor/z", "m", vec![0.0; nf])
@@ -237,8 +275,21 @@ pub fn read_bed(path: &Path) -> Result<BedFile, IoError> {
 }
 
 fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
-    let (f, prov) = H5File::open_checked(path, FileKind::Bed, BED_FORMAT_VERSION, None)?;
-
+    let (f, prov, version) = H5File::open_checked_versions(
+        path,
+        FileKind::Bed,
+        BED_FORMAT_VERSION,
+        BED_FORMAT_VERSION_SPIN,
+        None,
+    )?;
+    let n = f.read::<f64>("/grains/x")?.len();
+    let spin = |name: &str| -> Result<Vec<f64>, IoError> {
+        if version >= BED_FORMAT_VERSION_SPIN {
+            f.read::<f64>(name)
+        } else {
+            Ok(vec![0.0; n])
+        }
+    };
     let grains = Grains {
         x: f.read::<f64>("/grains/x")?,
         z: f.read::<f64>("/grains/z")?,
@@ -250,6 +301,9 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
         az_prev: f.read::<f64>("/grains/az_prev")?,
         d: f.read::<f64>("/grains/d")?,
         m: f.read::<f64>("/grains/m")?,
+        w: spin("/grains/w")?,
+        aw: spin("/grains/aw")?,
+        aw_prev: spin("/grains/aw_prev")?,
     };
     let fx = f.read::<f64>("/floor/x")?;
     let fz = f.read::<f64>("/floor/z")?;
@@ -281,17 +335,23 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
     let cd = f.read::<f64>("/contacts/delta_t")?;
     let cf = f.read::<f64>("/contacts/f_damp")?;
     let ct = f.read::<f64>("/contacts/f_t")?;
-    if [cj.len(), cd.len(), cf.len(), ct.len()]
+    let cr = if version >= BED_FORMAT_VERSION_SPIN {
+        f.read::<f64>("/contacts/m_roll")?
+    } else {
+        vec![0.0; ci.len()]
+    };
+    if [cj.len(), cd.len(), cf.len(), ct.len(), cr.len()]
         .iter()
         .any(|&l| l != ci.len())
     {
         return Err(f.invalid(format!(
-            "/contacts/i, j, delta_t, f_damp, f_t have {}, {}, {}, {}, {} entries",
+            "/contacts/i, j, delta_t, f_damp, f_t, m_roll have {}, {}, {}, {}, {}, {} entries",
             ci.len(),
             cj.len(),
             cd.len(),
             cf.len(),
-            ct.len()
+            ct.len(),
+            cr.len()
         )));
     }
     let contacts = (0..ci.len())
@@ -301,6 +361,7 @@ fn read_bed_inner(path: &Path) -> Result<BedFile, IoError> {
             delta_t: cd[k],
             f_damp: cf[k],
             f_t: ct[k],
+            m_roll: cr[k],
         })
         .collect();
     let fi = f.read::<u32>("/floor_contacts/i")?;

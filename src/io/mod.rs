@@ -29,7 +29,9 @@ pub mod splash_function_file;
 pub mod table;
 pub mod trajectory_file;
 
-pub use bed_file::{read_bed, write_bed, BedFile, BedInfo, BED_FORMAT_VERSION};
+pub use bed_file::{
+    read_bed, spins, write_bed, BedFile, BedInfo, BED_FORMAT_VERSION, BED_FORMAT_VERSION_SPIN,
+};
 pub use ejecta_file::{read_ejecta, write_ejecta, EjectaFile, EJECTA_FORMAT_VERSION};
 pub use h5::{verify, Attr, Column, FileKind, H5File, H5Writer, Provenance};
 pub use table::{Table, TableColumn};

@@ -25,7 +25,7 @@ mod stages;
 
 use crate::config::Config;
 use crate::io::h5::{FileKind, H5File};
-use crate::io::BED_FORMAT_VERSION;
+use crate::io::{BED_FORMAT_VERSION, BED_FORMAT_VERSION_SPIN};
 use crate::reference::Reference;
 use anyhow::{bail, Context, Result};
 use stages::{Input, Listed, Record, StageDef, STAGES};
@@ -388,7 +388,7 @@ fn prepared_beds(config_path: &Path, cfg: &Config) -> Result<Option<Vec<PathBuf>
         let f = H5File::open(b).map_err(|e| {
             anyhow::anyhow!("{e} (a bed named by [run] in {})", config_path.display())
         })?;
-        f.expect_kind(FileKind::Bed, BED_FORMAT_VERSION)?;
+        f.expect_kind_versions(FileKind::Bed, BED_FORMAT_VERSION, BED_FORMAT_VERSION_SPIN)?;
         let stored = Config::from_toml(&f.attr_str("/", "config")?, &b.display().to_string())?;
         for s in super::inject::BED_PHYSICS {
             if stored.section_toml(s) != cfg.section_toml(s) {

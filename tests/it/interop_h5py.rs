@@ -32,6 +32,7 @@ fn h5py_reads_bed_file() {
                 delta_t: 1e-9,
                 f_damp: 1.0e-7,
                 f_t: -2.0e-8,
+                m_roll: 0.0,
             },
             Contact {
                 i: 1,
@@ -39,6 +40,7 @@ fn h5py_reads_bed_file() {
                 delta_t: -0.0,
                 f_damp: 1.0e-7,
                 f_t: -2.0e-8,
+                m_roll: 0.0,
             },
         ],
         floor_contacts: vec![],

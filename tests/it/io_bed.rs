@@ -44,6 +44,7 @@ fn sample_state() -> BedState {
                 delta_t: 0.1 + 0.2,
                 f_damp: 1.0e-7,
                 f_t: -2.0e-8,
+                m_roll: 0.0,
             },
             Contact {
                 i: 0,
@@ -51,6 +52,7 @@ fn sample_state() -> BedState {
                 delta_t: -0.0,
                 f_damp: 1.0e-7,
                 f_t: -2.0e-8,
+                m_roll: 0.0,
             },
             Contact {
                 i: 2,
@@ -58,6 +60,7 @@ fn sample_state() -> BedState {
                 delta_t: f64::MIN_POSITIVE / 7.0,
                 f_damp: 1.0e-7,
                 f_t: -2.0e-8,
+                m_roll: 0.0,
             },
         ],
         floor_contacts: vec![FloorContact {
@@ -414,6 +417,7 @@ fn write_refuses_inconsistent_beds() {
         delta_t: 0.0,
         f_damp: 1.0e-7,
         f_t: -2.0e-8,
+        m_roll: 0.0,
     };
     let e = write_bed(&p, &bed).unwrap_err().to_string();
     assert!(e.contains("need i < j"), "{e}");

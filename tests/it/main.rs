@@ -21,6 +21,7 @@ mod io_bed;
 mod lock;
 mod provenance;
 mod resume_exact;
+mod rotation;
 mod run;
 mod sensitivity;
 mod shipped_results;

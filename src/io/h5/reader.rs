@@ -404,6 +404,43 @@ impl H5File {
         Ok((f, prov))
     }
 
+    /// [`H5File::open_checked`] for a kind read in several format versions, `oldest..=newest`;
+    /// returns the file's version too.
+    pub fn open_checked_versions(
+        path: &Path,
+        kind: FileKind,
+        oldest: u64,
+        newest: u64,
+        hint: Option<&str>,
+    ) -> Result<(H5File, Provenance, u64), IoError> {
+        let hinted = |e: IoError| match hint {
+            Some(h) => e.with_hint(h),
+            None => e,
+        };
+        let f = H5File::open(path).map_err(hinted)?;
+        let v = f.expect_kind_versions(kind, oldest, newest)?;
+        f.check_content_hash().map_err(hinted)?;
+        let prov = f.provenance()?;
+        Ok((f, prov, v))
+    }
+
+    /// Check `kind` and that the format version is in `oldest..=newest`; returns the version.
+    pub fn expect_kind_versions(
+        &self,
+        kind: FileKind,
+        oldest: u64,
+        newest: u64,
+    ) -> Result<u64, IoError> {
+        let v = self.attr_u64("/", "format_version")?;
+        let wanted = if (oldest..=newest).contains(&v) {
+            v
+        } else {
+            newest
+        };
+        self.expect_kind(kind, wanted)?;
+        Ok(v)
+    }
+
     /// Check `kind` and `format_version`: [`IoError::WrongKind`] for a file of another kind,
     /// [`IoError::FormatVersion`] for another version.
     pub fn expect_kind(&self, kind: FileKind, format_version: u64) -> Result<(), IoError> {

@@ -7,7 +7,7 @@ use super::{Ctx, Stage};
 use crate::config::Config;
 use crate::io::h5::FileKind;
 use crate::io::splash_function_file::SPLASH_FUNCTION_FORMAT_VERSION;
-use crate::io::{BED_FORMAT_VERSION, EJECTA_FORMAT_VERSION};
+use crate::io::EJECTA_FORMAT_VERSION;
 use crate::params::{
     GenerateParams, InjectParams, RelaxParams, SplashFunctionParams, WeightParams,
 };
@@ -220,7 +220,8 @@ pub(super) static STAGES: [StageDef; 7] = [
 const fn bed_record() -> Record {
     Record::Provenance {
         kind: FileKind::Bed,
-        version: Some(BED_FORMAT_VERSION),
+        // Format 1, or 2 for a bed whose grains spin: the bed reader checks which.
+        version: None,
         companions: &[],
         missing: "",
     }
