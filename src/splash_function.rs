@@ -579,6 +579,8 @@ mod tests {
             lift_vx: lift.0,
             lift_vz: lift.1,
             t_contact: 0.004,
+            w: 0.0,
+            lift_w: 0.0,
         }
     }
 

@@ -64,6 +64,8 @@ pub(super) struct LiftOff {
     /// Velocity (m/s).
     pub(super) vx: f64,
     pub(super) vz: f64,
+    /// Spin (rad/s; 0 without rotation).
+    pub(super) w: f64,
 }
 
 impl Injection {
@@ -112,6 +114,7 @@ impl Injection {
                 t: 0.0,
                 vx: sim.grains.vx[i],
                 vz: sim.grains.vz[i],
+                w: sim.grains.w[i],
             })
             .collect();
         Ok(Injection {
@@ -170,7 +173,7 @@ impl Injection {
         let n = sim.grains.len();
         let g = &sim.grains;
         let (ax, az, z) = (&g.ax[..n], &g.az[..n], &g.z[..n]);
-        let (vx, vz) = (&g.vx[..n], &g.vz[..n]);
+        let (vx, vz, w) = (&g.vx[..n], &g.vz[..n], &g.w[..n]);
         let (contact, lift) = (&mut self.contact[..n], &mut self.lift[..n]);
         // Grain i's contact state after this step, and its lift-off if it just left contact.
         let update = |i: usize, contact: &mut [bool], lift: &mut [LiftOff]| {
@@ -180,6 +183,7 @@ impl Injection {
                     t: t_now,
                     vx: vx[i],
                     vz: vz[i],
+                    w: w[i],
                 };
             }
             contact[i] = now;
@@ -271,13 +275,15 @@ impl Injection {
             }
             self.recorded[h][i] = true;
             let (vx, vz) = (self.sim.grains.vx[i], self.sim.grains.vz[i]);
+            let w = self.sim.grains.w[i];
             let t = self.sim.t - self.t_start;
             let LiftOff {
                 t: lift_t,
                 vx: lift_vx,
                 vz: lift_vz,
+                w: lift_w,
             } = if self.contact[i] {
-                LiftOff { t, vx, vz }
+                LiftOff { t, vx, vz, w }
             } else {
                 self.lift[i]
             };
@@ -298,6 +304,8 @@ impl Injection {
                 lift_vx,
                 lift_vz,
                 t_contact: t - self.first_contact,
+                w,
+                lift_w,
             };
             if h > 0 {
                 self.other_heights.push(e);

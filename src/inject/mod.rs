@@ -114,6 +114,8 @@ mod tests {
             lift_vx: 0.0,
             lift_vz: 0.0,
             t_contact: 0.0,
+            w: 0.0,
+            lift_w: 0.0,
         };
         let rec = |k: u64, ejecta: Vec<Ejectum>| InjectionRecord {
             index: k,

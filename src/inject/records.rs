@@ -59,6 +59,10 @@ pub struct Ejectum {
     /// Time of the crossing since the incident grain's first contact (s; NaN if it never
     /// touched).
     pub t_contact: f64,
+    /// With the rotation option: the spin at the crossing and at lift-off (rad/s,
+    /// counter-clockwise positive with x to the right); 0 without.
+    pub w: f64,
+    pub lift_w: f64,
 }
 
 /// What one injection produced.

@@ -11,7 +11,10 @@
 //!   launch), `x` (m), `after_rebound` (all at the upward crossing of z0), `height_index` (which
 //!   of `/heights`; an injection's rows at the primary height 0 come first), `lift_t` (s since
 //!   launch), `lift_vx`, `lift_vz` (m/s) at the grain's last lift-off before the crossing, and
-//!   `t_contact` (s since the incident grain's first contact);
+//!   `t_contact` (s since the incident grain's first contact); and in a sweep with the rotation
+//!   option only (`[contact] rotation = true` in its config), `w` and `lift_w` (rad/s, spin at
+//!   the crossing and at that lift-off, counter-clockwise positive with x to the right: a new
+//!   column of the same format version, read as zero where absent);
 //! - `/heights`: the ejection heights of the sweep, in mean diameters above z_b (the first is
 //!   the primary one, the published 1.0 by default);
 //! - `/cells/*`: the per-cell summary of the primary height's records.
@@ -98,7 +101,7 @@ pub fn write_ejecta(path: &Path, e: &EjectaFile) -> Result<String, IoError> {
     {
         w.refuse("a record names a height the sweep does not list");
     }
-    w.table("/ejecta", &ejecta_table(&rows));
+    w.table("/ejecta", &ejecta_table(&rows, rotates(&e.config_toml)));
     w.dataset("/heights", "mean diameters above z_b", e.heights.clone());
     w.write(path)
 }
@@ -173,8 +176,17 @@ fn cells_table(cells: &[CellSummary]) -> Table {
     ct
 }
 
-/// `/ejecta`: one row per record, given with its injection's row in `/injections`.
-fn ejecta_table(rows: &[(u64, &Ejectum)]) -> Table {
+/// Whether the sweep of the stored configuration `config_toml` has the rotation option.
+fn rotates(config_toml: &str) -> bool {
+    toml::from_str::<toml::Table>(config_toml)
+        .ok()
+        .and_then(|t| t.get("contact")?.get("rotation")?.as_bool())
+        .unwrap_or(false)
+}
+
+/// `/ejecta`: one row per record, given with its injection's row in `/injections`; the spins
+/// with `spin`.
+fn ejecta_table(rows: &[(u64, &Ejectum)], spin: bool) -> Table {
     let ef = |g: &dyn Fn(&Ejectum) -> f64| -> Vec<f64> { rows.iter().map(|(_, e)| g(e)).collect() };
     let eb = |g: &dyn Fn(&Ejectum) -> bool| -> Column {
         Column::from_bools(&rows.iter().map(|(_, e)| g(e)).collect::<Vec<_>>())
@@ -209,6 +221,10 @@ fn ejecta_table(rows: &[(u64, &Ejectum)]) -> Table {
     .push("lift_vx", "m/s", ef(&|e| e.lift_vx))
     .push("lift_vz", "m/s", ef(&|e| e.lift_vz))
     .push("t_contact", "s", ef(&|e| e.t_contact));
+    if spin {
+        ej.push("w", "rad/s", ef(&|e| e.w))
+            .push("lift_w", "rad/s", ef(&|e| e.lift_w));
+    }
     ej
 }
 
@@ -357,6 +373,9 @@ fn attach_ejecta(
     let lift_vx = column!(f, ej, "ejecta", "lift_vx", f64, "f64");
     let lift_vz = column!(f, ej, "ejecta", "lift_vz", f64, "f64");
     let t_contact = column!(f, ej, "ejecta", "t_contact", f64, "f64");
+    let zeros = vec![0.0; ej.rows()];
+    let w = ej.f64("w").unwrap_or(&zeros);
+    let lift_w = ej.f64("lift_w").unwrap_or(&zeros);
     for j in 0..ej.rows() {
         let r = row[j] as usize;
         if r >= records.len() || (j > 0 && row[j - 1] > row[j]) {
@@ -393,6 +412,8 @@ fn attach_ejecta(
             lift_vx: lift_vx[j],
             lift_vz: lift_vz[j],
             t_contact: t_contact[j],
+            w: w[j],
+            lift_w: lift_w[j],
         });
     }
     Ok(())

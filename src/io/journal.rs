@@ -13,8 +13,104 @@ use std::path::{Path, PathBuf};
 
 /// First bytes of every journal.
 pub const JOURNAL_MAGIC: &[u8; 8] = b"SPLJRNL\0";
-/// Version of the frame payload; bump when [`InjectionRecord`] changes.
-pub const JOURNAL_SCHEMA: u32 = 1;
+/// Version of the frame payload; bump when [`InjectionRecord`] changes. Schema 2 added the spins
+/// of the rotation option ([`crate::inject::Ejectum::w`], `lift_w`); a schema 1 journal is read
+/// (every spin zero: it was written without rotation) and rewritten as schema 2 when opened.
+pub const JOURNAL_SCHEMA: u32 = 2;
+
+/// The records of schema 1, the same as today's without the spins: decoded, then converted.
+mod schema1 {
+    use crate::inject::{Ejectum, InjectionRecord, InjectionResult, StopReason};
+    use serde::Deserialize;
+
+    #[derive(Deserialize)]
+    struct Ejectum1 {
+        grain: u32,
+        d: f64,
+        m: f64,
+        is_rebound: bool,
+        vx: f64,
+        vz: f64,
+        speed: f64,
+        angle: f64,
+        t: f64,
+        x: f64,
+        after_rebound: bool,
+        height_index: u32,
+        lift_t: f64,
+        lift_vx: f64,
+        lift_vz: f64,
+        t_contact: f64,
+    }
+
+    #[derive(Deserialize)]
+    struct Result1 {
+        speed: f64,
+        angle: f64,
+        x0: f64,
+        ejecta: Vec<Ejectum1>,
+        other_heights: Vec<Ejectum1>,
+        first_contact: f64,
+        duration: f64,
+        steps: u64,
+        stop: StopReason,
+    }
+
+    #[derive(Deserialize)]
+    pub(super) struct Record1 {
+        index: u64,
+        cell: u64,
+        k: u64,
+        seed: u64,
+        result: Result1,
+    }
+
+    fn ejectum(e: Ejectum1) -> Ejectum {
+        Ejectum {
+            grain: e.grain,
+            d: e.d,
+            m: e.m,
+            is_rebound: e.is_rebound,
+            vx: e.vx,
+            vz: e.vz,
+            speed: e.speed,
+            angle: e.angle,
+            t: e.t,
+            x: e.x,
+            after_rebound: e.after_rebound,
+            height_index: e.height_index,
+            lift_t: e.lift_t,
+            lift_vx: e.lift_vx,
+            lift_vz: e.lift_vz,
+            t_contact: e.t_contact,
+            w: 0.0,
+            lift_w: 0.0,
+        }
+    }
+
+    impl From<Record1> for InjectionRecord {
+        fn from(r: Record1) -> InjectionRecord {
+            let q = r.result;
+            InjectionRecord {
+                index: r.index,
+                cell: r.cell,
+                k: r.k,
+                seed: r.seed,
+                result: InjectionResult {
+                    speed: q.speed,
+                    angle: q.angle,
+                    x0: q.x0,
+                    ejecta: q.ejecta.into_iter().map(ejectum).collect(),
+                    other_heights: q.other_heights.into_iter().map(ejectum).collect(),
+                    first_contact: q.first_contact,
+                    duration: q.duration,
+                    steps: q.steps,
+                    stop: q.stop,
+                },
+            }
+        }
+    }
+}
 
 /// What was read back from a journal.
 #[derive(Debug, Default)]
@@ -41,8 +137,8 @@ fn header(key: &str) -> Vec<u8> {
     h
 }
 
-/// Parse the bytes of a journal: (key, recovered records, length of the good prefix).
-pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize), IoError> {
+/// Parse the bytes of a journal: (key, recovered records, length of the good prefix, schema).
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize, u32), IoError> {
     let shown = path.display().to_string();
     let bad = |detail: String| IoError::Invalid {
         path: shown.clone(),
@@ -53,9 +149,9 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize), Io
         return Err(bad("not a splash inject journal (bad magic bytes)".into()));
     }
     let schema = u32::from_le_bytes(bytes[8..12].try_into().expect("4"));
-    if schema != JOURNAL_SCHEMA {
+    if schema != JOURNAL_SCHEMA && schema != 1 {
         return Err(bad(format!(
-            "journal schema {schema}, this splash writes schema {JOURNAL_SCHEMA}"
+            "journal schema {schema}, this splash reads schemas 1 and {JOURNAL_SCHEMA}"
         )));
     }
     let klen = u32::from_le_bytes(bytes[12..16].try_into().expect("4")) as usize;
@@ -86,7 +182,12 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize), Io
             rec.problem = Some(format!("corrupt frame at byte {pos} (CRC mismatch)"));
             break;
         }
-        match postcard::from_bytes::<InjectionRecord>(payload) {
+        let decoded = if schema == 1 {
+            postcard::from_bytes::<schema1::Record1>(payload).map(InjectionRecord::from)
+        } else {
+            postcard::from_bytes::<InjectionRecord>(payload)
+        };
+        match decoded {
             Ok(r) => rec.records.push(r),
             Err(e) => {
                 rec.problem = Some(format!("undecodable frame at byte {pos}: {e}"));
@@ -96,7 +197,20 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<(String, Recovered, usize), Io
         pos += 8 + len;
     }
     rec.dropped_bytes = (bytes.len() - pos) as u64;
-    Ok((key, rec, pos))
+    Ok((key, rec, pos, schema))
+}
+
+/// One record as a frame: payload length, CRC-32, postcard payload.
+fn frame(path: &Path, r: &InjectionRecord) -> Result<Vec<u8>, IoError> {
+    let payload = postcard::to_stdvec(r).map_err(|e| IoError::Write {
+        path: path.display().to_string(),
+        detail: format!("encoding a journal frame: {e}"),
+    })?;
+    let mut frame = Vec::with_capacity(payload.len() + 8);
+    frame.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    frame.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    frame.extend_from_slice(&payload);
+    Ok(frame)
 }
 
 impl Journal {
@@ -114,7 +228,7 @@ impl Journal {
                 Recovered::default()
             }
             Ok(bytes) => {
-                let (found, rec, good) = parse(path, &bytes)?;
+                let (found, rec, good, schema) = parse(path, &bytes)?;
                 if found != key {
                     return Err(IoError::Invalid {
                         path: path.display().to_string(),
@@ -125,7 +239,15 @@ impl Journal {
                         hint: "remove it, or rerun with the config and bed it was made with".into(),
                     });
                 }
-                if rec.dropped_bytes > 0 {
+                if schema != JOURNAL_SCHEMA {
+                    // An older schema: the same records rewritten in this one, atomically, so
+                    // that the frames appended from now on match the header.
+                    let mut all = header(key);
+                    for r in &rec.records {
+                        all.extend_from_slice(&frame(path, r)?);
+                    }
+                    super::h5::write_atomic(path, &all)?;
+                } else if rec.dropped_bytes > 0 {
                     let f = OpenOptions::new()
                         .write(true)
                         .open(path)
@@ -160,14 +282,7 @@ impl Journal {
 
     /// Append one record as a frame and flush it to disk.
     pub fn append(&mut self, r: &InjectionRecord) -> Result<(), IoError> {
-        let payload = postcard::to_stdvec(r).map_err(|e| IoError::Write {
-            path: self.path.display().to_string(),
-            detail: format!("encoding a journal frame: {e}"),
-        })?;
-        let mut frame = Vec::with_capacity(payload.len() + 8);
-        frame.extend_from_slice(&(payload.len() as u32).to_le_bytes());
-        frame.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
-        frame.extend_from_slice(&payload);
+        let frame = frame(&self.path, r)?;
         self.file
             .write_all(&frame)
             .and_then(|_| self.file.sync_data())
@@ -224,5 +339,93 @@ mod tests {
         assert!(r.records.is_empty() && r.problem.is_none());
         std::fs::write(&p, b"garbage garbage garbage").unwrap();
         assert!(Journal::open(&p, "key").is_err());
+    }
+
+    /// A journal of schema 1 (before the spins) written field by field as that schema encoded
+    /// its records: read with zero spins, rewritten as schema 2 on opening, appendable after.
+    #[test]
+    fn a_schema_1_journal_is_read_and_upgraded() {
+        #[derive(serde::Serialize)]
+        struct Ejectum1 {
+            grain: u32,
+            d: f64,
+            m: f64,
+            is_rebound: bool,
+            vx: f64,
+            vz: f64,
+            speed: f64,
+            angle: f64,
+            t: f64,
+            x: f64,
+            after_rebound: bool,
+            height_index: u32,
+            lift_t: f64,
+            lift_vx: f64,
+            lift_vz: f64,
+            t_contact: f64,
+        }
+        let e1 = Ejectum1 {
+            grain: 3,
+            d: 2e-4,
+            m: 1e-8,
+            is_rebound: false,
+            vx: 0.1,
+            vz: 0.2,
+            speed: 0.3,
+            angle: 40.0,
+            t: 0.01,
+            x: 0.02,
+            after_rebound: true,
+            height_index: 0,
+            lift_t: 0.009,
+            lift_vx: 0.11,
+            lift_vz: 0.21,
+            t_contact: 0.008,
+        };
+        let r0 = rec(0);
+        let q = &r0.result;
+        // (index, cell, k, seed, (speed, angle, x0, ejecta, other_heights, first_contact,
+        // duration, steps, stop)): postcard encodes a struct as its fields in order.
+        let payload = postcard::to_stdvec(&(
+            r0.index,
+            r0.cell,
+            r0.k,
+            r0.seed,
+            (
+                q.speed,
+                q.angle,
+                q.x0,
+                vec![e1],
+                Vec::<Ejectum1>::new(),
+                q.first_contact,
+                q.duration,
+                q.steps,
+                q.stop,
+            ),
+        ))
+        .unwrap();
+        let mut bytes = JOURNAL_MAGIC.to_vec();
+        bytes.extend_from_slice(&1u32.to_le_bytes());
+        bytes.extend_from_slice(&3u32.to_le_bytes());
+        bytes.extend_from_slice(b"key");
+        bytes.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        bytes.extend_from_slice(&payload);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("o.h5.journal");
+        std::fs::write(&p, &bytes).unwrap();
+        let (mut j, r) = Journal::open(&p, "key").unwrap();
+        assert!(r.problem.is_none());
+        let got = &r.records[0].result.ejecta[0];
+        assert_eq!((got.grain, got.lift_vz, got.t_contact), (3, 0.21, 0.008));
+        assert_eq!((got.w, got.lift_w), (0.0, 0.0));
+        j.append(&rec(1)).unwrap();
+        drop(j);
+        let upgraded = std::fs::read(&p).unwrap();
+        assert_eq!(&upgraded[8..12], &JOURNAL_SCHEMA.to_le_bytes());
+        let (_, r2) = Journal::open(&p, "key").unwrap();
+        assert_eq!(r2.records.len(), 2);
+        assert_eq!(r2.records[0], r.records[0]);
+        assert_eq!(r2.records[1], rec(1));
     }
 }

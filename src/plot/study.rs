@@ -523,6 +523,8 @@ mod tests {
                     lift_vx: 0.6,
                     lift_vz: 0.8,
                     t_contact: 0.004,
+                    w: 0.0,
+                    lift_w: 0.0,
                 }],
                 other_heights: vec![],
                 first_contact: 0.001,

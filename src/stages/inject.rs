@@ -130,6 +130,7 @@ pub fn run_locked(lock: &OutputLock, opt: &InjectArgs) -> Result<()> {
         Some(p) => Config::load(p)?,
         None => loaded.made_with[0].clone(),
     };
+    check_bed_rotation(opt, &loaded.made_with, &cfg)?;
     if !opt.allow_bed_mismatch {
         check_bed_physics(opt, &loaded.made_with, &cfg)?;
     }
@@ -210,6 +211,25 @@ fn read_beds(beds: &[PathBuf], out: &Path) -> Result<Beds> {
         loaded.states.push(bed.state);
     }
     Ok(loaded)
+}
+
+/// Refuse a bed relaxed with another `[contact] rotation` than `cfg`'s, even with
+/// `--allow-bed-mismatch`: a bed at rest without spin is not at rest with it, and a spinning bed
+/// cannot be stepped without rotation.
+fn check_bed_rotation(opt: &InjectArgs, made_with: &[Config], cfg: &Config) -> Result<()> {
+    let want = cfg.contact.rotation;
+    for (b, made) in opt.bed.iter().zip(made_with) {
+        if made.contact.rotation != want {
+            bail!(
+                "{}: the bed was relaxed with [contact] rotation = {}, the sweep has rotation = \
+                 {want}; relax the bed with the sweep's setting (`splash generate` and `splash \
+                 relax` with a config whose [contact] has rotation = {want})",
+                b.display(),
+                made.contact.rotation
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Refuse a bed made with other [`BED_PHYSICS`] sections than `cfg`.

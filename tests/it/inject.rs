@@ -372,7 +372,7 @@ fn killed_run_resumes_identically() {
         let frames = std::fs::read(&j)
             .ok()
             .and_then(|b| splash::io::journal::parse(&j, &b).ok())
-            .map_or(0, |(_, rec, _)| rec.records.len());
+            .map_or(0, |(_, rec, _, _)| rec.records.len());
         if frames >= 2 {
             break;
         }

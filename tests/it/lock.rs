@@ -85,7 +85,7 @@ fn frames(journal: &Path) -> usize {
     fs::read(journal)
         .ok()
         .and_then(|b| splash::io::journal::parse(journal, &b).ok())
-        .map_or(0, |(_, rec, _)| rec.records.len())
+        .map_or(0, |(_, rec, _, _)| rec.records.len())
 }
 
 /// Wait until the run has journaled an injection while still running and before writing its

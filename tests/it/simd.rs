@@ -2,7 +2,8 @@
 //! (`Simd::Portable`, what a CPU without AVX2 runs), give bit-identical runs: a grain striking
 //! the shipped bed obliquely, a few thousand steps in which contacts close, slide (reach the
 //! Coulomb limit) and open, exact and with the active set, every position and velocity after
-//! every step and the whole state (accelerations, contact histories) every 100 steps.
+//! every step and the whole state (accelerations, contact histories) every 100 steps; and the
+//! same with rotation and rolling resistance (spins and their history compared too).
 //!
 //! The engine counts the loop runs made in each form (`Simulation::simd_runs`): the `Auto` run
 //! must have run every loop in the AVX2 form where the CPU has AVX2, the `Portable` run never.
@@ -36,6 +37,7 @@ fn same_motion(a: &Simulation, b: &Simulation, step: u64) {
         ("z", &ga.z, &gb.z),
         ("vx", &ga.vx, &gb.vx),
         ("vz", &ga.vz, &gb.vz),
+        ("w", &ga.w, &gb.w),
     ] {
         if let Some(i) = (0..x.len()).find(|&i| x[i].to_bits() != y[i].to_bits()) {
             panic!(
@@ -55,13 +57,21 @@ fn same_state(a: &Simulation, b: &Simulation, step: u64) {
         ("az", &ga.az, &gb.az),
         ("ax_prev", &ga.ax_prev, &gb.ax_prev),
         ("az_prev", &ga.az_prev, &gb.az_prev),
+        ("aw", &ga.aw, &gb.aw),
+        ("aw_prev", &ga.aw_prev, &gb.aw_prev),
     ] {
         assert!(bits(x) == bits(y), "step {step}: grains.{name} differ");
     }
-    let hist = |s: &BedState| -> Vec<(u32, u32, [u64; 3])> {
+    let hist = |s: &BedState| -> Vec<(u32, u32, [u64; 4])> {
         s.contacts
             .iter()
-            .map(|c| (c.i, c.j, [c.delta_t, c.f_damp, c.f_t].map(f64::to_bits)))
+            .map(|c| {
+                (
+                    c.i,
+                    c.j,
+                    [c.delta_t, c.f_damp, c.f_t, c.m_roll].map(f64::to_bits),
+                )
+            })
             .collect()
     };
     assert!(
@@ -98,8 +108,13 @@ fn cpu_has_avx2() -> bool {
     return false;
 }
 
-fn impact_both_ways(who: &str, active: bool) {
-    let (cfg, p, mut s) = shipped_bed();
+/// `rolling`: None for the published model, Some(mu_r) for rotation with that rolling friction.
+fn impact_both_ways(who: &str, active: bool, rolling: Option<f64>) {
+    let (cfg, mut p, mut s) = shipped_bed();
+    if let Some(mu_r) = rolling {
+        p.law.rotation = true;
+        p.law.rolling_friction = mu_r;
+    }
     let z = s.z_top() + 0.6 * D;
     s.grains
         .push(0.0071, z, 2.0, -2.0, p.gravity, D, cfg.mass(D));
@@ -176,7 +191,11 @@ fn impact_both_ways(who: &str, active: bool) {
 
 #[test]
 fn avx2_and_portable_steps_are_bit_identical_exact() {
-    impact_both_ways("avx2_and_portable_steps_are_bit_identical_exact", false);
+    impact_both_ways(
+        "avx2_and_portable_steps_are_bit_identical_exact",
+        false,
+        None,
+    );
 }
 
 #[test]
@@ -184,5 +203,15 @@ fn avx2_and_portable_steps_are_bit_identical_with_the_active_set() {
     impact_both_ways(
         "avx2_and_portable_steps_are_bit_identical_with_the_active_set",
         true,
+        None,
+    );
+}
+
+#[test]
+fn avx2_and_portable_steps_are_bit_identical_with_rotation() {
+    impact_both_ways(
+        "avx2_and_portable_steps_are_bit_identical_with_rotation",
+        true,
+        Some(0.1),
     );
 }

@@ -120,6 +120,8 @@ pub fn ejectum(grain: u32, is_rebound: bool, speed: f64, angle: f64) -> Ejectum 
         lift_vx: 0.0,
         lift_vz: 0.0,
         t_contact: 0.0,
+        w: 0.0,
+        lift_w: 0.0,
     }
 }
 
