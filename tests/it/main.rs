@@ -19,6 +19,7 @@ mod inject;
 mod interop_h5py;
 mod io_bed;
 mod lock;
+mod ordered_bed;
 mod provenance;
 mod resume_exact;
 mod run;
