@@ -1,18 +1,92 @@
-//! Bed preparation without files: the random loose column of docs/model.md §4 (generation) and the
-//! relaxation loop with its rest criterion. The `generate` and `relax` stages wrap these with
+//! Bed preparation without files: the random loose column of docs/model.md §4 (generation), the
+//! ordered rows of §4.7, and the relaxation loop with its rest criterion. The `generate` and `relax` stages wrap these with
 //! file input and output.
 
-use crate::config::Relax;
+use crate::config::{Relax, Structure};
 use crate::dem::{BedState, Floor, Grains, Simulation};
 pub use crate::params::{GenerateParams, RelaxParams};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// The grains of the recipe at rest above the floor, placed as `[bed] structure` says: at
+/// random ([`generate_random`], the published generation) or in hexagonal rows
+/// ([`generate_hexagonal`], which uses no seed).
+pub fn generate(p: &GenerateParams, seed: u64) -> Result<BedState, String> {
+    match p.recipe.structure {
+        Structure::Random => generate_random(p, seed),
+        Structure::Hexagonal => generate_hexagonal(p),
+    }
+}
+
+/// Relative clearance left between grains that the hexagonal placement makes touch (the
+/// diagonal neighbours, and the first row and the floor grain it rests on): far above the
+/// round-off of the positions (about 1e-16), far below anything the contact law feels.
+const HEXAGONAL_CLEARANCE: f64 = 1e-9;
+
+/// The 2-D close packing of equal grains of diameter d (docs/model.md §4.7): rows of
+/// n = floor(L / d) grains at the spacing a = L / n (the gap L − n d spread evenly), grain k of
+/// row r at x = (k + 1/4) a in even rows and (k + 3/4) a in odd ones, so that alternate rows are
+/// offset by a / 2 and each row, n grains around the period, wraps onto itself. The rows are
+/// √(d² − a²/4) apart, the height at which a grain touches its two neighbours in the row below
+/// (less than d √3/2 when a > d; horizontal neighbours keep the gap a − d). The first row rests
+/// on the floor: at the lowest height where none of its grains overlaps a floor grain. Every
+/// contact the placement makes is left open by `HEXAGONAL_CLEARANCE`. The recipe has one size
+/// class whose count fills whole rows (`Config::validate`); otherwise this is an error.
+pub fn generate_hexagonal(p: &GenerateParams) -> Result<BedState, String> {
+    let bed = &p.recipe;
+    let l = p.box_.length;
+    let floor = Floor::uniform(p.box_.floor_count(), p.box_.floor_diameter, l);
+    let n = bed.hexagonal_row(l);
+    let total = bed.total();
+    if n == 0 || total % n != 0 {
+        return Err(format!(
+            "bed.structure = \"hexagonal\" needs one size class whose count is a multiple of \
+             floor(box.length / d) = {n}; bed.diameters = {:?}, bed.counts = {:?}",
+            bed.diameters, bed.counts
+        ));
+    }
+    let d = bed.diameters[0];
+    let a = l / n as f64;
+    let h = (d * d - 0.25 * a * a).sqrt() * (1.0 + HEXAGONAL_CLEARANCE);
+    let x_of = |row: usize, k: usize| (k as f64 + if row % 2 == 0 { 0.25 } else { 0.75 }) * a;
+    // The first row's height: the highest any of its grains must sit to clear the floor grains.
+    let s = 0.5 * (d + floor.d);
+    let mut z1 = 0.5 * d; // (with no floor grain in reach, the grain's bottom at z = 0)
+    for k in 0..n {
+        let x = x_of(0, k);
+        for &xf in &floor.x {
+            let mut dx = (x - xf).abs();
+            if dx > 0.5 * l {
+                dx = l - dx;
+            }
+            if dx < s {
+                z1 = z1.max((s * s - dx * dx).sqrt());
+            }
+        }
+    }
+    let z1 = z1 * (1.0 + HEXAGONAL_CLEARANCE);
+    let mut grains = Grains::default();
+    for row in 0..total / n {
+        let z = z1 + row as f64 * h;
+        for k in 0..n {
+            grains.push(x_of(row, k), z, 0.0, 0.0, p.gravity, d, p.mass(d));
+        }
+    }
+    Ok(BedState {
+        grains,
+        floor,
+        contacts: vec![],
+        floor_contacts: vec![],
+        t: 0.0,
+        steps: 0,
+    })
+}
+
 /// Random non-overlapping positions, at rest, above the floor: the grains of the recipe in a
 /// random order, placed uniformly in a column of the box's width whose height gives the
 /// configured area fraction, starting one floor radius above the floor centres.
-pub fn generate(p: &GenerateParams, seed: u64) -> Result<BedState, String> {
+pub fn generate_random(p: &GenerateParams, seed: u64) -> Result<BedState, String> {
     let bed = &p.recipe;
     let l = p.box_.length;
     let g = p.gravity;

@@ -50,6 +50,30 @@ pub struct BedSection {
     pub area_fraction: f64,
     /// Seed of the random placement and size order.
     pub seed: u64,
+    /// How the grains are placed before they settle: "random" (the published loose column,
+    /// docs/model.md §4.2) or "hexagonal" (rows of equal grains in close packing, §4.7).
+    /// Written only when not the default, so that the configs (and content hashes) of files
+    /// made before it existed are unchanged.
+    #[serde(skip_serializing_if = "Structure::is_random")]
+    pub structure: Structure,
+}
+
+/// `[bed] structure`: the placement of the grains before they settle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Structure {
+    /// Uniform random non-overlapping positions in a loose column (the published generation).
+    #[default]
+    Random,
+    /// The 2-D close packing of equal grains: rows of floor(L / d) grains, alternate rows offset
+    /// by half a spacing, the first resting on the floor.
+    Hexagonal,
+}
+
+impl Structure {
+    fn is_random(&self) -> bool {
+        *self == Structure::Random
+    }
 }
 
 impl Default for BedSection {
@@ -59,6 +83,7 @@ impl Default for BedSection {
             counts: vec![204, 409, 822, 409, 204],
             area_fraction: 0.35,
             seed: 1,
+            structure: Structure::Random,
         }
     }
 }
@@ -83,8 +108,41 @@ impl BedSection {
             / n
     }
 
+    /// Grains per row of the hexagonal structure in a box of period `box_l`: as many as fit,
+    /// floor(L / d) of the one diameter (0 without exactly one size class).
+    pub fn hexagonal_row(&self, box_l: f64) -> usize {
+        match self.diameters[..] {
+            [d] if d > 0.0 => (box_l / d).floor() as usize,
+            _ => 0,
+        }
+    }
+
+    /// With structure = "hexagonal", the count must fill whole rows of `hexagonal_row` grains
+    /// (checked by `Config::validate`, which knows the box).
+    pub(super) fn validate_rows(&self, path: &str, box_l: f64) -> Result<(), ConfigError> {
+        if self.structure != Structure::Hexagonal {
+            return Ok(());
+        }
+        let n = self.hexagonal_row(box_l);
+        let total = self.total();
+        if n == 0 || total % n != 0 {
+            let rows = (total as f64 / n.max(1) as f64).round().max(1.0) as usize;
+            return Err(Checks::new(path, "bed").invalid(
+                "counts",
+                format!("{:?}", self.counts),
+                format!(
+                    "with structure = \"hexagonal\" the grains fill whole rows of \
+                     floor(box.length / d) = {n} grains: give a multiple of {n} (e.g. {} for {rows} \
+                     rows)",
+                    rows * n
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// One count per diameter (at least one), each diameter > 0, at least one grain,
-    /// area_fraction in (0, 0.5].
+    /// area_fraction in (0, 0.5]; with structure = "hexagonal", exactly one size class.
     pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
         let c = Checks::new(path, "bed");
         if self.diameters.is_empty() || self.diameters.len() != self.counts.len() {
@@ -112,6 +170,15 @@ impl BedSection {
             self.area_fraction,
             self.area_fraction > 0.0 && self.area_fraction <= 0.5,
             "must be in (0, 0.5]: the column must be loose enough to place grains at random",
-        )
+        )?;
+        if self.structure == Structure::Hexagonal && self.diameters.len() != 1 {
+            return Err(c.invalid(
+                "diameters",
+                format!("{:?}", self.diameters),
+                "structure = \"hexagonal\" packs equal grains: give exactly one size class \
+                 (diameters = [d], counts = [N]), or structure = \"random\"",
+            ));
+        }
+        Ok(())
     }
 }

@@ -16,7 +16,7 @@ mod run;
 mod sweep;
 mod weighting;
 
-pub use bed::{BedSection, BoxSection};
+pub use bed::{BedSection, BoxSection, Structure};
 pub use fit::{AngleErrors, AngleNormalisation, FitSection};
 pub use integration::{Integration, Relax};
 pub use material::Material;
@@ -210,6 +210,7 @@ impl Config {
                 bed::DIAMETER_RANGE,
             )?;
         }
+        self.bed.validate_rows(path, self.box_.length)?;
         self.integration.validate(path)?;
         self.relax.validate(path)?;
         self.sweep.validate(path)?;
