@@ -284,6 +284,25 @@ fn shipped_ordered_and_control_beds_are_at_rest_and_the_hexagonal_one_ordered() 
             six
         );
         order.push((psi6, six));
+        if cfg.bed.structure == splash::config::Structure::Hexagonal {
+            // Settling moves the grains of the lattice by much less than a diameter.
+            let made = prep::generate(&GenerateParams::of(&cfg), 1).unwrap().grains;
+            let g = &bed.state.grains;
+            let shift = |i: usize| {
+                let mut dx = (g.x[i] - made.x[i]).abs();
+                dx = dx.min(cfg.box_.length - dx);
+                dx.hypot(g.z[i] - made.z[i])
+            };
+            let max = (0..g.len()).map(shift).fold(0.0, f64::max);
+            let drop = (0..104).map(|i| made.z[i] - g.z[i]).fold(0.0, f64::max);
+            eprintln!(
+                "{file}: grains moved at most {:.3} um from the lattice while settling; the first \
+                 row dropped at most {:.3} um",
+                max * 1e6,
+                drop * 1e6
+            );
+            assert!(max < 0.05 * 240e-6, "moved {max} m");
+        }
     }
     let (hex, random) = (order[0], order[1]);
     assert!(
