@@ -55,6 +55,8 @@ const CHANGES: &[(&str, &str, Expect)] = &[
     ("bed.counts", "[26, 51, 103, 51, 27]", Reads(NONE)),
     ("bed.area_fraction", "0.3", Reads(NONE)),
     ("bed.seed", "2", Reads(NONE)),
+    // The ordered placement packs equal grains: alone, on the five-size recipe, it is refused.
+    ("bed.structure", "\"hexagonal\"", Error("one size class")),
     ("integration.steps_per_contact", "25.0", Refused),
     ("integration.skin_fraction", "0.3", Refused),
     // The free-flight skip's rest speed.
