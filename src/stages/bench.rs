@@ -59,10 +59,21 @@ pub struct BenchArgs {
     /// awake grain-step in each band; the clock readings add a few tens of ns a step).
     #[arg(long)]
     pub by_awake: bool,
+    /// The engine benchmark with the rotation option on ([contact] rotation = true), whatever
+    /// the bed's config says (the spins start from the bed's, zero for a bed relaxed without):
+    /// its cost against the same bed without it.
+    #[arg(long)]
+    pub rotation: bool,
 }
 
 /// `splash bench`: the engine benchmark, or with `--sweep` the sweep benchmark ([`sweep`]).
 pub fn run(a: &BenchArgs) -> Result<()> {
+    if a.rotation && a.sweep {
+        bail!(
+            "bench: --rotation is for the engine benchmark; a sweep benchmark takes rotation from \
+             its config (--config), on a bed relaxed with the same setting"
+        );
+    }
     if (a.out.is_some() || a.exact || a.by_awake) && !a.sweep {
         bail!(
             "bench: --out, --exact and --by-awake need --sweep (the engine benchmark writes no \
@@ -72,7 +83,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.sweep {
         sweep(a)
     } else {
-        engine(&a.bed, a.steps, a.repeats)
+        engine(&a.bed, a.steps, a.repeats, a.rotation)
     }
 }
 
@@ -80,18 +91,26 @@ pub fn run(a: &BenchArgs) -> Result<()> {
 const ENGINE_STEPS: u64 = 20_000;
 
 /// `steps` steps of the bed, `repeats` times, one thread; the median time per grain and step.
-fn engine(bed_path: &Path, steps: u64, repeats: u32) -> Result<()> {
-    let ns = engine_ns(bed_path, steps, repeats, true)?;
+fn engine(bed_path: &Path, steps: u64, repeats: u32, rotation: bool) -> Result<()> {
+    let ns = engine_ns(bed_path, steps, repeats, true, rotation)?;
     println!("ns per grain-step: {ns:.2}");
     Ok(())
 }
 
 /// The median ns per grain-step of `repeats` runs of `steps` steps of the bed (one thread,
-/// every grain integrated every step), printing each run when `verbose`.
-fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result<f64> {
+/// every grain integrated every step), printing each run when `verbose`; with `rotation` on
+/// whatever the bed's config says.
+fn engine_ns(
+    bed_path: &Path,
+    steps: u64,
+    repeats: u32,
+    verbose: bool,
+    rotation: bool,
+) -> Result<f64> {
     let bed = read_bed(bed_path)?;
     let cfg = Config::from_toml(&bed.config_toml, &bed_path.display().to_string())?;
-    let params = cfg.sim_params();
+    let mut params = cfg.sim_params();
+    params.law.rotation |= rotation;
     let n = bed.state.grains.len();
     if verbose {
         println!(
@@ -102,12 +121,13 @@ fn engine_ns(bed_path: &Path, steps: u64, repeats: u32, verbose: bool) -> Result
             bed.state.contacts.len()
         );
         println!(
-            "dt = {:.4e} s (t_c,min / {}), skin = {:.1} um, {} steps per run, {} runs",
+            "dt = {:.4e} s (t_c,min / {}), skin = {:.1} um, {} steps per run, {} runs, rotation {}",
             params.dt,
             cfg.integration.steps_per_contact,
             params.skin * 1e6,
             steps,
-            repeats
+            repeats,
+            if params.law.rotation { "on" } else { "off" }
         );
     }
     // The grain order injections use (spatial).
@@ -311,7 +331,7 @@ fn print_grain_step_cost(results: &[Timed], bed_path: &Path) -> Result<()> {
     let grain_steps: u64 = results.iter().map(|r| r.work.grain_steps).sum();
     let integrated: u64 = results.iter().map(|r| r.work.steps).sum();
     let per_grain_step = thread_secs * 1e9 / grain_steps.max(1) as f64;
-    let exact = engine_ns(bed_path, ENGINE_STEPS, 3, false)?;
+    let exact = engine_ns(bed_path, ENGINE_STEPS, 3, false, false)?;
     println!(
         "{grain_steps} grain-steps integrated ({:.1} awake grains per step on average): \
          {per_grain_step:.1} ns per awake grain-step, {:.2}x the exact engine's {exact:.2} ns per \
