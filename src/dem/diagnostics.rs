@@ -141,9 +141,10 @@ impl Simulation {
         e
     }
 
-    /// Kinetic energy (J) and largest speed (m/s) of the grains still in the simulation; with
-    /// rotation the rotational energy is included, and the speed is the larger of |v| and the
-    /// surface speed |w| d/2.
+    /// Kinetic energy (J) and largest speed |v| (m/s) of the grains still in the simulation;
+    /// with rotation the rotational energy is included in the former, not in the latter: a grain
+    /// touching nothing but floor grains keeps its spin for ever (the floor exerts no torque,
+    /// docs/model.md §2.4), so the rest criterion watches the grains' translation.
     pub fn kinetic_and_max_speed(&self) -> (f64, f64) {
         let g = &self.grains;
         let mut ke = 0.0;
@@ -162,11 +163,26 @@ impl Simulation {
                     continue;
                 }
                 ke += 0.5 * g.inertia(i) * g.w[i] * g.w[i];
-                let s = 0.5 * g.d[i] * g.w[i];
-                v2max = v2max.max(s * s);
             }
         }
         (ke, v2max.sqrt())
+    }
+
+    /// Number of grain–grain contacts of every grain at the last evaluation (floor contacts not
+    /// counted), with the caveat of [`Simulation::coordination`] for an active set.
+    pub fn grain_coordination(&self) -> Vec<u32> {
+        let mut c = vec![0u32; self.grains.len()];
+        let pl = &self.neighbors.pairs;
+        let mut pair = |k: usize| {
+            let touch = (pl.overlap[k] >= 0.0) as u32;
+            c[pl.first[k] as usize] += touch;
+            c[pl.second[k] as usize] += touch;
+        };
+        match &self.active {
+            Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
+            None => (0..pl.len()).for_each(&mut pair),
+        }
+        c
     }
 
     /// Number of contacts (grain–grain and floor) of every grain at the last evaluation. With an

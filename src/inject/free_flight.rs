@@ -47,13 +47,16 @@ pub(super) fn free_flight_plan(
     }
     // The bed (the grains touching something) must be at rest. A grain frozen by the active
     // set is at rest by that set's rule, so with one only the awake grains are looked at.
-    // With rotation a grain's surface speed |w| d/2 counts as a speed; a flying grain keeps
-    // its spin through the skip.
-    let spin = sim.params.law.rotation;
+    // With rotation a grain's surface speed |w| d/2 counts as a speed where it touches another
+    // grain (a grain on floor grains alone keeps its spin for ever: the floor exerts no torque,
+    // and that spin touches nothing); a flying grain keeps its spin through the skip.
+    let spinning_against = sim.params.law.rotation.then(|| sim.grain_coordination());
     let moving = |i: usize| {
         let mut speed = (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]).sqrt();
-        if spin {
-            speed = speed.max((0.5 * g.d[i] * g.w[i]).abs());
+        if let Some(gc) = &spinning_against {
+            if gc[i] > 0 {
+                speed = speed.max((0.5 * g.d[i] * g.w[i]).abs());
+            }
         }
         coord[i] > 0 && !sim.is_frozen(i) && speed >= rest_speed
     };

@@ -1,6 +1,7 @@
 //! With every dissipation switched off (all eta = 0, mu large), the settled bed struck by a grain
 //! conserves energy: kinetic + gravitational + elastic (normal and tangential springs), with the
-//! tangential spring energy dropped when a contact opens tallied apart.
+//! tangential spring energy dropped when a contact opens tallied apart; and with the rotation
+//! option, with the rotational kinetic energy (1/2) I w^2 in the balance.
 
 use splash::config::Config;
 use splash::dem::Simulation;
@@ -9,7 +10,7 @@ use std::path::Path;
 
 /// The impact of a 240 um grain at 3 m/s, 30 degrees, on the shipped bed with every dissipation
 /// off, run for 1e5 steps of t_c,min / `steps_per_contact`; returns max |E(t) - E(0)| / E_inc.
-fn max_energy_deviation(steps_per_contact: f64) -> f64 {
+fn max_energy_deviation(steps_per_contact: f64, rotation: bool) -> f64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/beds/paper_seed1.h5");
     let bed = read_bed(&path).unwrap();
     let cfg = Config::from_toml(&bed.config_toml, "bed").unwrap();
@@ -19,6 +20,7 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
     p.law.eta_t = 0.0;
     p.law.eta_floor = 0.0;
     p.law.mu = 1e6;
+    p.law.rotation = rotation;
     let mut state = bed.state.clone();
     let d = 240e-6;
     let m = cfg.mass(d);
@@ -39,9 +41,11 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
     let e_inc = 0.5 * m * v * v;
     let mut max_dev: f64 = 0.0;
     let mut max_dv: f64 = 0.0;
+    let mut max_rot: f64 = 0.0;
     for _ in 0..100_000 {
         sim.step();
         let e = sim.energy();
+        max_rot = max_rot.max(e.rotational);
         max_dev = max_dev.max((e.mechanical() + e.dropped_tangential - e0).abs());
         let dv = (sim.grains.vx[i] - v * theta.cos()).hypot(sim.grains.vz[i] + v * theta.sin());
         max_dv = max_dv.max(dv);
@@ -53,13 +57,17 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
         max_dv > 0.5 * v,
         "the incident grain's velocity changed by {max_dv:.3} m/s at most: it never struck the bed"
     );
+    // With rotation the grains do spin (a balance without spin would hold trivially).
+    assert_eq!(max_rot > 1e-3 * e_inc, rotation, "rotational energy up to {max_rot:e} J");
     let e = sim.energy();
     eprintln!(
-        "dt = t_c,min / {steps_per_contact}: max |E(t) - E(0)| / E_inc = {:.3e} over 1e5 steps; \
-         dropped tangential spring energy {:.3e} E_inc; final kinetic {:.3e} E_inc",
+        "dt = t_c,min / {steps_per_contact}, rotation {rotation}: max |E(t) - E(0)| / E_inc = \
+         {:.3e} over 1e5 steps; dropped tangential spring energy {:.3e} E_inc; final kinetic \
+         {:.3e} E_inc; rotational energy up to {:.3e} E_inc",
         max_dev / e_inc,
         e.dropped_tangential / e_inc,
-        e.kinetic / e_inc
+        e.kinetic / e_inc,
+        max_rot / e_inc
     );
     max_dev / e_inc
 }
@@ -71,7 +79,7 @@ fn max_energy_deviation(steps_per_contact: f64) -> f64 {
 /// energy.
 #[test]
 fn undamped_impact_conserves_energy() {
-    let dev = max_energy_deviation(40.0);
+    let dev = max_energy_deviation(40.0, false);
     assert!(
         dev <= 1e-3,
         "max deviation {dev:.3e} of the incident energy"
@@ -81,9 +89,20 @@ fn undamped_impact_conserves_energy() {
 /// The same at the default step: no drift beyond the transient of the collisions.
 #[test]
 fn undamped_impact_at_the_default_step() {
-    let dev = max_energy_deviation(20.0);
+    let dev = max_energy_deviation(20.0, false);
     assert!(
         dev <= 3e-3,
+        "max deviation {dev:.3e} of the incident energy"
+    );
+}
+
+/// With rotation (every dissipation off, the friction limit never reached): translation,
+/// rotation, gravity and the springs together conserve energy as tightly as without.
+#[test]
+fn undamped_impact_with_rotation_conserves_energy() {
+    let dev = max_energy_deviation(40.0, true);
+    assert!(
+        dev <= 1e-3,
         "max deviation {dev:.3e} of the incident energy"
     );
 }
