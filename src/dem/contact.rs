@@ -346,6 +346,58 @@ mod tests {
         assert!(p.f_t.abs() < limit);
     }
 
+    /// The rolling spring integrates the relative rotation elastically (with its dashpot) up to
+    /// the full mobilisation torque mu_r R_r |F_n|, is cut back to it there with the dashpot
+    /// off, and unloads elastically as soon as the rotation reverses.
+    #[test]
+    fn rolling_spring_is_elastic_then_plastic_at_mu_r_r_fn() {
+        let law = ContactLaw {
+            rotation: true,
+            rolling_friction: 0.1,
+            ..ContactLaw::default()
+        };
+        let (r, m) = (120e-6, 1.8e-8);
+        let (k_r, c_r) = law.rolling_coefficients(r, r, m, m);
+        let rr = 0.5 * r;
+        assert!((k_r - 2.25 * law.kn * 0.01 * rr * rr).abs() <= 1e-15 * k_r);
+        let i_r = 0.5 * 1.4 * m * r * r;
+        assert!((c_r - 0.3 * 2.0 * (i_r * k_r).sqrt()).abs() <= 1e-12 * c_r);
+        let f_n = -1e-3;
+        let limit = 0.1 * rr * 1e-3;
+        let (rate, dphi) = (10.0, 1e-4);
+        let mut spring = 0.0;
+        let mut first_plastic = None;
+        for step in 0..100 {
+            let (torque, s) = law.rolling(spring, f_n, rate, dphi, r, r, (k_r, c_r), None);
+            if s.abs() < limit {
+                assert!(first_plastic.is_none(), "elastic again while still turning");
+                assert!((s - (spring - k_r * dphi)).abs() <= 1e-15 * limit);
+                assert!((torque - (s - c_r * rate)).abs() <= 1e-15 * limit);
+            } else {
+                first_plastic.get_or_insert(step);
+                assert_eq!(s, -limit);
+                assert_eq!(torque, -limit, "the dashpot is off at the limit");
+            }
+            spring = s;
+        }
+        let n = first_plastic.expect("never reached the limit");
+        assert_eq!(n, (limit / (k_r * dphi)).floor() as usize);
+        let (_, back) = law.rolling(spring, f_n, -rate, -dphi, r, r, (k_r, c_r), None);
+        assert!(back.abs() < limit);
+        assert_eq!(back, spring + k_r * dphi);
+        // Without rolling friction there is no rolling torque.
+        let free = ContactLaw {
+            rotation: true,
+            ..ContactLaw::default()
+        };
+        let coef = free.rolling_coefficients(r, r, m, m);
+        assert_eq!(coef, (0.0, 0.0));
+        assert_eq!(
+            free.rolling(0.0, f_n, rate, dphi, r, r, coef, None),
+            (0.0, 0.0)
+        );
+    }
+
     #[test]
     fn normal_force_is_unclamped_by_default_and_clamped_on_request() {
         let law = ContactLaw::default();

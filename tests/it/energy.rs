@@ -58,7 +58,11 @@ fn max_energy_deviation(steps_per_contact: f64, rotation: bool) -> f64 {
         "the incident grain's velocity changed by {max_dv:.3} m/s at most: it never struck the bed"
     );
     // With rotation the grains do spin (a balance without spin would hold trivially).
-    assert_eq!(max_rot > 1e-3 * e_inc, rotation, "rotational energy up to {max_rot:e} J");
+    assert_eq!(
+        max_rot > 1e-3 * e_inc,
+        rotation,
+        "rotational energy up to {max_rot:e} J"
+    );
     let e = sim.energy();
     eprintln!(
         "dt = t_c,min / {steps_per_contact}, rotation {rotation}: max |E(t) - E(0)| / E_inc = \

@@ -494,3 +494,77 @@ fn the_roll_off_reference_meets_its_closed_forms() {
     let sticky = roll_off_reference(1e6, theta0, 9.81, D);
     assert!((sticky - (10f64 / 17.0).acos().to_degrees()).abs() < 0.05);
 }
+
+/// Rolling resistance (docs/model.md §2.10): a grain set spinning at 50 rad/s on top of a fixed
+/// grain of its size (mu = 100, so the contact sticks and the grain rolls) comes to rest on top
+/// with mu_r = 0.5, its rolling spring holding it without chattering: after 50 ms its kinetic
+/// energy stays under 1e-6 of the initial, over the last 10 ms as at the end. Without rolling
+/// resistance the same grain rolls off.
+#[test]
+fn rolling_resistance_brings_a_rolling_grain_to_rest() {
+    let cfg = Config::default();
+    for mu_r in [0.5, 0.0] {
+        let mut p = params(&cfg);
+        p.gravity = cfg.material.gravity;
+        p.law.mu = 100.0;
+        p.law.rolling_friction = mu_r;
+        let (x0, z0) = (0.0125, 0.003);
+        let mut g = Grains::default();
+        g.push(x0, z0 + D, 0.0, 0.0, p.gravity, D, cfg.mass(D));
+        g.push(x0, z0, 0.0, 0.0, p.gravity, D, cfg.mass(D));
+        g.w[0] = -50.0;
+        let mut sim = Simulation::new(
+            p,
+            BedState {
+                grains: g,
+                floor: Floor {
+                    x: vec![],
+                    d: cfg.box_.floor_diameter,
+                },
+                contacts: vec![],
+                floor_contacts: vec![],
+                t: 0.0,
+                steps: 0,
+            },
+        )
+        .unwrap();
+        sim.hold(1);
+        let ke = |sim: &Simulation| {
+            let g = &sim.grains;
+            0.5 * g.m[0] * (g.vx[0] * g.vx[0] + g.vz[0] * g.vz[0])
+                + 0.5 * g.inertia(0) * g.w[0] * g.w[0]
+        };
+        let e0 = ke(&sim);
+        let steps = (0.05 / p.dt) as u64;
+        let mut late_max: f64 = 0.0;
+        let mut left = false;
+        for k in 0..steps {
+            sim.step();
+            if k > 100 && sim.contacts().is_empty() {
+                left = true;
+                break;
+            }
+            if k >= steps - steps / 5 {
+                late_max = late_max.max(ke(&sim));
+            }
+        }
+        let angle = (sim.grains.x[0] - x0)
+            .atan2(sim.grains.z[0] - z0)
+            .to_degrees();
+        eprintln!(
+            "mu_r = {mu_r}: left {left}, at {angle:.2} degrees, kinetic energy over the last 10 \
+             ms up to {:.2e} of the initial",
+            late_max / e0
+        );
+        if mu_r > 0.0 {
+            assert!(!left, "mu_r = {mu_r}: the grain rolled off");
+            assert!(
+                late_max <= 1e-6 * e0,
+                "kinetic energy over the last 10 ms up to {:e} of the initial",
+                late_max / e0
+            );
+        } else {
+            assert!(left, "without rolling resistance the grain stayed on top");
+        }
+    }
+}
