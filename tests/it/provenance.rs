@@ -44,6 +44,14 @@ const CHANGES: &[(&str, &str, Expect)] = &[
     ("contact.mu", "0.31", Refused),
     ("contact.eta_floor", "0.0001", Refused),
     ("contact.clamp_normal", "true", Refused),
+    ("contact.rotation", "true", Refused),
+    (
+        "contact.rolling_friction",
+        "0.1",
+        Error("must be 0 without rotation"),
+    ),
+    ("contact.rolling_stiffness", "3.0", Refused),
+    ("contact.rolling_damping", "0.2", Refused),
     ("box.length", "0.007", Refused),
     ("box.floor_diameter", "1.2e-4", Refused),
     // The time step and the skin come from the smallest diameter of the config's recipe.
