@@ -606,15 +606,29 @@ impl Simulation {
         let half_dt2 = 0.5 * dt * dt;
         let Some(sp) = &mut self.spin else { return };
         let g = &self.grains;
-        let one = |i: usize, mo: &mut [[f64; 2]]| {
-            mo[i] = [
-                g.w[i] + (1.5 * g.aw[i] - 0.5 * g.aw_prev[i]) * dt,
-                g.w[i] * dt + g.aw[i] * half_dt2,
-            ];
-        };
+        let n = g.w.len();
+        let (w, aw, awp) = (&g.w[..n], &g.aw[..n], &g.aw_prev[..n]);
+        let mo = &mut sp.motion[..n];
+        macro_rules! drift {
+            ($i:expr) => {{
+                let i: usize = $i;
+                mo[i] = [
+                    w[i] + (1.5 * aw[i] - 0.5 * awp[i]) * dt,
+                    w[i] * dt + aw[i] * half_dt2,
+                ];
+            }};
+        }
         match list {
-            None => (0..g.len()).for_each(|i| one(i, &mut sp.motion)),
-            Some(list) => list.iter().for_each(|&i| one(i as usize, &mut sp.motion)),
+            None => {
+                for i in 0..n {
+                    drift!(i);
+                }
+            }
+            Some(list) => {
+                for &i in list {
+                    drift!(i as usize);
+                }
+            }
         }
     }
 
@@ -623,16 +637,30 @@ impl Simulation {
         let half_dt = 0.5 * self.params.dt;
         let Some(sp) = &mut self.spin else { return };
         let g = &mut self.grains;
-        let mut one = |i: usize| {
-            let awi = sp.torque[i] * sp.inv_i[i];
-            g.w[i] += (g.aw[i] + awi) * half_dt;
-            g.aw_prev[i] = g.aw[i];
-            g.aw[i] = awi;
-            sp.torque[i] = 0.0;
-        };
+        let n = g.w.len();
+        let (w, aw, awp) = (&mut g.w[..n], &mut g.aw[..n], &mut g.aw_prev[..n]);
+        let (torque, inv_i) = (&mut sp.torque[..n], &sp.inv_i[..n]);
+        macro_rules! kick {
+            ($i:expr) => {{
+                let i: usize = $i;
+                let awi = torque[i] * inv_i[i];
+                w[i] += (aw[i] + awi) * half_dt;
+                awp[i] = aw[i];
+                aw[i] = awi;
+                torque[i] = 0.0;
+            }};
+        }
         match list {
-            None => (0..self.fx.len()).for_each(&mut one),
-            Some(list) => list.iter().for_each(|&i| one(i as usize)),
+            None => {
+                for i in 0..n {
+                    kick!(i);
+                }
+            }
+            Some(list) => {
+                for &i in list {
+                    kick!(i as usize);
+                }
+            }
         }
     }
 }

@@ -24,7 +24,7 @@ use super::active::merge_sorted;
 use super::contact::{end_correction, onset_fraction, ContactLaw};
 use super::integrate::{Motion, Simulation};
 use super::neighbors::min_image;
-use super::simd::{dispatch, Isa, Kernel, LaneDiffs, LANES};
+use super::simd::{dispatch, Isa, Kernel, LaneDiffs, Portable, LANES};
 
 /// A step that opens or closes more contacts than this makes the next step sort the pairs into
 /// those in contact and apart again (see [`PairScratch`]).
@@ -603,7 +603,13 @@ fn established<I: Isa, const ROT: bool>(
             }
         }
         let mut diffs = LaneDiffs::default();
-        isa.motion_differences(g.motion, &ij, &mut diffs);
+        if ROT {
+            // The plain form (the same values): the packed one stays with a single call site,
+            // which the compiler inlines into the published model's loop.
+            Portable.motion_differences(g.motion, &ij, &mut diffs);
+        } else {
+            isa.motion_differences(g.motion, &ij, &mut diffs);
+        }
         let mut out = ChunkForces::default();
         // One lane index across every row (the packed form), not an iterator over one row.
         #[allow(clippy::needless_range_loop)]
