@@ -1,9 +1,10 @@
-//! The discrete-element engine of docs/model.md §1–3: translation-only spheres in a vertical
-//! plane. One concern a file:
+//! The discrete-element engine of docs/model.md §1–3: spheres in a vertical plane that translate
+//! (the published model) and, with the rotation option (§2.10), spin. One concern a file:
 //! - `grains.rs`: the state (grains, floor, contact history) a run starts from and hands back;
 //! - `contact.rs`: the contact law, the only file that knows it, and the analytic contact time;
 //! - `neighbors.rs`: a cell grid with a Verlet half list that carries the per-contact history;
-//! - `integrate.rs`: the [`Simulation`] and its second-order time step (drift, kick, rebuilds);
+//! - `integrate.rs`: the [`Simulation`] and its second-order time step (drift, kick, rebuilds),
+//!   with the spins' own drift and kick under the rotation option;
 //! - `pair_forces.rs`, `floor_forces.rs`: the force loops of the step;
 //! - `simd.rs`: the AVX2 form of the loops, the engine's only `unsafe` code;
 //! - `active.rs`: the optional active set that freezes grains at rest and wakes them;
