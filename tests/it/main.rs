@@ -23,6 +23,7 @@ mod ordered_bed;
 mod provenance;
 mod resume_exact;
 mod rotation;
+mod rotation_files;
 mod run;
 mod sensitivity;
 mod shipped_results;
