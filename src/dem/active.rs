@@ -15,7 +15,7 @@
 //! decides who freezes and wakes; the `impl Simulation` below applies its decisions to the
 //! grains (zero velocity, no gravity, force sums cleared on waking).
 
-use super::integrate::{Motion, Simulation};
+use super::integrate::Simulation;
 use super::neighbors::PairList;
 
 /// Steps between freeze checks.
@@ -319,27 +319,6 @@ impl Simulation {
         self.active.as_ref().is_some_and(|a| a.frozen[i])
     }
 
-    /// Stop grain `i`: at rest, no gravity, not integrated.
-    fn freeze(&mut self, i: usize) {
-        self.inv_m[i] = 0.0;
-        self.grav[i] = 0.0;
-        let g = &mut self.grains;
-        (
-            g.vx[i],
-            g.vz[i],
-            g.ax[i],
-            g.az[i],
-            g.ax_prev[i],
-            g.az_prev[i],
-        ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        self.motion[i] = Motion::default();
-        if let Some(sp) = &mut self.spin {
-            sp.inv_i[i] = 0.0;
-            sp.motion[i] = [0.0; 2];
-            (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
-        }
-    }
-
     /// The active set's wake rule, before the drift of a step.
     pub(super) fn wake_moving_neighbours(&mut self) {
         let Some(act) = &mut self.active else { return };
@@ -426,7 +405,7 @@ impl Simulation {
         act.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
         act.refresh_awake(&self.removed);
         for i in freeze {
-            self.freeze(i);
+            self.stop_grain(i);
         }
     }
 }

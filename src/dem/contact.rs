@@ -95,6 +95,18 @@ impl Default for ContactLaw {
     }
 }
 
+/// A pair's rolling-resistance coefficients (rotation option).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RollingCoefficients {
+    /// R_r = r_i r_j / (r_i + r_j) (m).
+    pub r_r: f64,
+    /// Rolling stiffness k_r = c k_n mu_r^2 R_r^2 (N m / rad).
+    pub k_r: f64,
+    /// Rolling dashpot C_r = eta_r 2 sqrt(I_r k_r) (N m s / rad), with the rolling inertia
+    /// I_r = (1 / (I_i + m_i r_i^2) + 1 / (I_j + m_j r_j^2))^-1, I = (2/5) m r^2.
+    pub c_r: f64,
+}
+
 /// The result of one grain–grain contact evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairForce {
@@ -226,32 +238,32 @@ impl ContactLaw {
         0.5 * self.kt * delta_t * delta_t
     }
 
-    /// The rolling stiffness k_r = c k_n mu_r^2 R_r^2 (N m / rad) and dashpot
-    /// C_r = eta_r 2 sqrt(I_r k_r) (N m s / rad) of a pair of radii `ri`, `rj` (m) and masses
-    /// `mi`, `mj` (kg), with R_r = r_i r_j / (r_i + r_j) and the rolling inertia
-    /// I_r = (1 / (I_i + m_i r_i^2) + 1 / (I_j + m_j r_j^2))^-1, I = (2/5) m r^2 (Ai et al. 2011,
-    /// their model C). Zero without rolling friction.
+    /// The rolling coefficients of a pair of radii `ri`, `rj` (m) and masses `mi`, `mj` (kg)
+    /// (Ai et al. 2011, their model C); zero stiffness and dashpot without rolling friction.
     #[inline(always)]
-    pub fn rolling_coefficients(&self, ri: f64, rj: f64, mi: f64, mj: f64) -> (f64, f64) {
-        let rr = ri * rj / (ri + rj);
+    pub fn rolling_coefficients(&self, ri: f64, rj: f64, mi: f64, mj: f64) -> RollingCoefficients {
+        let r_r = ri * rj / (ri + rj);
         let k_r = self.rolling_stiffness
             * self.kn
             * self.rolling_friction
             * self.rolling_friction
-            * rr
-            * rr;
+            * r_r
+            * r_r;
         let i_r = 1.0 / (1.0 / (1.4 * mi * ri * ri) + 1.0 / (1.4 * mj * rj * rj));
-        (k_r, self.rolling_damping * 2.0 * (i_r * k_r).sqrt())
+        RollingCoefficients {
+            r_r,
+            k_r,
+            c_r: self.rolling_damping * 2.0 * (i_r * k_r).sqrt(),
+        }
     }
 
     /// The rolling-resistance torque on i (N m; j receives the opposite) and the new spring
     /// torque to store, for the relative rotation rate `rate_r` = w_i - w_j (rad/s, for the
     /// dashpot), the relative rotation of this step `shift_r` (rad; the half-step spins times
     /// dt, as the tangential spring's `shift_t`), the stored spring torque `m_old`, the normal
-    /// force `f_n`, the pair's radii (m), the coefficients of [`ContactLaw::rolling_coefficients`]
-    /// and the onset fraction (see [`ContactLaw::pair`]). The spring integrates the rotation and
-    /// is truncated at the full mobilisation torque mu_r R_r |F_n|, where the dashpot is off.
-    #[allow(clippy::too_many_arguments)]
+    /// force `f_n`, the pair's coefficients `c` ([`ContactLaw::rolling_coefficients`]) and the
+    /// onset fraction (see [`ContactLaw::pair`]). The spring integrates the rotation and is
+    /// truncated at the full mobilisation torque mu_r R_r |F_n|, where the dashpot is off.
     #[inline(always)]
     pub fn rolling(
         &self,
@@ -259,22 +271,20 @@ impl ContactLaw {
         f_n: f64,
         rate_r: f64,
         shift_r: f64,
-        ri: f64,
-        rj: f64,
-        (k_r, c_r): (f64, f64),
+        c: &RollingCoefficients,
         onset: Option<f64>,
     ) -> (f64, f64) {
         let (w, span) = match onset {
             None => (1.0, 1.0),
             Some(a) => (a + 0.5, a),
         };
-        let limit = self.rolling_friction * (ri * rj / (ri + rj)) * f_n.abs();
-        let spring = m_old - k_r * shift_r * span;
+        let limit = self.rolling_friction * c.r_r * f_n.abs();
+        let spring = m_old - c.k_r * shift_r * span;
         if spring.abs() > limit {
             let m = limit.copysign(spring);
             (m, m)
         } else {
-            (spring - w * c_r * rate_r, spring)
+            (spring - w * c.c_r * rate_r, spring)
         }
     }
 
@@ -357,8 +367,10 @@ mod tests {
             ..ContactLaw::default()
         };
         let (r, m) = (120e-6, 1.8e-8);
-        let (k_r, c_r) = law.rolling_coefficients(r, r, m, m);
+        let coef = law.rolling_coefficients(r, r, m, m);
+        let (k_r, c_r) = (coef.k_r, coef.c_r);
         let rr = 0.5 * r;
+        assert!((coef.r_r - rr).abs() <= 1e-15 * rr);
         assert!((k_r - 2.25 * law.kn * 0.01 * rr * rr).abs() <= 1e-15 * k_r);
         let i_r = 0.5 * 1.4 * m * r * r;
         assert!((c_r - 0.3 * 2.0 * (i_r * k_r).sqrt()).abs() <= 1e-12 * c_r);
@@ -368,7 +380,7 @@ mod tests {
         let mut spring = 0.0;
         let mut first_plastic = None;
         for step in 0..100 {
-            let (torque, s) = law.rolling(spring, f_n, rate, dphi, r, r, (k_r, c_r), None);
+            let (torque, s) = law.rolling(spring, f_n, rate, dphi, &coef, None);
             if s.abs() < limit {
                 assert!(first_plastic.is_none(), "elastic again while still turning");
                 assert!((s - (spring - k_r * dphi)).abs() <= 1e-15 * limit);
@@ -382,7 +394,7 @@ mod tests {
         }
         let n = first_plastic.expect("never reached the limit");
         assert_eq!(n, (limit / (k_r * dphi)).floor() as usize);
-        let (_, back) = law.rolling(spring, f_n, -rate, -dphi, r, r, (k_r, c_r), None);
+        let (_, back) = law.rolling(spring, f_n, -rate, -dphi, &coef, None);
         assert!(back.abs() < limit);
         assert_eq!(back, spring + k_r * dphi);
         // Without rolling friction there is no rolling torque.
@@ -391,11 +403,8 @@ mod tests {
             ..ContactLaw::default()
         };
         let coef = free.rolling_coefficients(r, r, m, m);
-        assert_eq!(coef, (0.0, 0.0));
-        assert_eq!(
-            free.rolling(0.0, f_n, rate, dphi, r, r, coef, None),
-            (0.0, 0.0)
-        );
+        assert_eq!((coef.k_r, coef.c_r), (0.0, 0.0));
+        assert_eq!(free.rolling(0.0, f_n, rate, dphi, &coef, None), (0.0, 0.0));
     }
 
     #[test]

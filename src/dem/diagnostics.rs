@@ -125,9 +125,8 @@ impl Simulation {
                 e.normal_spring += law.normal_energy(ov);
                 e.tangential_spring += law.tangential_energy(pl.hist[k]);
                 if self.spin.is_some() && law.rolling_friction > 0.0 {
-                    let (k_r, _) =
-                        law.rolling_coefficients(0.5 * g.d[i], 0.5 * g.d[j], g.m[i], g.m[j]);
-                    e.rolling_spring += law.rolling_energy(pl.roll[k], k_r);
+                    let c = law.rolling_coefficients(0.5 * g.d[i], 0.5 * g.d[j], g.m[i], g.m[j]);
+                    e.rolling_spring += law.rolling_energy(pl.roll[k], c.k_r);
                 }
             }
         }
@@ -172,25 +171,13 @@ impl Simulation {
     /// counted), with the caveat of [`Simulation::coordination`] for an active set.
     pub fn grain_coordination(&self) -> Vec<u32> {
         let mut c = vec![0u32; self.grains.len()];
-        let pl = &self.neighbors.pairs;
-        let mut pair = |k: usize| {
-            let touch = (pl.overlap[k] >= 0.0) as u32;
-            c[pl.first[k] as usize] += touch;
-            c[pl.second[k] as usize] += touch;
-        };
-        match &self.active {
-            Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
-            None => (0..pl.len()).for_each(&mut pair),
-        }
+        self.count_grain_contacts(&mut c);
         c
     }
 
-    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation. With an
-    /// active set, the count of an awake grain is exact and that of a frozen grain covers only
-    /// its contacts with awake grains (contacts between frozen grains are not evaluated).
-    pub fn coordination(&self) -> Vec<u32> {
-        let mut c = vec![0u32; self.grains.len()];
-        let (pl, fl) = (&self.neighbors.pairs, &self.neighbors.floor);
+    /// Add each grain's grain–grain contacts at the last evaluation to `c`.
+    fn count_grain_contacts(&self, c: &mut [u32]) {
+        let pl = &self.neighbors.pairs;
         // Branch-free: which pairs touch has no pattern a branch predictor could learn.
         let mut pair = |k: usize| {
             let touch = (pl.overlap[k] >= 0.0) as u32;
@@ -201,6 +188,15 @@ impl Simulation {
             Some(act) => act.pairs.iter().for_each(|&k| pair(k as usize)),
             None => (0..pl.len()).for_each(&mut pair),
         }
+    }
+
+    /// Number of contacts (grain–grain and floor) of every grain at the last evaluation. With an
+    /// active set, the count of an awake grain is exact and that of a frozen grain covers only
+    /// its contacts with awake grains (contacts between frozen grains are not evaluated).
+    pub fn coordination(&self) -> Vec<u32> {
+        let mut c = vec![0u32; self.grains.len()];
+        self.count_grain_contacts(&mut c);
+        let fl = &self.neighbors.floor;
         let mut floor = |k: usize| c[fl.first[k] as usize] += (fl.overlap[k] >= 0.0) as u32;
         match &self.active {
             Some(act) => act.floor_pairs.iter().for_each(|&k| floor(k as usize)),

@@ -142,9 +142,7 @@ impl BedState {
         let translation: f64 = (0..g.len())
             .map(|i| 0.5 * g.m[i] * (g.vx[i] * g.vx[i] + g.vz[i] * g.vz[i]))
             .sum();
-        if g.w.iter().all(|&w| w == 0.0) {
-            return translation;
-        }
+        // Without spin the rotational sum is +0.0, which leaves the translational one's bits.
         translation
             + (0..g.len())
                 .map(|i| 0.5 * g.inertia(i) * g.w[i] * g.w[i])

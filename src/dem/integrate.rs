@@ -350,19 +350,7 @@ impl Simulation {
             }
             act.refresh_awake(&self.removed);
         }
-        self.inv_m[i] = 0.0;
-        self.grav[i] = 0.0;
-        self.grains.ax_prev[i] = 0.0;
-        self.grains.az_prev[i] = 0.0;
-        self.grains.vx[i] = 0.0;
-        self.grains.vz[i] = 0.0;
-        self.grains.ax[i] = 0.0;
-        self.grains.az[i] = 0.0;
-        if let Some(sp) = &mut self.spin {
-            sp.inv_i[i] = 0.0;
-            let g = &mut self.grains;
-            (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
-        }
+        self.stop_grain(i);
         // Rebuild at once so that no pair slot refers to it.
         self.rebuild();
     }
@@ -373,6 +361,13 @@ impl Simulation {
     /// an immovable grain of infinite mass would. Not for use with an active set, whose wake
     /// rule would release it.
     pub fn hold(&mut self, i: usize) {
+        self.stop_grain(i);
+    }
+
+    /// Grain `i` at rest and not integrated: inverse mass, inverse moment of inertia and
+    /// gravity zero, velocity, spin, accelerations and the step's motion zero. What a removed,
+    /// held or frozen grain is (waking undoes it, `active.rs`).
+    pub(super) fn stop_grain(&mut self, i: usize) {
         self.inv_m[i] = 0.0;
         self.grav[i] = 0.0;
         let g = &mut self.grains;
@@ -385,8 +380,10 @@ impl Simulation {
             g.az_prev[i],
         ) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         (g.w[i], g.aw[i], g.aw_prev[i]) = (0.0, 0.0, 0.0);
+        self.motion[i] = Motion::default();
         if let Some(sp) = &mut self.spin {
             sp.inv_i[i] = 0.0;
+            sp.motion[i] = [0.0; 2];
         }
     }
 

@@ -24,7 +24,7 @@ mod pair_forces;
 mod simd;
 
 pub use active::ActiveSetParams;
-pub use contact::{contact_time, ContactLaw};
+pub use contact::{contact_time, ContactLaw, RollingCoefficients};
 pub use diagnostics::Energy;
 pub use grains::{BedState, Contact, Floor, FloorContact, Grains};
 pub use integrate::{SimParams, Simulation, StepCounts, PACKED_ABOVE};

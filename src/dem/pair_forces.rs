@@ -217,7 +217,7 @@ impl SpinView<'_> {
         }
         let ([wi, pi], [wj, pj]) = (self.motion[i], self.motion[j]);
         let coef = law.rolling_coefficients(ri, rj, self.mass[i], self.mass[j]);
-        let (m, spring) = law.rolling(m_old, f_n, wi - wj, pi - pj, ri, rj, coef, onset);
+        let (m, spring) = law.rolling(m_old, f_n, wi - wj, pi - pj, &coef, onset);
         (bi * f_t + m, bj * f_t - m, spring)
     }
 }
@@ -412,10 +412,7 @@ impl Simulation {
                 merge_sorted(in_contact, onset_list, live);
                 live
             };
-            sum_forces(live, &pairs, &slots, fx, fz);
-            if ROT {
-                sum_torques(live, &pairs, &slots, torque);
-            }
+            sum_forces::<ROT>(live, &pairs, &slots, fx, fz, torque);
         }
         sc.edit_lists(n_in_contact, n_opened, n_edges);
         self.dropped_tangential += dropped;
@@ -813,8 +810,8 @@ fn closing_and_opening<const ROT: bool>(
                 slots.ti[k] = (ri - 0.5 * delta) * ft;
                 slots.tj[k] = (rj - 0.5 * delta) * ft;
                 if law.rolling_friction > 0.0 {
-                    let (k_r, _) = law.rolling_coefficients(ri, rj, g.spin.mass[i], g.spin.mass[j]);
-                    dropped_rolling += law.rolling_energy(pairs.roll[k], k_r);
+                    let coef = law.rolling_coefficients(ri, rj, g.spin.mass[i], g.spin.mass[j]);
+                    dropped_rolling += law.rolling_energy(pairs.roll[k], coef.k_r);
                 }
                 pairs.roll[k] = 0.0;
             }
@@ -854,14 +851,16 @@ fn closing_and_opening<const ROT: bool>(
 /// Pass 4: the per-pair forces summed into the grains' force sums `fx`, `fz` over the `live`
 /// pairs, in the canonical pair order. The pairs come sorted by their first grain, so that
 /// grain's sum stays in registers over its run of pairs (no other pair of the run has it as
-/// second grain, j > i): the same additions in the same order.
+/// second grain, j > i): the same additions in the same order. With `ROT` the pairs' torques
+/// go into `torque` in the same pass (in memory: both grains of a pair turn).
 #[inline(always)]
-fn sum_forces(
+fn sum_forces<const ROT: bool>(
     live: &[u32],
     pairs: &PairView,
     slots: &PairForceSlots,
     fx: &mut [f64],
     fz: &mut [f64],
+    torque: &mut [f64],
 ) {
     let mut cur = usize::MAX;
     let (mut sum_x, mut sum_z) = (0.0, 0.0);
@@ -881,21 +880,13 @@ fn sum_forces(
         sum_z += slots.fz[k];
         fx[j] -= slots.fx[k];
         fz[j] -= slots.fz[k];
+        if ROT {
+            torque[i] += slots.ti[k];
+            torque[j] += slots.tj[k];
+        }
     }
     if cur != usize::MAX {
         fx[cur] = sum_x;
         fz[cur] = sum_z;
-    }
-}
-
-/// Pass 4 with rotation: the per-pair torques summed into the grains' torque sums over the
-/// `live` pairs, in the canonical pair order.
-#[inline(always)]
-fn sum_torques(live: &[u32], pairs: &PairView, slots: &PairForceSlots, torque: &mut [f64]) {
-    for &k in live {
-        let k = k as usize;
-        let (i, j) = pairs.grains(k);
-        torque[i] += slots.ti[k];
-        torque[j] += slots.tj[k];
     }
 }
