@@ -24,45 +24,48 @@ mod schema1 {
     use serde::Deserialize;
 
     #[derive(Deserialize)]
-    struct Ejectum1 {
-        grain: u32,
-        d: f64,
-        m: f64,
-        is_rebound: bool,
-        vx: f64,
-        vz: f64,
-        speed: f64,
-        angle: f64,
-        t: f64,
-        x: f64,
-        after_rebound: bool,
-        height_index: u32,
-        lift_t: f64,
-        lift_vx: f64,
-        lift_vz: f64,
-        t_contact: f64,
+    #[cfg_attr(test, derive(serde::Serialize))]
+    pub(super) struct Ejectum1 {
+        pub(super) grain: u32,
+        pub(super) d: f64,
+        pub(super) m: f64,
+        pub(super) is_rebound: bool,
+        pub(super) vx: f64,
+        pub(super) vz: f64,
+        pub(super) speed: f64,
+        pub(super) angle: f64,
+        pub(super) t: f64,
+        pub(super) x: f64,
+        pub(super) after_rebound: bool,
+        pub(super) height_index: u32,
+        pub(super) lift_t: f64,
+        pub(super) lift_vx: f64,
+        pub(super) lift_vz: f64,
+        pub(super) t_contact: f64,
     }
 
     #[derive(Deserialize)]
-    struct Result1 {
-        speed: f64,
-        angle: f64,
-        x0: f64,
-        ejecta: Vec<Ejectum1>,
-        other_heights: Vec<Ejectum1>,
-        first_contact: f64,
-        duration: f64,
-        steps: u64,
-        stop: StopReason,
+    #[cfg_attr(test, derive(serde::Serialize))]
+    pub(super) struct Result1 {
+        pub(super) speed: f64,
+        pub(super) angle: f64,
+        pub(super) x0: f64,
+        pub(super) ejecta: Vec<Ejectum1>,
+        pub(super) other_heights: Vec<Ejectum1>,
+        pub(super) first_contact: f64,
+        pub(super) duration: f64,
+        pub(super) steps: u64,
+        pub(super) stop: StopReason,
     }
 
     #[derive(Deserialize)]
+    #[cfg_attr(test, derive(serde::Serialize))]
     pub(super) struct Record1 {
-        index: u64,
-        cell: u64,
-        k: u64,
-        seed: u64,
-        result: Result1,
+        pub(super) index: u64,
+        pub(super) cell: u64,
+        pub(super) k: u64,
+        pub(super) seed: u64,
+        pub(super) result: Result1,
     }
 
     fn ejectum(e: Ejectum1) -> Ejectum {
@@ -341,29 +344,11 @@ mod tests {
         assert!(Journal::open(&p, "key").is_err());
     }
 
-    /// A journal of schema 1 (before the spins) written field by field as that schema encoded
-    /// its records: read with zero spins, rewritten as schema 2 on opening, appendable after.
+    /// A journal of schema 1 (before the spins), its frame encoded from the schema's own record
+    /// types: read with zero spins, rewritten as schema 2 on opening, appendable after.
     #[test]
     fn a_schema_1_journal_is_read_and_upgraded() {
-        #[derive(serde::Serialize)]
-        struct Ejectum1 {
-            grain: u32,
-            d: f64,
-            m: f64,
-            is_rebound: bool,
-            vx: f64,
-            vz: f64,
-            speed: f64,
-            angle: f64,
-            t: f64,
-            x: f64,
-            after_rebound: bool,
-            height_index: u32,
-            lift_t: f64,
-            lift_vx: f64,
-            lift_vz: f64,
-            t_contact: f64,
-        }
+        use schema1::{Ejectum1, Record1, Result1};
         let e1 = Ejectum1 {
             grain: 3,
             d: 2e-4,
@@ -384,25 +369,23 @@ mod tests {
         };
         let r0 = rec(0);
         let q = &r0.result;
-        // (index, cell, k, seed, (speed, angle, x0, ejecta, other_heights, first_contact,
-        // duration, steps, stop)): postcard encodes a struct as its fields in order.
-        let payload = postcard::to_stdvec(&(
-            r0.index,
-            r0.cell,
-            r0.k,
-            r0.seed,
-            (
-                q.speed,
-                q.angle,
-                q.x0,
-                vec![e1],
-                Vec::<Ejectum1>::new(),
-                q.first_contact,
-                q.duration,
-                q.steps,
-                q.stop,
-            ),
-        ))
+        let payload = postcard::to_stdvec(&Record1 {
+            index: r0.index,
+            cell: r0.cell,
+            k: r0.k,
+            seed: r0.seed,
+            result: Result1 {
+                speed: q.speed,
+                angle: q.angle,
+                x0: q.x0,
+                ejecta: vec![e1],
+                other_heights: vec![],
+                first_contact: q.first_contact,
+                duration: q.duration,
+                steps: q.steps,
+                stop: q.stop,
+            },
+        })
         .unwrap();
         let mut bytes = JOURNAL_MAGIC.to_vec();
         bytes.extend_from_slice(&1u32.to_le_bytes());

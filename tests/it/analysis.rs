@@ -5,7 +5,7 @@
 //! figure exists as PNG and SVG (Fig 1 from a synthetic trajectory), h5py reads the weighted
 //! and fits files, and `splash inspect` summarises them.
 
-use crate::util::{self, ejectum, s, splash, stdout};
+use crate::util::{self, ejectum, s, splash, splash_output, stdout};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -279,10 +279,7 @@ fn weight_fit_plot_on_synthetic_ejecta() {
     h5py_check(&w, &f, speeds.len());
 
     // One clear line for a wrong input file and for a weight table that misses a cell.
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args(["fit", "--weighted", s(&ej), "--out", s(&d.join("x.h5"))])
-        .output()
-        .unwrap();
+    let o = splash_output(&["fit", "--weighted", s(&ej), "--out", s(&d.join("x.h5"))]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("weighted") && err.lines().count() == 1,
@@ -294,18 +291,15 @@ fn weight_fit_plot_on_synthetic_ejecta() {
         "[weighting]\nkind = \"table\"\n[weighting.table]\nspeeds = [2.0]\nangles = [10.0]\nweights = [[1.0]]\n",
     )
     .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "weight",
-            "--ejecta",
-            s(&ej),
-            "--config",
-            s(&bad),
-            "--out",
-            s(&d.join("x.h5")),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "weight",
+        "--ejecta",
+        s(&ej),
+        "--config",
+        s(&bad),
+        "--out",
+        s(&d.join("x.h5")),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("weighting.table") && err.lines().count() == 1,

@@ -2,7 +2,7 @@
 //! shards, kills and torn or corrupt journals must not change the output; merge refuses shards
 //! of another bed; and one injection's records obey the crossing rule.
 
-use crate::util::{self, content, splash};
+use crate::util::{self, content, splash, splash_output};
 
 use splash::config::{Config, SweepMode};
 use splash::dem::Simulation;
@@ -152,30 +152,24 @@ fn threads_shards_and_merge_agree() {
     assert_eq!(content(&merged), content(r));
     assert_eq!(read_ejecta(&merged).unwrap(), e);
     // An incomplete set is refused.
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "merge",
-            "--out",
-            merged.to_str().unwrap(),
-            s0.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        s0.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
     // A shard of another bed is refused.
     let o1 = f.dir.join("other_s1.h5");
     run_inject(&f.other_bed, &o1, &["--shard", "1/2", "--threads", "1"]);
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "merge",
-            "--out",
-            merged.to_str().unwrap(),
-            s0.to_str().unwrap(),
-            o1.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        s0.to_str().unwrap(),
+        o1.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("another bed"), "{err}");
@@ -419,18 +413,15 @@ fn torn_and_corrupt_journals_are_recovered() {
     assert!(!j.exists());
     // A journal of another sweep is refused with a clear message.
     std::fs::write(&j, &bytes).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "inject",
-            "--bed",
-            f.other_bed.to_str().unwrap(),
-            "--config",
-            f.config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "inject",
+        "--bed",
+        f.other_bed.to_str().unwrap(),
+        "--config",
+        f.config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("another sweep"), "{err}");
@@ -931,33 +922,27 @@ fn compare_a_sweep_with_itself_and_refuse_other_plans() {
     }
     let shard = f.dir.join("compare_shard.h5");
     run_inject(&f.bed, &shard, &["--shard", "0/2", "--threads", "1"]);
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "compare",
-            "--reference",
-            r.to_str().unwrap(),
-            "--candidate",
-            shard.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "compare",
+        "--reference",
+        r.to_str().unwrap(),
+        "--candidate",
+        shard.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("do not hold the same injections"), "{err}");
     // Pooling a sweep with itself is refused (the same injections twice), and nothing is written.
     let pooled = f.dir.join("pooled_twice.h5");
-    let o = Command::new(env!("CARGO_BIN_EXE_splash"))
-        .args([
-            "weight",
-            "--ejecta",
-            r.to_str().unwrap(),
-            "--ejecta",
-            r.to_str().unwrap(),
-            "--out",
-            pooled.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = splash_output(&[
+        "weight",
+        "--ejecta",
+        r.to_str().unwrap(),
+        "--ejecta",
+        r.to_str().unwrap(),
+        "--out",
+        pooled.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("in an earlier file too"), "{err}");

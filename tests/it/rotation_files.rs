@@ -7,6 +7,7 @@
 
 use crate::util::{relaxed_bed, s, splash, splash_output, text};
 use splash::io::{read_bed, read_ejecta, H5File};
+use std::path::{Path, PathBuf};
 
 /// tests/gold/gold.toml with rotation and one cell in single-impact mode.
 fn config(rotation: bool) -> String {
@@ -19,6 +20,23 @@ fn config(rotation: bool) -> String {
     } else {
         gold
     }
+}
+
+/// `splash inject` of `cfg` into `bed`, one thread, beside the bed: the ejecta file.
+fn inject(cfg: &Path, bed: &Path) -> PathBuf {
+    let out = bed.with_file_name("ejecta.h5");
+    splash(&[
+        "inject",
+        "--config",
+        s(cfg),
+        "--bed",
+        s(bed),
+        "--out",
+        s(&out),
+        "--threads",
+        "1",
+    ]);
+    out
 }
 
 #[test]
@@ -35,18 +53,7 @@ fn a_rotating_bed_and_sweep_carry_their_spins() {
     let b = read_bed(&bed).unwrap();
     assert_eq!(b.state.grains.w, w);
 
-    let out = dir.path().join("ejecta.h5");
-    splash(&[
-        "inject",
-        "--config",
-        s(&cfg),
-        "--bed",
-        s(&bed),
-        "--out",
-        s(&out),
-        "--threads",
-        "1",
-    ]);
+    let out = inject(&cfg, &bed);
     let f = H5File::open(&out).unwrap();
     let (w, lift_w) = (
         f.read::<f64>("/ejecta/w").unwrap(),
@@ -106,18 +113,7 @@ fn the_published_model_writes_no_spin() {
         !stored.contains("rotation") && !stored.contains("rolling"),
         "{stored}"
     );
-    let out = dir.path().join("ejecta.h5");
-    splash(&[
-        "inject",
-        "--config",
-        s(&cfg),
-        "--bed",
-        s(&bed),
-        "--out",
-        s(&out),
-        "--threads",
-        "1",
-    ]);
+    let out = inject(&cfg, &bed);
     let f = H5File::open(&out).unwrap();
     assert!(f.read::<f64>("/ejecta/w").is_err());
     assert!(f.read::<f64>("/ejecta/vx").is_ok());
