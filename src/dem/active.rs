@@ -54,6 +54,9 @@ pub struct ActiveSet {
     pub floor_pairs: Vec<u32>,
     /// Awake grains still in the simulation, in order.
     pub awake: Vec<u32>,
+    /// Each boundary pair's frozen grain and awake grain, in the order of `boundary`: the wake
+    /// test reads them without going through the pair list.
+    boundary_grains: Vec<(u32, u32)>,
     /// Grains awake at some time since the last neighbour-list build (the others have not
     /// moved since, and keep their pairs at the next build).
     pub moved_since_build: Vec<bool>,
@@ -83,6 +86,7 @@ impl ActiveSet {
             boundary: Vec::new(),
             floor_pairs: Vec::new(),
             awake: Vec::new(),
+            boundary_grains: Vec::new(),
             moved_since_build: vec![true; n],
             n_frozen: 0,
             quiet: vec![true; n],
@@ -116,6 +120,20 @@ impl ActiveSet {
             if fa != fb {
                 self.boundary.push(k as u32);
             }
+        }
+        self.boundary_grains_from(pairs);
+    }
+
+    /// `boundary_grains` from `boundary`.
+    fn boundary_grains_from(&mut self, pairs: &PairList) {
+        self.boundary_grains.clear();
+        for &k in &self.boundary {
+            let (i, j) = (pairs.first[k as usize], pairs.second[k as usize]);
+            self.boundary_grains.push(if self.frozen[i as usize] {
+                (i, j)
+            } else {
+                (j, i)
+            });
         }
     }
 
@@ -198,6 +216,7 @@ impl ActiveSet {
         let drop = &self.drop;
         self.boundary.retain(|k| drop.binary_search(k).is_err());
         merge_into(&mut self.boundary, &new_boundary, &mut self.merged);
+        self.boundary_grains_from(pairs);
         // Floor pairs come sorted by grain.
         self.add.clear();
         for &w in woken {
@@ -215,16 +234,14 @@ impl ActiveSet {
 
     /// The frozen grains listed with an awake grain above the wake thresholds (squared speed
     /// and acceleration of the grains given), sorted and without repeats.
-    pub fn to_wake(&self, a: &[u32], b: &[u32], v2: impl Fn(usize) -> (f64, f64)) -> Vec<usize> {
+    pub fn to_wake(&self, v2: impl Fn(usize) -> (f64, f64)) -> Vec<usize> {
         let p = self.params;
         let (s2, a2) = (p.wake_speed * p.wake_speed, p.wake_accel * p.wake_accel);
         let mut out = Vec::new();
-        for &k in &self.boundary {
-            let (i, j) = (a[k as usize] as usize, b[k as usize] as usize);
-            let (f, m) = if self.frozen[i] { (i, j) } else { (j, i) };
-            let (sv, sa) = v2(m);
+        for &(f, m) in &self.boundary_grains {
+            let (sv, sa) = v2(m as usize);
             if sv >= s2 || sa >= a2 {
-                out.push(f);
+                out.push(f as usize);
             }
         }
         out.sort_unstable();
@@ -324,23 +341,19 @@ impl Simulation {
         let Some(act) = &mut self.active else { return };
         let g = &self.grains;
         let spin = self.spin.is_some();
-        let wake = act.to_wake(
-            &self.neighbors.pairs.first,
-            &self.neighbors.pairs.second,
-            |m| {
-                let (v2, a2) = (
-                    g.vx[m] * g.vx[m] + g.vz[m] * g.vz[m],
-                    g.ax[m] * g.ax[m] + g.az[m] * g.az[m],
-                );
-                if spin {
-                    // The surface speed |w| d/2 and its rate, as the speed and acceleration.
-                    let (s, sa) = (0.5 * g.d[m] * g.w[m], 0.5 * g.d[m] * g.aw[m]);
-                    (v2.max(s * s), a2.max(sa * sa))
-                } else {
-                    (v2, a2)
-                }
-            },
-        );
+        // Slices of one length: one bounds check per grain.
+        let n = g.x.len();
+        let (vx, vz, ax, az) = (&g.vx[..n], &g.vz[..n], &g.ax[..n], &g.az[..n]);
+        let wake = act.to_wake(|m| {
+            let (v2, a2) = (vx[m] * vx[m] + vz[m] * vz[m], ax[m] * ax[m] + az[m] * az[m]);
+            if spin {
+                // The surface speed |w| d/2 and its rate, as the speed and acceleration.
+                let (s, sa) = (0.5 * g.d[m] * g.w[m], 0.5 * g.d[m] * g.aw[m]);
+                (v2.max(s * s), a2.max(sa * sa))
+            } else {
+                (v2, a2)
+            }
+        });
         if wake.is_empty() {
             return;
         }
@@ -363,8 +376,14 @@ impl Simulation {
             full.refresh_pairs(&self.neighbors.pairs, &self.neighbors.floor);
             full.refresh_awake(&self.removed);
             assert_eq!(
-                (&act.pairs, &act.boundary, &act.floor_pairs, &act.awake),
-                (&full.pairs, &full.boundary, &full.floor_pairs, &full.awake),
+                (
+                    (&act.pairs, &act.boundary, &act.boundary_grains),
+                    (&act.floor_pairs, &act.awake)
+                ),
+                (
+                    (&full.pairs, &full.boundary, &full.boundary_grains),
+                    (&full.floor_pairs, &full.awake)
+                ),
                 "incremental wake lists differ from a full refresh"
             );
         }

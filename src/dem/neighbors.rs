@@ -5,7 +5,9 @@
 //! the hot loop touches no map, and the pair's gap at the build, so that the force loop tests a pair
 //! apart only once its grains may have closed that gap. Pairs are kept sorted: the order in which forces are summed is
 //! then a function of the state alone, never of when the list was last rebuilt, which is what
-//! makes a run resumed from a saved bed bit-identical to an uninterrupted one.
+//! makes a run resumed from a saved bed bit-identical to an uninterrupted one. With an active set
+//! a build searches only around the grains that moved and edits the kept list in place
+//! ([`PairList::merge_in_place`]).
 
 /// Minimum-image horizontal separation in a periodic box of period `l` (half period `hl`).
 #[inline(always)]
@@ -127,6 +129,122 @@ impl PairList {
         }
     }
 
+    /// The list after a build around moved grains, edited in place: the pairs of `gone`
+    /// grains dropped, the `found` pairs (key, contact distance, gap; sorted, each with a grain
+    /// that is gone) put in key order, a found pair already listed keeping its history. Most
+    /// found pairs are listed already (a grain that moved a little keeps its neighbours): they
+    /// are updated where they stand, and only the pairs after the first real change (a pair
+    /// dropped or new) move, so a build that changes no neighbourhood copies nothing. One
+    /// forward pass updates and drops (the write position never passes the read position);
+    /// the new pairs (kept in `inserts`, returned for reuse) go in by one backward pass.
+    fn merge_in_place(
+        &mut self,
+        found: &[(u64, f64, f64)],
+        gone: &[bool],
+        mut inserts: Vec<(u64, f64, f64)>,
+    ) -> Vec<(u64, f64, f64)> {
+        inserts.clear();
+        let n_old = self.len();
+        let (mut w, mut q) = (0, 0);
+        for p in 0..n_old {
+            let kp = key(self.first[p], self.second[p]);
+            while q < found.len() && found[q].0 < kp {
+                inserts.push(found[q]);
+                q += 1;
+            }
+            let refound = q < found.len() && found[q].0 == kp;
+            let kept = refound || !(gone[self.first[p] as usize] | gone[self.second[p] as usize]);
+            if !kept {
+                continue;
+            }
+            if w != p {
+                self.move_pair(p, w);
+            }
+            if refound {
+                self.rsum[w] = found[q].1;
+                self.gap[w] = found[q].2;
+                q += 1;
+            }
+            w += 1;
+        }
+        inserts.extend_from_slice(&found[q..]);
+        self.resize(w);
+        if inserts.is_empty() {
+            return inserts;
+        }
+        // Backward: the write position w + (inserts left) never falls below the read one.
+        let n_new = w + inserts.len();
+        self.resize(n_new);
+        let (mut p, mut out) = (w, n_new);
+        for &(kk, s, gap) in inserts.iter().rev() {
+            while p > 0 && key(self.first[p - 1], self.second[p - 1]) > kk {
+                p -= 1;
+                out -= 1;
+                self.move_pair(p, out);
+            }
+            out -= 1;
+            self.set_new(out, (kk >> 32) as u32, kk as u32, s, gap);
+        }
+        inserts
+    }
+
+    /// Pair `from` copied to slot `to`, history and gap included.
+    #[inline(always)]
+    fn move_pair(&mut self, from: usize, to: usize) {
+        self.first[to] = self.first[from];
+        self.second[to] = self.second[from];
+        self.rsum[to] = self.rsum[from];
+        self.hist[to] = self.hist[from];
+        self.overlap[to] = self.overlap[from];
+        self.dashpot_force[to] = self.dashpot_force[from];
+        self.tangential_force[to] = self.tangential_force[from];
+        self.roll[to] = self.roll[from];
+        self.gap[to] = self.gap[from];
+    }
+
+    /// Slot `k` set to the new pair (a, b), with no history (as [`PairList::push`]).
+    fn set_new(&mut self, k: usize, a: u32, b: u32, rsum: f64, gap: f64) {
+        self.first[k] = a;
+        self.second[k] = b;
+        self.rsum[k] = rsum;
+        self.hist[k] = 0.0;
+        self.overlap[k] = -1.0;
+        self.dashpot_force[k] = 0.0;
+        self.tangential_force[k] = 0.0;
+        self.roll[k] = 0.0;
+        self.gap[k] = gap;
+    }
+
+    /// Every array to length `n` (new slots zero, filled by the caller).
+    fn resize(&mut self, n: usize) {
+        self.first.resize(n, 0);
+        self.second.resize(n, 0);
+        self.rsum.resize(n, 0.0);
+        self.hist.resize(n, 0.0);
+        self.overlap.resize(n, 0.0);
+        self.dashpot_force.resize(n, 0.0);
+        self.tangential_force.resize(n, 0.0);
+        self.roll.resize(n, 0.0);
+        self.gap.resize(n, 0.0);
+    }
+
+    /// The same pairs, history and gaps, bit for bit.
+    #[cfg(debug_assertions)]
+    fn same_as(&self, o: &PairList) -> bool {
+        let bits = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        self.first == o.first
+            && self.second == o.second
+            && bits(&self.rsum, &o.rsum)
+            && bits(&self.hist, &o.hist)
+            && bits(&self.overlap, &o.overlap)
+            && bits(&self.dashpot_force, &o.dashpot_force)
+            && bits(&self.tangential_force, &o.tangential_force)
+            && bits(&self.roll, &o.roll)
+            && bits(&self.gap, &o.gap)
+    }
+
     /// Index of pair (a, b), if listed.
     pub fn find(&self, a: u32, b: u32) -> Option<usize> {
         let kk = key(a, b);
@@ -142,6 +260,44 @@ impl PairList {
         }
         None
     }
+}
+
+/// The merge [`PairList::merge_in_place`] makes, as a copy: the old pairs without a `gone`
+/// grain and the `found` ones in key order, a found pair of the old list with its history.
+/// The reference the edit in place is checked against in debug builds.
+#[cfg(debug_assertions)]
+fn copy_merged(old: &PairList, found: &[(u64, f64, f64)], gone: &[bool]) -> PairList {
+    let mut new = PairList::default();
+    let keep = |k: usize| !(gone[old.first[k] as usize] | gone[old.second[k] as usize]);
+    let okey = |k: usize| key(old.first[k], old.second[k]);
+    let (mut p, mut q) = (0, 0);
+    loop {
+        // The run of kept old pairs before the next found pair.
+        let kf = found.get(q).map_or(u64::MAX, |f| f.0);
+        let start = p;
+        while p < old.len() && okey(p) < kf && keep(p) {
+            p += 1;
+        }
+        new.extend_from(old, start..p);
+        if p < old.len() && okey(p) < kf {
+            // A pair of a fresh or removed grain: dropped (or found again below).
+            p += 1;
+            continue;
+        }
+        let Some(&(kk, s, gap)) = found.get(q) else {
+            break;
+        };
+        // A found pair has a fresh grain, so an old pair of the same key was not kept.
+        let (a, b) = ((kk >> 32) as u32, kk as u32);
+        if p < old.len() && okey(p) == kk {
+            new.push_carried(a, b, s, gap, old, p);
+            p += 1;
+        } else {
+            new.push(a, b, s, gap);
+        }
+        q += 1;
+    }
+    new
 }
 
 /// The 3 x 3 cells around cell `cell` of a grid of `ncols` (periodic) by `nrows` cells (with
@@ -273,6 +429,8 @@ pub struct NeighborList {
     found: Vec<(u64, f64, f64)>,
     gone: Vec<bool>,
     gone_list: Vec<u32>,
+    /// Scratch of [`PairList::merge_in_place`]: the found pairs that are new to the list.
+    inserts: Vec<(u64, f64, f64)>,
     /// The grid of the builds around moved grains (None until the first, and after a full build).
     kept: Option<KeptGrid>,
 }
@@ -313,9 +471,7 @@ impl NeighborList {
         // so the 3 x 3 search still finds it.
         let nrows_max = (2 * n / ncols).max(1);
         if let Some(fresh) = fresh {
-            // Grain pairs, in (i, j) order.
-            let mut new = std::mem::take(&mut self.spare);
-            new.clear();
+            // Grain pairs, in (i, j) order, edited in place.
             let kept_fits = self
                 .kept
                 .as_ref()
@@ -327,8 +483,7 @@ impl NeighborList {
                 }
                 self.kept = Some(k);
             }
-            self.build_fresh(x, z, d, removed, fresh, box_l, &mut new);
-            self.spare = std::mem::replace(&mut self.pairs, new);
+            self.build_fresh(x, z, d, removed, fresh, box_l);
             let redo = std::mem::take(&mut self.gone_list);
             self.floor_pairs(x, z, d, removed, Some(&redo), floor_x, floor_d, box_l);
             self.gone_list = redo;
@@ -459,7 +614,6 @@ impl NeighborList {
         removed: &[bool],
         fresh: &[bool],
         box_l: f64,
-        new: &mut PairList,
     ) {
         let n = x.len();
         let hl = 0.5 * box_l;
@@ -505,37 +659,15 @@ impl NeighborList {
         }
         found.sort_unstable_by_key(|f| f.0);
         found.dedup_by_key(|f| f.0);
-        let gone = &self.gone;
-        let old = &self.pairs;
-        let keep = |k: usize| !(gone[old.first[k] as usize] | gone[old.second[k] as usize]);
-        let okey = |k: usize| key(old.first[k], old.second[k]);
-        let (mut p, mut q) = (0, 0);
-        loop {
-            // The run of kept old pairs before the next found pair.
-            let kf = found.get(q).map_or(u64::MAX, |f| f.0);
-            let start = p;
-            while p < old.len() && okey(p) < kf && keep(p) {
-                p += 1;
-            }
-            new.extend_from(old, start..p);
-            if p < old.len() && okey(p) < kf {
-                // A pair of a fresh or removed grain: dropped (or found again below).
-                p += 1;
-                continue;
-            }
-            let Some(&(kk, s, gap)) = found.get(q) else {
-                break;
-            };
-            // A found pair has a fresh grain, so an old pair of the same key was not kept.
-            let (a, b) = ((kk >> 32) as u32, kk as u32);
-            if p < old.len() && okey(p) == kk {
-                new.push_carried(a, b, s, gap, old, p);
-                p += 1;
-            } else {
-                new.push(a, b, s, gap);
-            }
-            q += 1;
-        }
+        #[cfg(debug_assertions)]
+        let want = copy_merged(&self.pairs, &found, &self.gone);
+        let inserts = std::mem::take(&mut self.inserts);
+        self.inserts = self.pairs.merge_in_place(&found, &self.gone, inserts);
+        #[cfg(debug_assertions)]
+        assert!(
+            self.pairs.same_as(&want),
+            "the pair list edited in place differs from the merged copy"
+        );
         self.found = found;
     }
 

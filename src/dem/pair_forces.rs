@@ -530,8 +530,9 @@ impl PairScratch {
             return (n_in_contact, n_candidates);
         }
         // Every evaluated pair into those in contact and apart, and the candidates.
-        self.apart.resize(np, 0);
-        let apart = &mut self.apart[..np];
+        let ne = evaluated.map_or(np, <[u32]>::len);
+        self.apart.resize(ne, 0);
+        let apart = &mut self.apart[..ne];
         let mut n_apart = 0;
         // The loop body, expanded in both loops below.
         macro_rules! split {
