@@ -2,7 +2,10 @@
 //! figures of that kind (for a bed: grains, z_b, energy, contacts, floor force over weight; for
 //! an ejecta file: injections, ejecta per injection, rebounds, stop reasons; for a weighted file:
 //! the weighting and, per speed, injections, ejecta per population and mean ejection speed; for
-//! a fits file: per speed the main fits with uncertainties, the AIC ranking, and Table 1).
+//! a fits file: per speed the main fits with uncertainties, the AIC ranking, and Table 1; for a
+//! splash function: its counting mode and laws with intervals and, from format 3 on, the
+//! scales, the joint laws AIC ranks first, the replacement capacity's speed of 1 and the
+//! recorded impacts).
 
 use crate::io::bed_file::read_bed;
 use crate::io::h5::H5File;
@@ -317,7 +320,11 @@ fn time_window_lines(fits: &[crate::io::analysis_file::StoredFit], k: usize) {
 /// The laws of a splash-function file fitted to the cells weighted over angles and to all
 /// cells, with their 95 % intervals; the per-speed and per-angle fits are counted.
 fn inspect_splash_function(f: &crate::io::H5File) -> Result<()> {
-    println!("  cells           {}", f.read::<f64>("/cells/speed")?.len());
+    let cells = f.read::<f64>("/cells/speed")?.len();
+    if let Ok(mode) = f.attr_str("/", "mode") {
+        println!("  mode            {mode}");
+    }
+    println!("  cells           {cells}");
     let (mut other, mut failed) = (0usize, 0usize);
     for law in f.group_names("/laws")? {
         for group in f.group_names(&format!("/laws/{law}"))? {
@@ -330,28 +337,105 @@ fn inspect_splash_function(f: &crate::io::H5File) -> Result<()> {
                 other += 1;
                 continue;
             }
-            let mut coef = Vec::new();
-            for p in f.dataset_names(&g)? {
-                let d = format!("{g}/{p}");
-                let v = f.read::<f64>(&d)?.first().copied().unwrap_or(f64::NAN);
-                coef.push(format!(
-                    "{p} = {v:.4} [{:.4}, {:.4}] {}",
-                    f.attr_f64(&d, "ci_low")?,
-                    f.attr_f64(&d, "ci_high")?,
-                    f.units(&d)?
-                ));
-            }
             println!(
                 "  {:<22} {} ({}): {}; chi2/dof = {:.1}/{}",
                 law,
                 f.attr_str(&g, "formula")?,
                 f.attr_str(&g, "group")?,
-                coef.join(", "),
+                coefficients(f, &g)?,
                 f.attr_f64(&g, "chi2")?,
                 f.attr_u64(&g, "dof")?
             );
         }
     }
     println!("  and {other} fits per speed or per angle; {failed} could not be fitted");
+    if f.has_group("/capacity") {
+        inspect_splash_function_extras(f)?;
+    }
+    Ok(())
+}
+
+/// The coefficients of the fit in group `g`: "name = value [95 % low, high] units, ...".
+fn coefficients(f: &crate::io::H5File, g: &str) -> Result<String> {
+    let mut coef = Vec::new();
+    for p in f.dataset_names(g)? {
+        if p == "covariance" {
+            continue;
+        }
+        let d = format!("{g}/{p}");
+        let v = f.read::<f64>(&d)?.first().copied().unwrap_or(f64::NAN);
+        coef.push(format!(
+            "{p} = {v:.4} [{:.4}, {:.4}] {}",
+            f.attr_f64(&d, "ci_low")?,
+            f.attr_f64(&d, "ci_high")?,
+            f.units(&d)?
+        ));
+    }
+    Ok(coef.join(", "))
+}
+
+/// What a splash function of format 3 adds: the sweep's scales, the per-cell distributions'
+/// reach, the joint laws chosen by AIC, the replacement capacity and the recorded impacts.
+fn inspect_splash_function_extras(f: &crate::io::H5File) -> Result<()> {
+    println!(
+        "  model           {}; d_mean = {:.0} um, sqrt(g d_mean) = {:.4} m/s, rho = {} kg/m^3",
+        f.attr_str("/", "model")?,
+        f.attr_f64("/", "d_mean")? * 1e6,
+        f.attr_f64("/", "sqrt_g_d_mean")?,
+        f.attr_f64("/", "density")?
+    );
+    println!(
+        "  ejection height {}",
+        f.attr_str("/", "ejection_height_definition")?
+    );
+    println!(
+        "  per cell        P(N = k) for k = 0..{}, with bootstrap SEs (/cells)",
+        f.attr_u64("/", "p_ejecta_k_max")?
+    );
+    for figure in f.group_names("/joint_laws")? {
+        for law in f.group_names(&format!("/joint_laws/{figure}"))? {
+            let g = format!("/joint_laws/{figure}/{law}");
+            // The law AIC ranks first for each figure.
+            if f.attr_u64(&g, "aic_rank").ok() != Some(1) {
+                continue;
+            }
+            println!(
+                "  joint law       {figure}: {}: {}; chi2/dof = {:.1}/{}",
+                f.attr_str(&g, "formula")?,
+                coefficients(f, &g)?,
+                f.attr_f64(&g, "chi2")?,
+                f.attr_u64(&g, "dof")?
+            );
+        }
+    }
+    let (lo, hi) = (
+        f.attr_f64("/capacity", "data_speed_low")?,
+        f.attr_f64("/capacity", "data_speed_high")?,
+    );
+    let where_ = if f.attr_u64("/capacity", "extrapolated")? == 1 {
+        "extrapolated beyond"
+    } else {
+        "inside"
+    };
+    match f.attr_str("/capacity/line", "error") {
+        Ok(e) => println!("  capacity = 1    not found: {e}"),
+        Err(_) => {
+            let d = "/capacity/line/v_1";
+            println!(
+                "  capacity = 1    at v_1 = {:.3} m/s [{:.3}, {:.3}] (95 %), {where_} the data \
+                 ({lo}-{hi} m/s)",
+                f.read::<f64>(d)?.first().copied().unwrap_or(f64::NAN),
+                f.attr_f64(d, "ci_low")?,
+                f.attr_f64(d, "ci_high")?
+            );
+        }
+    }
+    if f.has_group("/impacts") {
+        println!(
+            "  impacts         {} recorded, with {} ejecta (/impacts, for `splash sample`)",
+            f.read::<u64>("/impacts/records/speed_index")?.len(),
+            f.read::<f64>("/impacts/ejecta/d")?.len()
+        );
+    }
     Ok(())
 }

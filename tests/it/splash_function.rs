@@ -33,6 +33,12 @@ fn splash_function_of_the_shipped_study_reads_back_without_splash() {
         "ejecta_threshold",
         "speed_power",
         "could not be fitted",
+        // What format 3 adds.
+        "mode            study",
+        "P(N = k) for k = 0..",
+        "joint law       bed_ejecta",
+        "capacity = 1",
+        "impacts         7200 recorded",
     ] {
         assert!(shown.contains(law), "inspect does not show {law}: {shown}");
     }
