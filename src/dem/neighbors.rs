@@ -229,7 +229,7 @@ impl PairList {
     }
 
     /// The same pairs, history and gaps, bit for bit.
-    #[cfg(debug_assertions)]
+    #[cfg(any(test, debug_assertions))]
     fn same_as(&self, o: &PairList) -> bool {
         let bits = |a: &[f64], b: &[f64]| {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
@@ -264,8 +264,8 @@ impl PairList {
 
 /// The merge [`PairList::merge_in_place`] makes, as a copy: the old pairs without a `gone`
 /// grain and the `found` ones in key order, a found pair of the old list with its history.
-/// The reference the edit in place is checked against in debug builds.
-#[cfg(debug_assertions)]
+/// The reference the edit in place is checked against in debug builds and tests.
+#[cfg(any(test, debug_assertions))]
 fn copy_merged(old: &PairList, found: &[(u64, f64, f64)], gone: &[bool]) -> PairList {
     let mut new = PairList::default();
     let keep = |k: usize| !(gone[old.first[k] as usize] | gone[old.second[k] as usize]);
@@ -756,6 +756,49 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The edit in place gives the merged copy, bit for bit, whatever the pairs dropped, found
+    /// again and new: none, at the ends, all, into an empty list, more new than dropped before
+    /// any point and the reverse.
+    #[test]
+    fn the_edit_in_place_is_the_merged_copy() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 40u32;
+        for case in 0..400 {
+            // An old list of random pairs (i < j) with random history.
+            let mut old = PairList::default();
+            let density = [0.0, 0.05, 0.3, 1.0][case % 4];
+            for i in 0..n {
+                for j in i + 1..n {
+                    if rng.random_bool(density) {
+                        let k = old.len();
+                        old.push(i, j, rng.random(), rng.random());
+                        (old.hist[k], old.overlap[k]) = (rng.random(), rng.random());
+                        (old.dashpot_force[k], old.tangential_force[k]) =
+                            (rng.random(), rng.random());
+                        old.roll[k] = rng.random();
+                    }
+                }
+            }
+            // Gone grains: none, one, a few, or all.
+            let p_gone = [0.0, 0.03, 0.2, 1.0][(case / 4) % 4];
+            let gone: Vec<bool> = (0..n).map(|_| rng.random_bool(p_gone)).collect();
+            // Found: pairs with a gone grain, some listed before, some new.
+            let mut found = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if (gone[i as usize] || gone[j as usize]) && rng.random_bool(0.3) {
+                        found.push((key(i, j), rng.random::<f64>(), rng.random::<f64>()));
+                    }
+                }
+            }
+            let want = copy_merged(&old, &found, &gone);
+            let mut got = old.clone();
+            let spare = got.merge_in_place(&found, &gone, vec![(1, 2.0, 3.0)]);
+            assert!(got.same_as(&want), "case {case}");
+            assert!(spare.len() <= found.len());
+        }
+    }
 
     type Listed = (Vec<(u32, u32)>, Vec<f64>, Vec<f64>);
 
