@@ -80,6 +80,32 @@ impl Motion {
     }
 }
 
+/// With rotation, what the force loops need of a grain's spin in the current step, one
+/// 32-byte record per grain loaded at once (as [`Motion`]): the predicted spin w* (rad/s), the
+/// rotation of the step (rad), the radius d/2 (m) and a zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub(super) struct SpinMotion(pub(super) [f64; 4]);
+
+impl SpinMotion {
+    /// A grain of radius `r` (m) at rest.
+    pub(super) fn at_rest(r: f64) -> SpinMotion {
+        SpinMotion([0.0, 0.0, r, 0.0])
+    }
+
+    /// The four values (w*, rotation, radius, 0), 32-byte aligned.
+    #[inline(always)]
+    pub(super) fn lanes(&self) -> &[f64; 4] {
+        &self.0
+    }
+
+    /// (w*, rotation of the step).
+    #[inline(always)]
+    pub(super) fn spin(&self) -> (f64, f64) {
+        (self.0[0], self.0[1])
+    }
+}
+
 /// max_i (sx_i^2 + sz_i^2), written as eight lanes of selects so that it compiles to packed
 /// instructions with independent accumulators (a maximum does not depend on the order).
 #[inline(always)]
@@ -114,9 +140,9 @@ pub(super) struct Spin {
     pub(super) inv_i: Vec<f64>,
     /// Radius d/2 of each grain (m).
     pub(super) radius: Vec<f64>,
-    /// Each grain's predicted spin w* = w + (3 aw - aw_prev) dt / 2 (rad/s) and rotation of the
-    /// step w dt + aw dt^2 / 2 (rad), the counterparts of [`Motion`].
-    pub(super) motion: Vec<[f64; 2]>,
+    /// Each grain's predicted spin w* = w + (3 aw - aw_prev) dt / 2 (rad/s), rotation of the
+    /// step w dt + aw dt^2 / 2 (rad) and radius, the counterparts of [`Motion`].
+    pub(super) motion: Vec<SpinMotion>,
     /// Torque sum on each grain in the current step (N m), cleared after the kick.
     pub(super) torque: Vec<f64>,
 }
@@ -222,7 +248,7 @@ impl Simulation {
             sim.spin = Some(Spin {
                 inv_i: (0..n).map(|i| 1.0 / g.inertia(i)).collect(),
                 radius: g.d.iter().map(|d| 0.5 * d).collect(),
-                motion: vec![[0.0; 2]; n],
+                motion: g.d.iter().map(|d| SpinMotion::at_rest(0.5 * d)).collect(),
                 torque: vec![0.0; n],
             });
         } else if let Some(i) = (0..n).find(|&i| {
@@ -383,7 +409,7 @@ impl Simulation {
         self.motion[i] = Motion::default();
         if let Some(sp) = &mut self.spin {
             sp.inv_i[i] = 0.0;
-            sp.motion[i] = [0.0; 2];
+            sp.motion[i] = SpinMotion::at_rest(sp.radius[i]);
         }
     }
 
@@ -604,10 +630,10 @@ impl Simulation {
         macro_rules! drift {
             ($i:expr) => {{
                 let i: usize = $i;
-                mo[i] = [
-                    w[i] + (1.5 * aw[i] - 0.5 * awp[i]) * dt,
-                    w[i] * dt + aw[i] * half_dt2,
-                ];
+                // The radius stays in the record.
+                let r = &mut mo[i].0;
+                r[0] = w[i] + (1.5 * aw[i] - 0.5 * awp[i]) * dt;
+                r[1] = w[i] * dt + aw[i] * half_dt2;
             }};
         }
         match list {

@@ -22,9 +22,9 @@
 
 use super::active::merge_sorted;
 use super::contact::{end_correction, onset_fraction, ContactLaw};
-use super::integrate::{Motion, Simulation};
+use super::integrate::{Motion, Simulation, SpinMotion};
 use super::neighbors::min_image;
-use super::simd::{dispatch, Isa, Kernel, LaneDiffs, LANES};
+use super::simd::{dispatch, Isa, Kernel, LaneDiffs, LaneSpins, LANES};
 
 /// A step that opens or closes more contacts than this makes the next step sort the pairs into
 /// those in contact and apart again (see [`PairScratch`]).
@@ -105,7 +105,7 @@ impl SpinTerms {
     /// The terms of pair (i, j).
     #[inline(always)]
     fn of(sv: &SpinView, i: usize, j: usize) -> SpinTerms {
-        let ([wi, pi], [wj, pj]) = (sv.motion[i], sv.motion[j]);
+        let ((wi, pi), (wj, pj)) = (sv.motion[i].spin(), sv.motion[j].spin());
         SpinTerms::from_spins(sv.radius[i], sv.radius[j], (wi, pi), (wj, pj))
     }
 
@@ -193,27 +193,13 @@ struct ChunkForces {
     tj: [f64; LANES],
 }
 
-/// With rotation, a chunk's spins as its pairs' grains have them, one row per quantity and one
-/// column per lane (so that the lane loop computes the [`SpinTerms`] and the torques in packed
-/// arithmetic): predicted spins (rad/s), rotations of the step (rad) and radii (m) of the first
-/// (`*i`) and second (`*j`) grains.
-#[derive(Clone, Copy, Debug, Default)]
-struct ChunkSpin {
-    wi: [f64; LANES],
-    wj: [f64; LANES],
-    pi: [f64; LANES],
-    pj: [f64; LANES],
-    ri: [f64; LANES],
-    rj: [f64; LANES],
-}
-
 /// With rotation, the grains' spins as the pair loops read them (empty slices without).
 struct SpinView<'a> {
     /// Radius (m) and mass (kg) of each grain.
     radius: &'a [f64],
     mass: &'a [f64],
-    /// Each grain's predicted spin (rad/s) and rotation of the step (rad).
-    motion: &'a [[f64; 2]],
+    /// Each grain's predicted spin (rad/s), rotation of the step (rad) and radius (m).
+    motion: &'a [SpinMotion],
 }
 
 impl SpinView<'_> {
@@ -254,7 +240,7 @@ impl SpinView<'_> {
         if law.rolling_friction == 0.0 {
             return (ti, tj, 0.0);
         }
-        let ([wi, pi], [wj, pj]) = (self.motion[i], self.motion[j]);
+        let ((wi, pi), (wj, pj)) = (self.motion[i].spin(), self.motion[j].spin());
         let coef =
             law.rolling_coefficients(self.radius[i], self.radius[j], self.mass[i], self.mass[j]);
         let (m, spring) = law.rolling(m_old, f_n, wi - wj, pi - pj, &coef, onset);
@@ -530,19 +516,16 @@ impl PairScratch {
             return (n_in_contact, n_candidates);
         }
         // Every evaluated pair into those in contact and apart, and the candidates.
-        let ne = evaluated.map_or(np, <[u32]>::len);
-        self.apart.resize(ne, 0);
-        let apart = &mut self.apart[..ne];
         let mut n_apart = 0;
-        // The loop body, expanded in both loops below.
+        // The loop body, expanded in both loops below (`apart` sized to the pairs evaluated).
         macro_rules! split {
-            ($p:expr, $k:expr) => {{
+            ($apart:expr, $p:expr, $k:expr) => {{
                 let (p, k): (usize, usize) = ($p, $k);
                 let was = overlaps[k] >= 0.0;
                 let maybe = !was & (gaps[k] < reach);
                 in_contact[n_in_contact.min(p)] = k as u32;
                 n_in_contact += was as usize;
-                apart[n_apart.min(p)] = k as u32;
+                $apart[n_apart.min(p)] = k as u32;
                 n_apart += !was as usize;
                 candidates[n_candidates.min(p)] = k as u32;
                 n_candidates += maybe as usize;
@@ -551,13 +534,18 @@ impl PairScratch {
         match evaluated {
             // Only the pairs with an awake grain.
             Some(evaluated) => {
+                let ne = evaluated.len();
+                self.apart.resize(ne, 0);
+                let apart = &mut self.apart[..ne];
                 for (p, &k) in evaluated.iter().enumerate() {
-                    split!(p, k as usize);
+                    split!(apart, p, k as usize);
                 }
             }
             None => {
+                self.apart.resize(np, 0);
+                let apart = &mut self.apart[..np];
                 for k in 0..np {
-                    split!(k, k);
+                    split!(apart, k, k);
                 }
             }
         }
@@ -635,7 +623,7 @@ fn established<I: Isa, const ROT: bool>(
         // Structure of arrays across the lanes, so the lane loop compiles to packed code.
         let mut geo = ChunkGeometry::default();
         let mut ij = [(0usize, 0usize); LANES];
-        let mut spin = ChunkSpin::default();
+        let mut spin = LaneSpins::default();
         for (q, &k) in ks.iter().enumerate() {
             let k = k as usize;
             let (i, j) = pairs.grains(k);
@@ -643,14 +631,12 @@ fn established<I: Isa, const ROT: bool>(
             geo.s[q] = pairs.rsum[k];
             geo.hist[q] = pairs.hist[k];
             ij[q] = (i, j);
-            if ROT {
-                ([spin.wi[q], spin.pi[q]], [spin.wj[q], spin.pj[q]]) =
-                    (g.spin.motion[i], g.spin.motion[j]);
-                (spin.ri[q], spin.rj[q]) = (g.spin.radius[i], g.spin.radius[j]);
-            }
         }
         let mut diffs = LaneDiffs::default();
         isa.motion_differences::<ROT>(g.motion, &ij, &mut diffs);
+        if ROT {
+            isa.spin_rows(g.spin.motion, &ij, &mut spin);
+        }
         let mut out = ChunkForces::default();
         // One lane index across every row (the packed form), not an iterator over one row.
         #[allow(clippy::needless_range_loop)]

@@ -1,8 +1,8 @@
 //! The SIMD plumbing of the step, and the only module of the engine with `unsafe` code: which
 //! compiled form of the hot loops runs ([`Simd`]), the proof that the CPU has AVX2 ([`Avx2`], made
 //! only after CPU detection), the dispatch that runs a loop ([`Kernel`]) compiled for AVX2 where
-//! the CPU has it, and the one hand-written AVX2 routine, the packed motion differences of a
-//! chunk of pairs.
+//! the CPU has it, and the two hand-written AVX2 routines, the packed motion differences of a
+//! chunk of pairs and, with rotation, its spin records as rows.
 //!
 //! Both forms do the same IEEE operations in the same order (no fused multiply–add), so a run is
 //! the same bit for bit either way (`tests/it/simd.rs`); the AVX2 form only uses wider registers.
@@ -11,7 +11,7 @@
 //! without an [`Avx2`] value, and only [`dispatch`] makes one, after `is_x86_feature_detected!`.
 #![allow(unsafe_code)]
 
-use super::integrate::Motion;
+use super::integrate::{Motion, SpinMotion};
 
 /// Contacts computed side by side in the force loop (one AVX2 register of f64).
 pub(super) const LANES: usize = 4;
@@ -65,6 +65,20 @@ pub(super) struct LaneDiffs {
     pub dsz: [f64; LANES],
 }
 
+/// With rotation, the spins of the LANES pairs of a chunk, one row per quantity and one column
+/// per lane: predicted spins w* (rad/s), rotations of the step (rad) and radii (m) of the first
+/// grains (i) and of the second (j).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub(super) struct LaneSpins {
+    pub wi: [f64; LANES],
+    pub pi: [f64; LANES],
+    pub ri: [f64; LANES],
+    pub wj: [f64; LANES],
+    pub pj: [f64; LANES],
+    pub rj: [f64; LANES],
+}
+
 /// An instruction set the hot loops are compiled for: [`Portable`] or [`Avx2`]. A zero-sized
 /// value, so that a loop generic over it is compiled once per set with no run-time branch.
 pub(super) trait Isa: Copy {
@@ -76,6 +90,9 @@ pub(super) trait Isa: Copy {
         ij: &[(usize, usize); LANES],
         d: &mut LaneDiffs,
     );
+
+    /// With rotation, the spin records of the chunk of pairs `ij` as rows.
+    fn spin_rows(self, sm: &[SpinMotion], ij: &[(usize, usize); LANES], s: &mut LaneSpins);
 }
 
 /// The portable form: plain Rust, vectorised by the compiler where it can.
@@ -93,6 +110,15 @@ impl Isa for Portable {
         for (q, &(i, j)) in ij.iter().enumerate() {
             let [dvx, dvz, dsx, dsz] = mo[i].minus(&mo[j]);
             (d.dvx[q], d.dvz[q], d.dsx[q], d.dsz[q]) = (dvx, dvz, dsx, dsz);
+        }
+    }
+
+    #[inline(always)]
+    fn spin_rows(self, sm: &[SpinMotion], ij: &[(usize, usize); LANES], s: &mut LaneSpins) {
+        for (q, &(i, j)) in ij.iter().enumerate() {
+            let ([wi, pi, ri, _], [wj, pj, rj, _]) = (*sm[i].lanes(), *sm[j].lanes());
+            (s.wi[q], s.pi[q], s.ri[q]) = (wi, pi, ri);
+            (s.wj[q], s.pj[q], s.rj[q]) = (wj, pj, rj);
         }
     }
 }
@@ -125,6 +151,48 @@ impl Isa for Avx2 {
     ) {
         // SAFETY: an `Avx2` exists only on a CPU found to have AVX2 (`Avx2::detect`).
         unsafe { motion_differences_avx2::<COPY>(mo, ij, d) }
+    }
+
+    /// Eight 32-byte loads and two 4 x 3 transposes: the same values as [`Portable`]'s.
+    #[inline(always)]
+    fn spin_rows(self, sm: &[SpinMotion], ij: &[(usize, usize); LANES], s: &mut LaneSpins) {
+        // SAFETY: an `Avx2` exists only on a CPU found to have AVX2 (`Avx2::detect`).
+        unsafe { spin_rows_avx2(sm, ij, s) }
+    }
+}
+
+/// The spin records of the chunk's first grains and of its second grains, each set of four
+/// transposed into the rows (w*, rotation, radius).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn spin_rows_avx2(sm: &[SpinMotion], ij: &[(usize, usize); LANES], s: &mut LaneSpins) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(LANES == 4);
+    // SAFETY: `SpinMotion` is 32 bytes, aligned to 32 (the indices are checked by `sm[g]`).
+    let load = |g: usize| unsafe { _mm256_load_pd(sm[g].lanes().as_ptr()) };
+    // Rows w*, rotation and radius of the records r0..r3 (each [w*, rotation, radius, 0]).
+    let rows = |r0, r1, r2, r3| {
+        let t0 = _mm256_unpacklo_pd(r0, r1); // w0 w1 | r0 r1
+        let t1 = _mm256_unpackhi_pd(r0, r1); // p0 p1 | 0 0
+        let t2 = _mm256_unpacklo_pd(r2, r3);
+        let t3 = _mm256_unpackhi_pd(r2, r3);
+        (
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+        )
+    };
+    let (wi, pi, ri) = rows(load(ij[0].0), load(ij[1].0), load(ij[2].0), load(ij[3].0));
+    let (wj, pj, rj) = rows(load(ij[0].1), load(ij[1].1), load(ij[2].1), load(ij[3].1));
+    // SAFETY: each row holds LANES = 4 values.
+    unsafe {
+        _mm256_storeu_pd(s.wi.as_mut_ptr(), wi);
+        _mm256_storeu_pd(s.pi.as_mut_ptr(), pi);
+        _mm256_storeu_pd(s.ri.as_mut_ptr(), ri);
+        _mm256_storeu_pd(s.wj.as_mut_ptr(), wj);
+        _mm256_storeu_pd(s.pj.as_mut_ptr(), pj);
+        _mm256_storeu_pd(s.rj.as_mut_ptr(), rj);
     }
 }
 
@@ -246,6 +314,38 @@ mod tests {
         assert_eq!(packed_checked, if avx2.is_some() { 40 } else { 0 });
         #[cfg(not(target_arch = "x86_64"))]
         assert_eq!(packed_checked, 0);
+    }
+
+    /// The AVX2 spin rows against the plain copies (on a CPU with AVX2; the test above says when
+    /// it has none).
+    #[test]
+    fn packed_spin_rows_are_the_plain_ones() {
+        use super::LaneSpins;
+        use crate::dem::integrate::SpinMotion;
+        let sm: Vec<SpinMotion> = (0..64)
+            .map(|k| SpinMotion([v(k, 8), v(k, 9), v(k, 10).abs(), 0.0]))
+            .collect();
+        let bits =
+            |s: &LaneSpins| [s.wi, s.pi, s.ri, s.wj, s.pj, s.rj].map(|r| r.map(f64::to_bits));
+        for c in 0..40usize {
+            let ij: [(usize, usize); LANES] =
+                std::array::from_fn(|q| ((c * 7 + q * 13) % 64, (c * 11 + q * 5 + 1) % 64));
+            let mut plain = LaneSpins::default();
+            for (q, &(i, j)) in ij.iter().enumerate() {
+                let (a, b) = (sm[i].lanes(), sm[j].lanes());
+                (plain.wi[q], plain.pi[q], plain.ri[q]) = (a[0], a[1], a[2]);
+                (plain.wj[q], plain.pj[q], plain.rj[q]) = (b[0], b[1], b[2]);
+            }
+            let mut portable = LaneSpins::default();
+            Portable.spin_rows(&sm, &ij, &mut portable);
+            assert_eq!(bits(&portable), bits(&plain));
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = super::Avx2::detect() {
+                let mut packed = LaneSpins::default();
+                avx2.spin_rows(&sm, &ij, &mut packed);
+                assert_eq!(bits(&packed), bits(&plain));
+            }
+        }
     }
 
     /// `dispatch` runs the AVX2 form under `Simd::Auto` exactly when the CPU has AVX2, and the
