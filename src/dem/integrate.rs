@@ -104,6 +104,18 @@ impl SpinMotion {
     pub(super) fn spin(&self) -> (f64, f64) {
         (self.0[0], self.0[1])
     }
+
+    /// The radius d/2 (m).
+    #[inline(always)]
+    pub(super) fn radius(&self) -> f64 {
+        self.0[2]
+    }
+
+    /// No spin and no rotation in this step (the radius kept).
+    #[inline(always)]
+    pub(super) fn stop(&mut self) {
+        (self.0[0], self.0[1]) = (0.0, 0.0);
+    }
 }
 
 /// max_i (sx_i^2 + sz_i^2), written as eight lanes of selects so that it compiles to packed
@@ -138,8 +150,6 @@ fn max_square(mo: &[Motion]) -> f64 {
 pub(super) struct Spin {
     /// Inverse moment of inertia of each grain (1/(kg m^2)); 0 for a removed or frozen grain.
     pub(super) inv_i: Vec<f64>,
-    /// Radius d/2 of each grain (m).
-    pub(super) radius: Vec<f64>,
     /// Each grain's predicted spin w* = w + (3 aw - aw_prev) dt / 2 (rad/s), rotation of the
     /// step w dt + aw dt^2 / 2 (rad) and radius, the counterparts of [`Motion`].
     pub(super) motion: Vec<SpinMotion>,
@@ -247,7 +257,6 @@ impl Simulation {
             let g = &sim.grains;
             sim.spin = Some(Spin {
                 inv_i: (0..n).map(|i| 1.0 / g.inertia(i)).collect(),
-                radius: g.d.iter().map(|d| 0.5 * d).collect(),
                 motion: g.d.iter().map(|d| SpinMotion::at_rest(0.5 * d)).collect(),
                 torque: vec![0.0; n],
             });
@@ -409,7 +418,7 @@ impl Simulation {
         self.motion[i] = Motion::default();
         if let Some(sp) = &mut self.spin {
             sp.inv_i[i] = 0.0;
-            sp.motion[i] = SpinMotion::at_rest(sp.radius[i]);
+            sp.motion[i].stop();
         }
     }
 

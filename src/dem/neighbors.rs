@@ -74,15 +74,9 @@ impl PairList {
     }
 
     fn push(&mut self, a: u32, b: u32, rsum: f64, gap: f64) {
-        self.first.push(a);
-        self.second.push(b);
-        self.rsum.push(rsum);
-        self.hist.push(0.0);
-        self.overlap.push(-1.0);
-        self.dashpot_force.push(0.0);
-        self.tangential_force.push(0.0);
-        self.roll.push(0.0);
-        self.gap.push(gap);
+        let k = self.len();
+        self.resize(k + 1);
+        self.set_new(k, a, b, rsum, gap);
     }
 
     /// Append the pairs `old[range]`, history and gaps included.
@@ -136,13 +130,13 @@ impl PairList {
     /// are updated where they stand, and only the pairs after the first real change (a pair
     /// dropped or new) move, so a build that changes no neighbourhood copies nothing. One
     /// forward pass updates and drops (the write position never passes the read position);
-    /// the new pairs (kept in `inserts`, returned for reuse) go in by one backward pass.
+    /// the new pairs (gathered in the scratch `inserts`) go in by one backward pass.
     fn merge_in_place(
         &mut self,
         found: &[(u64, f64, f64)],
         gone: &[bool],
-        mut inserts: Vec<(u64, f64, f64)>,
-    ) -> Vec<(u64, f64, f64)> {
+        inserts: &mut Vec<(u64, f64, f64)>,
+    ) {
         inserts.clear();
         let n_old = self.len();
         let (mut w, mut q) = (0, 0);
@@ -168,11 +162,8 @@ impl PairList {
             w += 1;
         }
         inserts.extend_from_slice(&found[q..]);
-        self.resize(w);
-        if inserts.is_empty() {
-            return inserts;
-        }
-        // Backward: the write position w + (inserts left) never falls below the read one.
+        // Backward over the kept pairs [0, w): the write position w + (inserts left) never
+        // falls below the read one.
         let n_new = w + inserts.len();
         self.resize(n_new);
         let (mut p, mut out) = (w, n_new);
@@ -185,7 +176,6 @@ impl PairList {
             out -= 1;
             self.set_new(out, (kk >> 32) as u32, kk as u32, s, gap);
         }
-        inserts
     }
 
     /// Pair `from` copied to slot `to`, history and gap included.
@@ -202,7 +192,7 @@ impl PairList {
         self.gap[to] = self.gap[from];
     }
 
-    /// Slot `k` set to the new pair (a, b), with no history (as [`PairList::push`]).
+    /// Slot `k` set to the new pair (a, b), with no history.
     fn set_new(&mut self, k: usize, a: u32, b: u32, rsum: f64, gap: f64) {
         self.first[k] = a;
         self.second[k] = b;
@@ -661,8 +651,8 @@ impl NeighborList {
         found.dedup_by_key(|f| f.0);
         #[cfg(debug_assertions)]
         let want = copy_merged(&self.pairs, &found, &self.gone);
-        let inserts = std::mem::take(&mut self.inserts);
-        self.inserts = self.pairs.merge_in_place(&found, &self.gone, inserts);
+        self.pairs
+            .merge_in_place(&found, &self.gone, &mut self.inserts);
         #[cfg(debug_assertions)]
         assert!(
             self.pairs.same_as(&want),
@@ -794,9 +784,9 @@ mod tests {
             }
             let want = copy_merged(&old, &found, &gone);
             let mut got = old.clone();
-            let spare = got.merge_in_place(&found, &gone, vec![(1, 2.0, 3.0)]);
+            // A scratch left over from an earlier build, as in use.
+            got.merge_in_place(&found, &gone, &mut vec![(1, 2.0, 3.0)]);
             assert!(got.same_as(&want), "case {case}");
-            assert!(spare.len() <= found.len());
         }
     }
 

@@ -106,7 +106,12 @@ impl SpinTerms {
     #[inline(always)]
     fn of(sv: &SpinView, i: usize, j: usize) -> SpinTerms {
         let ((wi, pi), (wj, pj)) = (sv.motion[i].spin(), sv.motion[j].spin());
-        SpinTerms::from_spins(sv.radius[i], sv.radius[j], (wi, pi), (wj, pj))
+        SpinTerms::from_spins(
+            sv.motion[i].radius(),
+            sv.motion[j].radius(),
+            (wi, pi),
+            (wj, pj),
+        )
     }
 
     /// The terms of a pair whose grains have radii `ri`, `rj` (m), predicted spins `wi`, `wj`
@@ -195,8 +200,7 @@ struct ChunkForces {
 
 /// With rotation, the grains' spins as the pair loops read them (empty slices without).
 struct SpinView<'a> {
-    /// Radius (m) and mass (kg) of each grain.
-    radius: &'a [f64],
+    /// Mass of each grain (kg).
     mass: &'a [f64],
     /// Each grain's predicted spin (rad/s), rotation of the step (rad) and radius (m).
     motion: &'a [SpinMotion],
@@ -219,7 +223,8 @@ impl SpinView<'_> {
         m_old: f64,
         onset: Option<f64>,
     ) -> (f64, f64, f64) {
-        let (ti, tj) = tangential_torques(self.radius[i], self.radius[j], delta, f_t);
+        let (ti, tj) =
+            tangential_torques(self.motion[i].radius(), self.motion[j].radius(), delta, f_t);
         self.with_rolling(law, i, j, (ti, tj), f_n, m_old, onset)
     }
 
@@ -241,8 +246,12 @@ impl SpinView<'_> {
             return (ti, tj, 0.0);
         }
         let ((wi, pi), (wj, pj)) = (self.motion[i].spin(), self.motion[j].spin());
-        let coef =
-            law.rolling_coefficients(self.radius[i], self.radius[j], self.mass[i], self.mass[j]);
+        let coef = law.rolling_coefficients(
+            self.motion[i].radius(),
+            self.motion[j].radius(),
+            self.mass[i],
+            self.mass[j],
+        );
         let (m, spring) = law.rolling(m_old, f_n, wi - wj, pi - pj, &coef, onset);
         (ti + m, tj - m, spring)
     }
@@ -347,7 +356,6 @@ impl Simulation {
         let (spin, torque) = match &mut self.spin {
             Some(sp) if ROT => (
                 SpinView {
-                    radius: &sp.radius[..n],
                     mass: &self.grains.m[..n],
                     motion: &sp.motion[..n],
                 },
@@ -355,7 +363,6 @@ impl Simulation {
             ),
             _ => (
                 SpinView {
-                    radius: &[],
                     mass: &[],
                     motion: &[],
                 },
@@ -844,7 +851,7 @@ fn closing_and_opening<const ROT: bool>(
             if ROT {
                 // The tangential force's torques over the same part of the step; the rolling
                 // spring is dropped as the contact opens (its energy tallied).
-                let (ri, rj) = (g.spin.radius[i], g.spin.radius[j]);
+                let (ri, rj) = (g.spin.motion[i].radius(), g.spin.motion[j].radius());
                 (slots.ti[k], slots.tj[k]) = tangential_torques(ri, rj, delta, ft);
                 if law.rolling_friction > 0.0 {
                     let coef = law.rolling_coefficients(ri, rj, g.spin.mass[i], g.spin.mass[j]);
